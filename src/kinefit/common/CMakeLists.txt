@@ -1,0 +1,1 @@
+kinefit_module(common SOURCES error.cc files.cc text.cc)
