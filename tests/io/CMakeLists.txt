@@ -1,0 +1,3 @@
+kinefit_test(io_test
+  SOURCES sto_test.cc
+  DEPS kinefit_io)
