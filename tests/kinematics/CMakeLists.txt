@@ -1,0 +1,1 @@
+kinefit_test(kinematics_test SOURCES forward_kinematics_test.cc observability_test.cc DEPS kinefit_kinematics)

@@ -1,0 +1,72 @@
+#include "kinefit/kinematics/observability.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "kinefit/model/model_file.h"
+
+namespace kinefit {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(Observability, BuiltinSetsAreObservable) {
+  for (const char* set : {"v1-markers", "v2-combined", "v2-orientation"}) {
+    const Model m = LoadModel("lower-limb", set);
+    const ObservabilityReport r = CheckObservability(m);
+    EXPECT_TRUE(r.AllObservable()) << set << ": " << (r.unobserved.empty() ? "" : r.unobserved[0].message);
+    EXPECT_EQ(r.rank, 24) << set;
+  }
+}
+
+std::vector<bool> Without(const Model& m, std::initializer_list<const char*> names) {
+  std::vector<bool> present(m.sensors().size(), true);
+  for (const char* n : names) present[m.FindSensor(n)] = false;
+  return present;
+}
+
+TEST(Observability, MissingFootMarkerNamesTheFootAndALock) {
+  const Model m = LoadModel("lower-limb", "v1-markers");
+  const ObservabilityReport r = CheckObservability(m, Without(m, {"LFoot2"}));
+  ASSERT_EQ(r.unobserved.size(), 1u);
+  EXPECT_EQ(r.unobserved[0].segment, m.FindSegment("LFoot"));
+  EXPECT_EQ(r.unobserved[0].joint, m.FindJoint("LAnkle"));
+  EXPECT_THAT(r.unobserved[0].message, HasSubstr("--lock LAnkle:"));
+  EXPECT_FALSE(r.segment_observable[m.FindSegment("LFoot")]);
+  EXPECT_TRUE(r.segment_observable[m.FindSegment("RFoot")]);
+  EXPECT_EQ(r.rank, 23);
+}
+
+TEST(Observability, MissingShankMarkersAreFixedByKneeLocks) {
+  // Both LLowerLeg markers gone: the shank's long-axis rotation and the knee's other
+  // axes are only seen through the foot; the thesis locked knee axes 2 and 3.
+  const Model m = LoadModel("lower-limb", "v1-markers");
+  const auto present = Without(m, {"LLowerLeg1", "LLowerLeg2"});
+  EXPECT_FALSE(CheckObservability(m, present).AllObservable());
+  const Model locked = WithLocks(m, {LockSpec{"LKnee", 2}, LockSpec{"LKnee", 3}});
+  const ObservabilityReport r = CheckObservability(locked, present);
+  EXPECT_TRUE(r.AllObservable()) << (r.unobserved.empty() ? "" : r.unobserved[0].message);
+}
+
+TEST(Observability, OrientationSensorsAloneLeaveTheRootPositionFree) {
+  const Model base = LoadModel("lower-limb", "v2-orientation");
+  std::vector<SensorSpec> sensors = ToSpec(base).sensors;
+  for (auto& s : sensors) s.kind = "orientation";
+  const Model m = WithSensors(base, sensors);
+  const ObservabilityReport r = CheckObservability(m);
+  ASSERT_EQ(r.unobserved.size(), 3u);
+  for (const auto& u : r.unobserved) {
+    EXPECT_EQ(u.joint, -1);
+    EXPECT_THAT(u.message, HasSubstr("translation"));
+  }
+}
+
+TEST(Observability, ThighWithoutMarkersIsReported) {
+  const Model m = LoadModel("lower-limb", "v1-markers");
+  const ObservabilityReport r = CheckObservability(m, Without(m, {"LThigh1", "LThigh2"}));
+  EXPECT_FALSE(r.AllObservable());
+  EXPECT_FALSE(r.segment_observable[m.FindSegment("LThigh")]);
+}
+
+}  // namespace
+}  // namespace kinefit

@@ -1,0 +1,1 @@
+kinefit_test(model_test SOURCES model_file_test.cc DEPS kinefit_model)
