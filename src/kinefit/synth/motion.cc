@@ -1,0 +1,271 @@
+#include "kinefit/synth/motion.h"
+
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/text.h"
+#include "kinefit/math/so3.h"
+
+namespace kinefit {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+// Standing pelvis height: hip centre above the ankle by thigh + shank, ankle 8 cm above
+// the floor.
+constexpr double kStandingPelvisHeight_m = 0.4097 + 0.3430 + 0.08;
+
+// C²-smooth step from 0 (t ≤ t0) to 1 (t ≥ t1).
+double SmoothStep(double t, double t0, double t1) {
+  if (t <= t0) return 0.0;
+  if (t >= t1) return 1.0;
+  const double x = (t - t0) / (t1 - t0);
+  return x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+}
+// A smooth bump: 0 outside [t0, t1], 1 at its middle.
+double Bump(double t, double t0, double t1) {
+  if (t <= t0 || t >= t1) return 0.0;
+  const double x = (t - t0) / (t1 - t0);
+  return 0.5 * (1.0 - std::cos(2.0 * M_PI * x));
+}
+
+// Built-in motions write into a map label → value (radians, metres).
+using Pose6 = std::map<std::string, double>;
+using MotionFn = std::function<void(double t, Pose6&)>;
+
+struct BuiltinMotion {
+  double duration_s;
+  MotionFn fn;
+};
+
+void Standing(Pose6& q) { q["Pelvis_tz"] = kStandingPelvisHeight_m; }
+
+// Sitting down (thesis 9.1): stand 1 s, sit down over 3.5 s, sit 1.5 s. Pelvis lowers
+// ≈ 0.4 m and moves back, hips and knees flex to ≈ 90°, ankles dorsiflex ≈ 15°, with
+// small ab/adduction, axial rotations and a lateral sway so the motion is not planar.
+void SitDown(double t, Pose6& q) {
+  const double s = SmoothStep(t, 1.0, 4.5);
+  const double b = Bump(t, 1.0, 4.5);
+  Standing(q);
+  q["Pelvis_tx"] = 0.012 * std::sin(2.0 * M_PI * t / 6.0);
+  q["Pelvis_ty"] = -0.22 * s;
+  q["Pelvis_tz"] = kStandingPelvisHeight_m - 0.40 * s;
+  q["Pelvis_1"] = (-18.0 * b - 4.0 * s) * kDeg;   // forward lean of the pelvis while rising off
+  q["Pelvis_2"] = 2.0 * std::sin(2.0 * M_PI * t / 4.0) * kDeg;
+  q["Pelvis_3"] = 3.0 * s * kDeg;
+  for (const char* side : {"L", "R"}) {
+    const double m = side[0] == 'L' ? 1.0 : -1.0;  // mirror ab/adduction and axial rotation
+    const double asym = side[0] == 'L' ? 1.0 : 0.93;
+    const std::string S(side);
+    q[S + "Hip_1"] = (88.0 * asym * s + 10.0 * b) * kDeg;
+    q[S + "Hip_2"] = m * (-4.0 * s - 2.0 * b) * kDeg;
+    q[S + "Hip_3"] = m * (-7.0 * s + 2.0 * std::sin(2.0 * M_PI * t / 5.0)) * kDeg;
+    q[S + "Knee_1"] = (-92.0 * asym * s - 8.0 * b) * kDeg;
+    q[S + "Knee_2"] = m * 3.0 * s * kDeg;
+    q[S + "Knee_3"] = m * (5.0 * s + 1.5 * b) * kDeg;
+    q[S + "Ankle_1"] = (15.0 * s + 6.0 * b) * kDeg;
+    q[S + "Ankle_2"] = m * (2.0 * s - 3.0 * b) * kDeg;
+    q[S + "Ankle_3"] = m * 4.0 * s * kDeg;
+  }
+}
+
+// Calibration exercises start with 1 s in the reference posture (frames coincide with the
+// model's), then move one joint pair at a time through large rotations (thesis 6.7).
+// Every movement fades in and out smoothly.
+void CalibHips(double t, Pose6& q, double t0) {
+  Standing(q);
+  const char* sides[] = {"L", "R"};
+  for (int k = 0; k < 2; ++k) {
+    const double a = t0 + 1.0 + 8.0 * k;  // each leg 8 s
+    if (t < a || t > a + 8.0) continue;
+    const double u = t - a;
+    const double env = SmoothStep(u, 0.0, 1.0) * (1.0 - SmoothStep(u, 7.0, 8.0));
+    const double w = 2.0 * M_PI / 3.0;  // star then circle
+    const std::string S(sides[k]);
+    const double m = k == 0 ? -1.0 : 1.0;  // abduction moves the left leg to the left (−)
+    q[S + "Hip_1"] = env * (35.0 * std::sin(w * u)) * kDeg;
+    q[S + "Hip_2"] = env * m * (20.0 * (1.0 - std::cos(w * u)) * 0.5 + 12.0 * std::sin(0.5 * w * u)) * kDeg;
+    q[S + "Hip_3"] = env * 20.0 * std::sin(0.7 * w * u) * kDeg;
+  }
+}
+
+void CalibKnees(double t, Pose6& q, double t0) {
+  Standing(q);
+  const char* sides[] = {"L", "R"};
+  for (int k = 0; k < 2; ++k) {
+    const double a = t0 + 1.0 + 6.0 * k;
+    if (t < a || t > a + 6.0) continue;
+    const double u = t - a;
+    const double env = SmoothStep(u, 0.0, 1.0) * (1.0 - SmoothStep(u, 5.0, 6.0));
+    const double w = 2.0 * M_PI / 2.0;
+    const std::string S(sides[k]);
+    q[S + "Hip_1"] = env * 30.0 * kDeg;  // thigh lifted so the shank swings freely
+    q[S + "Knee_1"] = -env * 45.0 * (1.0 - std::cos(w * u)) * kDeg;
+    q[S + "Knee_2"] = env * 10.0 * std::sin(0.5 * w * u) * kDeg;  // the ≈10° about axis 2 (thesis 9.5)
+    q[S + "Knee_3"] = env * 8.0 * std::sin(0.8 * w * u) * kDeg;
+  }
+}
+
+void CalibAnkles(double t, Pose6& q, double t0) {
+  Standing(q);
+  const char* sides[] = {"L", "R"};
+  for (int k = 0; k < 2; ++k) {
+    const double a = t0 + 1.0 + 6.0 * k;
+    if (t < a || t > a + 6.0) continue;
+    const double u = t - a;
+    const double env = SmoothStep(u, 0.0, 1.0) * (1.0 - SmoothStep(u, 5.0, 6.0));
+    const double w = 2.0 * M_PI / 2.5;
+    const std::string S(sides[k]);
+    q[S + "Hip_1"] = env * 20.0 * kDeg;  // foot off the floor
+    q[S + "Knee_1"] = -env * 20.0 * kDeg;
+    q[S + "Ankle_1"] = env * 25.0 * std::sin(w * u) * kDeg;
+    q[S + "Ankle_2"] = env * 20.0 * std::cos(w * u) * kDeg - env * 20.0 * kDeg * (1.0 - SmoothStep(u, 0.0, 0.5));
+    q[S + "Ankle_3"] = env * 12.0 * std::sin(0.6 * w * u) * kDeg;
+  }
+}
+
+const std::map<std::string, BuiltinMotion>& Builtins() {
+  static const std::map<std::string, BuiltinMotion> m{
+      {"sit-down", {6.0, SitDown}},
+      {"calib-hips", {17.0, [](double t, Pose6& q) { CalibHips(t, q, 0.0); }}},
+      {"calib-knees", {13.0, [](double t, Pose6& q) { CalibKnees(t, q, 0.0); }}},
+      {"calib-ankles", {13.0, [](double t, Pose6& q) { CalibAnkles(t, q, 0.0); }}},
+      {"calib-all",
+       {41.0,
+        [](double t, Pose6& q) {
+          // One second of reference posture, then hips (16 s), knees (12 s), ankles (12 s).
+          if (t < 17.0) CalibHips(t, q, 0.0);
+          else if (t < 29.0) CalibKnees(t, q, 16.0);
+          else CalibAnkles(t, q, 28.0);
+        }}},
+  };
+  return m;
+}
+
+std::vector<std::string> AngleSuffixes() { return {"_1", "_2", "_3"}; }
+
+}  // namespace
+
+std::vector<std::string> BuiltinMotions() {
+  std::vector<std::string> out;
+  for (const auto& [name, m] : Builtins()) out.push_back(name);
+  return out;
+}
+
+std::vector<std::string> MotionLabels(const Model& model) {
+  const std::string& root = model.segments()[model.root()].name;
+  std::vector<std::string> labels{root + "_tx", root + "_ty", root + "_tz", root + "_1", root + "_2", root + "_3"};
+  for (const Joint& j : model.joints()) {
+    for (const auto& s : AngleSuffixes()) labels.push_back(j.name + s);
+  }
+  return labels;
+}
+
+MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, double rate_hz) {
+  const auto it = Builtins().find(name);
+  if (it == Builtins().end()) {
+    throw InputError("unknown motion '" + name + "'; built-in motions: " + Join(BuiltinMotions()) +
+                     ", or give a .mot file");
+  }
+  if (!(rate_hz > 0.0 && rate_hz <= 10000.0)) throw InputError("rate must be in (0, 10000] Hz");
+  MotionCurves c;
+  c.labels = MotionLabels(model);
+  // Built-in motions use the lower-limb names with the model's root name for the pelvis.
+  const std::string& root = model.segments()[model.root()].name;
+  const auto n = static_cast<std::size_t>(std::floor(it->second.duration_s * rate_hz + 1e-9)) + 1;
+  c.values.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(c.labels.size()));
+  Pose6 q;
+  for (std::size_t f = 0; f < n; ++f) {
+    const double t = static_cast<double>(f) / rate_hz;
+    c.time_s.push_back(t);
+    q.clear();
+    it->second.fn(t, q);
+    for (std::size_t k = 0; k < c.labels.size(); ++k) {
+      std::string key = c.labels[k];
+      if (k < 6) key = "Pelvis" + key.substr(root.size());
+      const auto v = q.find(key);
+      c.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) = v == q.end() ? 0.0 : v->second;
+    }
+  }
+  return c;
+}
+
+MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model) {
+  const io::NumericTable t = io::ReadSto(path);
+  MotionCurves c;
+  c.labels = MotionLabels(model);
+  c.time_s = t.time_s;
+  c.values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(t.time_s.size()), static_cast<Eigen::Index>(c.labels.size()));
+  const double angle_scale = t.in_degrees || !t.HeaderValue("inDegrees") ? M_PI / 180.0 : 1.0;
+  for (std::size_t k = 0; k < t.labels.size(); ++k) {
+    const auto it = std::find(c.labels.begin(), c.labels.end(), t.labels[k]);
+    if (it == c.labels.end()) {
+      const auto close = CloseMatches(t.labels[k], c.labels);
+      throw InputError::InFile(path.string(), "column '" + t.labels[k] + "' is not a coordinate of model '" + model.name() +
+                                                  "'" + (close.empty() ? "" : "; did you mean " + Join(close, " or ") + "?"));
+    }
+    const auto col = it - c.labels.begin();
+    const double scale = col < 3 ? 1.0 : angle_scale;
+    c.values.col(col) = t.values.col(static_cast<Eigen::Index>(k)) * scale;
+  }
+  return c;
+}
+
+MotionCurves LoadMotion(const std::string& name, const Model& model, double rate_hz) {
+  if (!std::filesystem::exists(name)) return SampleBuiltinMotion(name, model, rate_hz);
+  MotionCurves in = ReadMotion(name, model);
+  if (in.time_s.size() < 2) return in;
+  // Resample linearly at rate_hz over the file's time span.
+  MotionCurves out;
+  out.labels = in.labels;
+  const double t0 = in.time_s.front(), t1 = in.time_s.back();
+  const auto n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz + 1e-9)) + 1;
+  out.values.resize(static_cast<Eigen::Index>(n), in.values.cols());
+  std::size_t i = 0;
+  for (std::size_t f = 0; f < n; ++f) {
+    const double t = t0 + static_cast<double>(f) / rate_hz;
+    while (i + 2 < in.time_s.size() && in.time_s[i + 1] < t) ++i;
+    const double a = std::clamp((t - in.time_s[i]) / (in.time_s[i + 1] - in.time_s[i]), 0.0, 1.0);
+    out.time_s.push_back(t);
+    out.values.row(static_cast<Eigen::Index>(f)) =
+        (1.0 - a) * in.values.row(static_cast<Eigen::Index>(i)) + a * in.values.row(static_cast<Eigen::Index>(i + 1));
+  }
+  return out;
+}
+
+State StateFromCurves(const Model& model, const MotionCurves& c, std::size_t frame) {
+  State s = State::Reference(model);
+  const auto row = c.values.row(static_cast<Eigen::Index>(frame));
+  s.X_world_root.p = Vec3(row(0), row(1), row(2));
+  s.X_world_root.R = MatrixFromBryant123(Vec3(row(3), row(4), row(5)));
+  for (std::size_t j = 0; j < model.joints().size(); ++j) {
+    const auto o = static_cast<Eigen::Index>(6 + 3 * j);
+    s.R_jointP_jointC[j] = MatrixFromBryant123(Vec3(row(o), row(o + 1), row(o + 2)));
+  }
+  return s;
+}
+
+Eigen::VectorXd CurvesRowFromState(const Model& model, const State& state) {
+  Eigen::VectorXd row(6 + 3 * static_cast<Eigen::Index>(model.joints().size()));
+  row.segment<3>(0) = state.X_world_root.p;
+  row.segment<3>(3) = Bryant123FromMatrix(state.X_world_root.R);
+  for (std::size_t j = 0; j < model.joints().size(); ++j) {
+    row.segment<3>(static_cast<Eigen::Index>(6 + 3 * j)) = Bryant123FromMatrix(state.R_jointP_jointC[j]);
+  }
+  return row;
+}
+
+io::NumericTable ToMotTable(const MotionCurves& c, const std::string& name) {
+  io::NumericTable t;
+  t.name = name;
+  t.in_degrees = true;
+  t.labels = c.labels;
+  t.time_s = c.time_s;
+  t.values = c.values;
+  for (Eigen::Index k = 3; k < t.values.cols(); ++k) t.values.col(k) *= 180.0 / M_PI;
+  return t;
+}
+
+}  // namespace kinefit

@@ -1,0 +1,45 @@
+// Reference motions (thesis 8.2): root pose and joint angles over time, built in or read
+// from a .mot file, and their conversion to model States.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "kinefit/io/sto.h"
+#include "kinefit/kinematics/state.h"
+
+namespace kinefit {
+
+// A motion as curves: column labels are "<root>_tx/_ty/_tz" (m), "<root>_1/_2/_3" and
+// "<joint>_1/_2/_3" (Bryant 1-2-3 angles, degrees in files, radians here).
+struct MotionCurves {
+  std::vector<std::string> labels;
+  std::vector<double> time_s;
+  Eigen::MatrixXd values;  // frames × labels; angles in radians
+};
+
+std::vector<std::string> BuiltinMotions();  // sit-down, calib-hips, calib-knees, calib-ankles, calib-all
+
+// Samples a built-in motion for `model` at `rate_hz` (first sample at t = 0). Built-in
+// motions name the lower-limb model's joints; joints they do not name stay at zero.
+// Throws InputError for an unknown name (listing the built-ins) or a bad rate.
+MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, double rate_hz);
+
+// A motion from a .mot/.sto file with the columns above (angles in degrees unless
+// inDegrees=no). Missing joint columns are zero; unknown columns are an error naming them.
+MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model);
+// `name`: a built-in motion or a .mot path; resampled to `rate_hz` when it is a file.
+MotionCurves LoadMotion(const std::string& name, const Model& model, double rate_hz);
+
+// Column labels for a model, in the order above.
+std::vector<std::string> MotionLabels(const Model& model);
+
+// Frame `f` as a State, and a State as a row of curves.
+State StateFromCurves(const Model& model, const MotionCurves& curves, std::size_t frame);
+Eigen::VectorXd CurvesRowFromState(const Model& model, const State& state);
+
+// The curves as an OpenSim-compatible .mot table (degrees).
+io::NumericTable ToMotTable(const MotionCurves& curves, const std::string& name);
+
+}  // namespace kinefit

@@ -1,0 +1,5 @@
+file(GLOB calibration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(src ${calibration_tests})
+  get_filename_component(name ${src} NAME_WE)
+  kinefit_test(calibration_${name} SOURCES ${src} DEPS kinefit_calibration kinefit_synth)
+endforeach()
