@@ -1,0 +1,51 @@
+#include <string>
+
+#include "commands.h"
+#include "kinefit/common/error.h"
+#include "kinefit/common/text.h"
+
+namespace kinefit::cli {
+
+namespace {
+double Number(std::string_view token, const std::string& option, const std::string& form) {
+  const auto v = ParseDouble(token);
+  if (!v || !std::isfinite(*v)) {
+    throw InputError(option + ": '" + std::string(token) + "' is not a number (expected " + form + ")");
+  }
+  return *v;
+}
+}  // namespace
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  for (auto f : SplitAny(text, ",")) out.emplace_back(Trim(f));
+  return out;
+}
+
+DropoutArg ParseDropoutArg(const std::string& text) {
+  const std::string form = "SENSOR:T0-T1 in seconds, e.g. LThigh1:3.0-3.5";
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0) throw InputError("--dropout '" + text + "': expected " + form);
+  const std::string times = text.substr(colon + 1);
+  const auto dash = times.find('-', 1);
+  if (dash == std::string::npos) throw InputError("--dropout '" + text + "': expected " + form);
+  DropoutArg d{text.substr(0, colon), Number(times.substr(0, dash), "--dropout", form),
+               Number(times.substr(dash + 1), "--dropout", form)};
+  if (!(d.t0_s <= d.t1_s)) throw InputError("--dropout '" + text + "': T0 must not be after T1");
+  return d;
+}
+
+MisplaceArg ParseMisplaceArg(const std::string& text) {
+  const std::string form = "SENSOR:dx,dy,dz[:rx,ry,rz] in mm and degrees, segment frame, e.g. LFoot2:30,0,0";
+  const auto parts = SplitEach(text, ':');
+  if (parts.size() < 2 || parts.size() > 3 || parts[0].empty()) throw InputError("--misplace '" + text + "': expected " + form);
+  MisplaceArg m{std::string(parts[0]), {0, 0, 0}, {0, 0, 0}};
+  for (std::size_t p = 1; p < parts.size(); ++p) {
+    const auto xyz = SplitEach(parts[p], ',');
+    if (xyz.size() != 3) throw InputError("--misplace '" + text + "': expected " + form);
+    for (int k = 0; k < 3; ++k) (p == 1 ? m.d_mm : m.r_deg)[k] = Number(xyz[k], "--misplace", form);
+  }
+  return m;
+}
+
+}  // namespace kinefit::cli
