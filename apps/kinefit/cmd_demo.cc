@@ -26,6 +26,13 @@ void RunDemo(const DemoArgs& a) {
   fmt::print("measurements: {} sensors x {} frames ({:.2f} s)\n", r.measurements.num_sensors(), r.measurements.num_frames(),
              r.measurements.duration_s());
   for (const auto& p : written) fmt::print("  wrote {}\n", p.string());
+  fmt::print("\n");
+  IkArgs ik;
+  ik.model = "lower-limb";
+  ik.sensors = "v1-markers";
+  ik.data = data_dir.string();
+  ik.out = (std::filesystem::path(a.out) / "ik").string();
+  RunIk(ik, true);
 }
 }  // namespace
 

@@ -3,14 +3,35 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "kinefit/ik/outputs.h"
+#include "kinefit/model/model_spec.h"
 
 namespace kinefit::cli {
 
 void RegisterModelCommand(CLI::App& app);
 void RegisterSynthCommand(CLI::App& app);
 void RegisterDemoCommand(CLI::App& app);
+void RegisterIkCommand(CLI::App& app);
+
+// `kinefit ik`, callable from other commands (demo, run).
+struct IkArgs {
+  std::string model = "lower-limb", sensors, data, out, solver = "lm", weights, robust, dropout_policy = "remove", reference;
+  std::vector<std::string> locks;
+  double rate_hz = 0.0, fill_gaps_s = 0.0;
+  bool realtime = false, allow_underdetermined = false;
+};
+struct IkRun {
+  Model model;
+  TrackingResult result;
+  RunInfo info;
+  std::optional<AngleErrors> truth;
+};
+IkRun RunIk(const IkArgs& args, bool print);
+std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args);
 
 // Exit codes (documented in the README): 0 success, 1 bad input or configuration,
 // 2 bad command line, 3 internal error.

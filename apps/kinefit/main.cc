@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   kinefit::cli::RegisterModelCommand(app);
   kinefit::cli::RegisterSynthCommand(app);
   kinefit::cli::RegisterDemoCommand(app);
+  kinefit::cli::RegisterIkCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

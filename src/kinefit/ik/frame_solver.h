@@ -39,7 +39,7 @@ struct FrameReport {
   double max_joint_gap_m = 0.0;        // 0 for joint-coordinate solvers
   double smallest_damping = 0.0;       // LM: largest μ used; penalty: smallest λ used
   double final_f_norm = 0.0;           // penalty: ‖f(y)‖ at the end; LM: ‖Jᵀr‖
-  std::vector<int> downweighted;       // sensors the robust loss down-weighted (model indices)
+  int num_downweighted = 0;            // sensors the robust loss down-weighted (see SensorRobustWeights)
 };
 
 class FrameSolver {
@@ -57,6 +57,10 @@ class FrameSolver {
   // Called when the tracker re-initialises `state` from the sensors (e.g. after a failed
   // frame), so solvers with internal warm-start data can drop it.
   virtual void Reset(const State& state) { (void)state; }
+
+  // After Solve: per model sensor, the factor (0, 1] by which a robust loss scaled its
+  // weight in the last frame (1 = not down-weighted). Empty when the solver has none.
+  virtual std::span<const double> SensorRobustWeights() const { return {}; }
 };
 
 }  // namespace kinefit

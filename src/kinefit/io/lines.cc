@@ -3,6 +3,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <unordered_set>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
@@ -71,6 +72,22 @@ std::optional<int64_t> ParseInteger(std::string_view token) {
   const std::optional<double> d = ParseDouble(token);
   if (!d || !std::isfinite(*d) || std::floor(*d) != *d || std::fabs(*d) > 9.0e18) return std::nullopt;
   return static_cast<int64_t>(*d);
+}
+
+std::optional<std::string> DuplicateWarning(const std::vector<std::string>& names, std::string_view what,
+                                            std::string_view consequence) {
+  constexpr std::size_t kNamed = 5;
+  std::unordered_set<std::string_view> seen, reported;
+  std::vector<std::string_view> repeated;
+  for (const auto& n : names) {
+    if (!seen.insert(n).second && reported.insert(n).second) repeated.push_back(n);
+  }
+  if (repeated.empty()) return std::nullopt;
+  std::string list;
+  for (std::size_t i = 0; i < repeated.size() && i < kNamed; ++i) list += (i ? ", " : "") + Quote(repeated[i]);
+  if (repeated.size() > kNamed) list += " and " + std::to_string(repeated.size() - kNamed) + " more";
+  return std::string(what) + " " + list + (repeated.size() == 1 ? " appears" : " appear") +
+         " more than once; " + std::string(consequence);
 }
 
 void CheckWritableLabel(std::string_view label, std::string_view what) {

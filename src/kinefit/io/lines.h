@@ -28,6 +28,11 @@ std::string Quote(std::string_view token);
 // decimals ("42.0", as some writers emit counts). nullopt otherwise or out of int64 range.
 std::optional<int64_t> ParseInteger(std::string_view token);
 
+// "label 'A' appears more than once; <consequence>" for the repeated names (at most a few
+// named, the rest counted), or nullopt when all are distinct. Linear time.
+std::optional<std::string> DuplicateWarning(const std::vector<std::string>& names, std::string_view what,
+                                            std::string_view consequence);
+
 // Rejects a label that a tab-separated writer could not write back.
 void CheckWritableLabel(std::string_view label, std::string_view what);
 

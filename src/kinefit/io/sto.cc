@@ -9,6 +9,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/io/lines.h"
+#include "kinefit/io/sto_internal.h"
 
 namespace kinefit::io {
 
@@ -48,7 +49,10 @@ std::vector<std::string> SplitLabels(std::string_view line, const std::string& f
       out.emplace_back(f);
     }
   } else {
-    for (std::string_view f : SplitAny(line, " ")) out.emplace_back(f);
+    // Trimmed like tab-separated labels, so a label reads the same after a round trip.
+    for (std::string_view f : SplitAny(line, " ")) {
+      if (!Trim(f).empty()) out.emplace_back(Trim(f));
+    }
   }
   return out;
 }
@@ -60,9 +64,10 @@ bool StartsWithTimeLabel(std::string_view line) {
 
 }  // namespace
 
-NumericTable ParseSto(std::string_view text, const std::string& file) {
-  const std::vector<std::string_view> lines = internal::SplitLines(text);
-  NumericTable table;
+namespace internal {
+
+StoHeader ParseStoHeader(const std::vector<std::string_view>& lines, const std::string& file) {
+  StoHeader table;
 
   // Locate the end of the header.
   std::size_t endheader = lines.size();
@@ -78,7 +83,6 @@ NumericTable ParseSto(std::string_view text, const std::string& file) {
     throw InputError::AtLine(file, 1, "empty file; expected an OpenSim .sto/.mot table");
   }
 
-  std::optional<int64_t> header_rows, header_columns;
   std::size_t label_index = 0;
   if (endheader == lines.size()) {
     // OpenSim's older header-less variant: the label line comes first.
@@ -120,7 +124,7 @@ NumericTable ParseSto(std::string_view text, const std::string& file) {
         if (!n || *n < 0) {
           table.warnings.push_back(fmt::format("line {}: ignoring {}={} (not a count)", line_no, key, value));
         } else {
-          (key == "nRows" ? header_rows : header_columns) = n;
+          (key == "nRows" ? table.n_rows : table.n_columns) = n;
         }
       } else if (key == "inDegrees") {
         if (EqualsIgnoreCase(value, "yes") || EqualsIgnoreCase(value, "true")) {
@@ -150,16 +154,28 @@ NumericTable ParseSto(std::string_view text, const std::string& file) {
                                  Quote(labels.empty() ? std::string_view() : std::string_view(labels.front())));
   }
   labels.erase(labels.begin());
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (labels[i] == labels[j]) {
-        table.warnings.push_back(fmt::format("column label '{}' appears more than once; Column() finds the first",
-                                             labels[i]));
-        break;
-      }
-    }
+  if (auto w = internal::DuplicateWarning(labels, "column label", "lookups find the first")) {
+    table.warnings.push_back(std::move(*w));
   }
   table.labels = std::move(labels);
+  table.first_row = label_index + 1;
+  return table;
+}
+
+}  // namespace internal
+
+NumericTable ParseSto(std::string_view text, const std::string& file) {
+  const std::vector<std::string_view> lines = internal::SplitLines(text);
+  internal::StoHeader h = internal::ParseStoHeader(lines, file);
+  NumericTable table;
+  table.name = std::move(h.name);
+  table.in_degrees = h.in_degrees;
+  table.header = std::move(h.header);
+  table.comments = std::move(h.comments);
+  table.warnings = std::move(h.warnings);
+  table.labels = std::move(h.labels);
+  const std::optional<int64_t> header_rows = h.n_rows, header_columns = h.n_columns;
+  const std::size_t label_index = h.first_row - 1;
   const std::size_t n_cols = table.labels.size();
 
   // Rows.
@@ -174,7 +190,7 @@ NumericTable ParseSto(std::string_view text, const std::string& file) {
                                            n_cols + 1, n_cols, tokens.size()));
     }
     for (std::size_t c = 0; c < tokens.size(); ++c) {
-      const std::string label = c == 0 ? std::string("time") : table.labels[c - 1];
+      const std::string_view label = c == 0 ? std::string_view("time") : std::string_view(table.labels[c - 1]);
       const std::optional<double> v = ParseDouble(tokens[c]);
       if (!v) {
         throw InputError::AtLine(file, line_no,
@@ -241,7 +257,9 @@ std::string FormatSto(const NumericTable& table) {
   std::string out;
   out.reserve(64 + n_rows * (n_cols + 1) * 14);
   if (!table.name.empty()) out += table.name + "\n";
-  if (table.HeaderValue("version") == nullptr) out += "version=1\n";
+  // OpenSim expects version first; keep the table's own version (OpenSense uses 3).
+  const std::string* version = table.HeaderValue("version");
+  out += "version=" + (version ? *version : std::string("1")) + "\n";
   fmt::format_to(std::back_inserter(out), "nRows={}\nnColumns={}\ninDegrees={}\n", n_rows, n_cols + 1,
                  table.in_degrees ? "yes" : "no");
   for (const auto& [key, value] : table.header) {
@@ -250,7 +268,8 @@ std::string FormatSto(const NumericTable& table) {
     if (key.empty() || key.find('=') != std::string::npos) {
       throw InputError("sto table '" + table.name + "': header key " + Quote(key) + " cannot be written");
     }
-    if (key == "nRows" || key == "nColumns" || key == "inDegrees") continue;  // derived above
+    // Written above (version) or derived from the data.
+    if (key == "version" || key == "nRows" || key == "nColumns" || key == "inDegrees") continue;
     out += key + "=" + value + "\n";
   }
   for (const auto& comment : table.comments) {

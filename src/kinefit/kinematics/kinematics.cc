@@ -26,6 +26,35 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& dq, 
 
 Vec3 JointAngles(const State& state, int joint) { return Bryant123FromMatrix(state.R_jointP_jointC[joint]); }
 
+std::vector<std::string> CoordinateLabels(const Model& model) {
+  const std::string& root = model.segments()[model.root()].name;
+  std::vector<std::string> labels{root + "_tx", root + "_ty", root + "_tz", root + "_1", root + "_2", root + "_3"};
+  for (const Joint& j : model.joints()) {
+    for (const char* suffix : {"_1", "_2", "_3"}) labels.push_back(j.name + suffix);
+  }
+  return labels;
+}
+
+Eigen::VectorXd CoordinateRow(const Model& model, const State& state) {
+  Eigen::VectorXd row(6 + 3 * static_cast<Eigen::Index>(model.joints().size()));
+  row.segment<3>(0) = state.X_world_root.p;
+  row.segment<3>(3) = Bryant123FromMatrix(state.X_world_root.R);
+  for (std::size_t j = 0; j < model.joints().size(); ++j) {
+    row.segment<3>(static_cast<Eigen::Index>(6 + 3 * j)) = Bryant123FromMatrix(state.R_jointP_jointC[j]);
+  }
+  return row;
+}
+
+State StateFromCoordinateRow(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& row) {
+  State s = State::Reference(model);
+  s.X_world_root.p = row.segment<3>(0);
+  s.X_world_root.R = MatrixFromBryant123(row.segment<3>(3));
+  for (std::size_t j = 0; j < model.joints().size(); ++j) {
+    s.R_jointP_jointC[j] = MatrixFromBryant123(row.segment<3>(static_cast<Eigen::Index>(6 + 3 * j)));
+  }
+  return s;
+}
+
 KinematicsData::KinematicsData(const Model& model)
     : X_world_segment(model.segments().size()), X_world_jointC(model.joints().size()) {}
 

@@ -1,7 +1,10 @@
 // The per-frame posture of a Model: the root's pose and one rotation per joint.
 #pragma once
 
+#include <string>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "kinefit/math/pose.h"
 #include "kinefit/model/model.h"
@@ -24,5 +27,12 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& dq, 
 
 // Joint angles (Bryant 1-2-3, radians) of joint `j` in `state`.
 Vec3 JointAngles(const State& state, int joint);
+
+// A State as a row of generalised coordinates, the columns of motion and joint-angle
+// files: "<root>_tx/_ty/_tz" (m), "<root>_1/_2/_3", then "<joint>_1/_2/_3" (Bryant
+// 1-2-3 angles; radians here, degrees in files).
+std::vector<std::string> CoordinateLabels(const Model& model);
+Eigen::VectorXd CoordinateRow(const Model& model, const State& state);
+State StateFromCoordinateRow(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& row);
 
 }  // namespace kinefit

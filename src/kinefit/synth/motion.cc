@@ -144,7 +144,6 @@ const std::map<std::string, BuiltinMotion>& Builtins() {
   return m;
 }
 
-std::vector<std::string> AngleSuffixes() { return {"_1", "_2", "_3"}; }
 
 }  // namespace
 
@@ -154,14 +153,7 @@ std::vector<std::string> BuiltinMotions() {
   return out;
 }
 
-std::vector<std::string> MotionLabels(const Model& model) {
-  const std::string& root = model.segments()[model.root()].name;
-  std::vector<std::string> labels{root + "_tx", root + "_ty", root + "_tz", root + "_1", root + "_2", root + "_3"};
-  for (const Joint& j : model.joints()) {
-    for (const auto& s : AngleSuffixes()) labels.push_back(j.name + s);
-  }
-  return labels;
-}
+std::vector<std::string> MotionLabels(const Model& model) { return CoordinateLabels(model); }
 
 MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, double rate_hz) {
   const auto it = Builtins().find(name);
@@ -236,26 +228,10 @@ MotionCurves LoadMotion(const std::string& name, const Model& model, double rate
 }
 
 State StateFromCurves(const Model& model, const MotionCurves& c, std::size_t frame) {
-  State s = State::Reference(model);
-  const auto row = c.values.row(static_cast<Eigen::Index>(frame));
-  s.X_world_root.p = Vec3(row(0), row(1), row(2));
-  s.X_world_root.R = MatrixFromBryant123(Vec3(row(3), row(4), row(5)));
-  for (std::size_t j = 0; j < model.joints().size(); ++j) {
-    const auto o = static_cast<Eigen::Index>(6 + 3 * j);
-    s.R_jointP_jointC[j] = MatrixFromBryant123(Vec3(row(o), row(o + 1), row(o + 2)));
-  }
-  return s;
+  return StateFromCoordinateRow(model, c.values.row(static_cast<Eigen::Index>(frame)).transpose());
 }
 
-Eigen::VectorXd CurvesRowFromState(const Model& model, const State& state) {
-  Eigen::VectorXd row(6 + 3 * static_cast<Eigen::Index>(model.joints().size()));
-  row.segment<3>(0) = state.X_world_root.p;
-  row.segment<3>(3) = Bryant123FromMatrix(state.X_world_root.R);
-  for (std::size_t j = 0; j < model.joints().size(); ++j) {
-    row.segment<3>(static_cast<Eigen::Index>(6 + 3 * j)) = Bryant123FromMatrix(state.R_jointP_jointC[j]);
-  }
-  return row;
-}
+Eigen::VectorXd CurvesRowFromState(const Model& model, const State& state) { return CoordinateRow(model, state); }
 
 io::NumericTable ToMotTable(const MotionCurves& c, const std::string& name) {
   io::NumericTable t;

@@ -1,0 +1,125 @@
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "commands.h"
+#include "kinefit/common/error.h"
+#include "kinefit/common/text.h"
+#include "kinefit/ik/outputs.h"
+#include "kinefit/ik/weights_file.h"
+#include "kinefit/model/model_file.h"
+
+namespace kinefit::cli {
+
+LockSpec ParseLockArg(const std::string& text) {
+  // JOINT:AXES[:STIFFNESS|hard][@T0-T1], AXES e.g. 3 or 23 or 2,3
+  const std::string form = "JOINT:AXES[:STIFFNESS|hard][@T0-T1], e.g. LKnee:23, LKnee:3:1e3, LAnkle:123:hard@2-4";
+  std::string body = text, interval;
+  if (const auto at = text.find('@'); at != std::string::npos) {
+    body = text.substr(0, at);
+    interval = text.substr(at + 1);
+  }
+  const auto parts = SplitEach(body, ':');
+  if (parts.size() < 2 || parts.size() > 3 || parts[0].empty() || parts[1].empty()) {
+    throw InputError("--lock '" + text + "': expected " + form);
+  }
+  LockSpec lock;
+  lock.joint = std::string(parts[0]);
+  if (parts.size() == 3) {
+    if (parts[2] == "hard") {
+      lock.mode = "hard";
+    } else {
+      const auto k = ParseDouble(parts[2]);
+      if (!k || !(*k > 0.0)) throw InputError("--lock '" + text + "': stiffness must be a positive number or 'hard'");
+      lock.stiffness = *k;
+    }
+  }
+  if (!interval.empty()) {
+    const auto dash = interval.find('-', 1);
+    const auto t0 = ParseDouble(interval.substr(0, dash)), t1 = dash == std::string::npos ? std::nullopt : ParseDouble(interval.substr(dash + 1));
+    if (!t0 || !t1) throw InputError("--lock '" + text + "': the interval must be T0-T1 in seconds");
+    lock.t_begin_s = *t0;
+    lock.t_end_s = *t1;
+  }
+  // The axes become one lock each; the caller expands them.
+  lock.axis = 0;
+  for (char c : parts[1]) {
+    if (c == ',') continue;
+    if (c < '1' || c > '3') throw InputError("--lock '" + text + "': axes are digits 1, 2, 3");
+    lock.axis = lock.axis * 10 + (c - '0');
+  }
+  return lock;
+}
+
+std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args) {
+  std::vector<LockSpec> out;
+  for (const auto& a : args) {
+    LockSpec l = ParseLockArg(a);
+    for (char c : std::to_string(l.axis)) {
+      LockSpec one = l;
+      one.axis = c - '0';
+      out.push_back(one);
+    }
+  }
+  return out;
+}
+
+IkRun RunIk(const IkArgs& a, bool print) {
+  Model model = LoadModel(a.model, a.sensors);
+  if (model.sensors().empty()) {
+    throw InputError("model '" + model.name() + "' has no sensors: give --sensors (a built-in set such as v1-markers, or a file)");
+  }
+  if (!a.locks.empty()) model = WithLocks(model, ExpandLocks(a.locks));
+  const Measurements data = ReadMeasurements(a.data);
+  TrackingOptions o;
+  if (a.solver == "penalty") o.solver = SolverKind::kPenalty;
+  else if (a.solver != "lm") throw InputError("--solver must be lm or penalty, got '" + a.solver + "'");
+  o.rate_hz = a.rate_hz;
+  o.realtime = a.realtime;
+  o.allow_underdetermined = a.allow_underdetermined;
+  o.max_gap_fill_s = a.fill_gaps_s;
+  if (a.dropout_policy == "hold") o.dropout_policy = DropoutPolicy::kHold;
+  else if (a.dropout_policy != "remove") throw InputError("--dropout-policy must be remove or hold");
+  if (!a.robust.empty()) o.lm.robust_loss = ParseRobustLoss(a.robust);
+  if (!a.weights.empty()) ApplyWeightsFile(a.weights, model, o.lm);
+
+  IkRun run{model, Track(model, data, o), {}, std::nullopt};
+  run.info.model_name = model.name();
+  run.info.data_path = a.data;
+  run.info.duration_s = run.result.time_s.empty() ? 0.0 : run.result.time_s.back() - run.result.time_s.front();
+  run.info.rate_hz = run.result.time_s.size() > 1 ? (run.result.time_s.size() - 1) / run.info.duration_s : 0.0;
+  std::filesystem::path reference = a.reference;
+  if (reference.empty() && std::filesystem::is_directory(a.data) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
+    reference = std::filesystem::path(a.data) / "truth.mot";
+  }
+  if (!reference.empty()) run.truth = CompareAngles(model, run.result, io::ReadSto(reference));
+  const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
+  const auto written = WriteTrackingOutputs(a.out, model, run.result, run.info, truth);
+  if (print) {
+    fmt::print("{}", FormatTrackingSummary(model, run.result, run.info, truth));
+    fmt::print("wrote {} files to {}\n", written.size(), a.out);
+  }
+  return run;
+}
+
+void RegisterIkCommand(CLI::App& app) {
+  static IkArgs a;
+  auto* c = app.add_subcommand("ik", "Track measured motion: inverse kinematics for every frame");
+  c->add_option("--model", a.model, "Built-in model or model file (e.g. a calibrated subject)")->capture_default_str();
+  c->add_option("--sensors", a.sensors, "Sensor set (built-in or file); default: the model file's own sensors");
+  c->add_option("--data", a.data, "Measurement file, or a directory written by 'kinefit synth'")->required();
+  c->add_option("-o,--out", a.out, "Output directory")->required();
+  c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
+  c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)");
+  c->add_option("--lock", a.locks, "JOINT:AXES[:STIFFNESS|hard][@T0-T1] (repeatable), e.g. LKnee:23");
+  c->add_option("--weights", a.weights, "YAML file with per-sensor sigmas and robust-loss choices");
+  c->add_option("--robust", a.robust, "Robust loss for every sensor: huber or cauchy");
+  c->add_option("--dropout-policy", a.dropout_policy, "remove (default) or hold (the thesis's policy)")->capture_default_str();
+  c->add_option("--fill-gaps", a.fill_gaps_s, "Interpolate gaps up to this many seconds before solving (offline)");
+  c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
+  c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");
+  c->add_flag("--allow-underdetermined", a.allow_underdetermined, "Run even if some segment is not observable");
+  c->callback([] { RunIk(a, true); });
+}
+
+}  // namespace kinefit::cli

@@ -1,0 +1,476 @@
+#include "kinefit/ik/lm_solver.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "kinefit/common/error.h"
+#include "kinefit/kinematics/jacobian.h"
+#include "kinefit/math/so3.h"
+
+namespace kinefit {
+
+namespace {
+
+double WrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+// d(Bryant angles)/dδ for R ← R exp(δ) (δ in the child joint frame): with
+// E = [e1, R1(a1) e2, R1(a1) R2(a2) e3] the parent-frame angular velocity is E ȧ and
+// also R δ, so ȧ = E⁻¹ R δ. E is singular only at gimbal lock (a2 = ±90°), where the
+// rows are clamped to stay finite.
+Mat3 BryantRatesPerTangent(const Mat3& R, const Vec3& a) {
+  Mat3 E;
+  const Mat3 R1 = AxisRotation(0, a.x());
+  E.col(0) = Vec3::UnitX();
+  E.col(1) = R1.col(1);
+  E.col(2) = R1 * AxisRotation(1, a.y()).col(2);
+  const double det = E.determinant();  // = cos a2
+  if (std::abs(det) < 1e-6) {
+    E.col(2) += Vec3::UnitX() * (det >= 0 ? 1e-6 : -1e-6);
+  }
+  return E.inverse() * R;
+}
+
+// Robust loss on s = squared weighted residual norm (units of σ²), scale c (σ²):
+// returns ρ(s) and ρ'(s) (the IRLS weight).
+std::pair<double, double> Robust(RobustLoss loss, double s, double c) {
+  switch (loss) {
+    case RobustLoss::kNone: return {s, 1.0};
+    case RobustLoss::kHuber:
+      if (s <= c) return {s, 1.0};
+      return {2.0 * std::sqrt(c * s) - c, std::sqrt(c / s)};
+    case RobustLoss::kCauchy: return {c * std::log1p(s / c), 1.0 / (1.0 + s / c)};
+  }
+  return {s, 1.0};
+}
+
+}  // namespace
+
+void LmOptions::Validate(int num_sensors) const {
+  auto check_sigmas = [&](const std::vector<double>& v, const char* what) {
+    if (!v.empty() && static_cast<int>(v.size()) != num_sensors) {
+      throw InputError(std::string(what) + ": expected one value per sensor (" + std::to_string(num_sensors) + "), got " +
+                       std::to_string(v.size()));
+    }
+    for (double x : v) {
+      if (!(x > 0.0) || !std::isfinite(x)) throw InputError(std::string(what) + ": every σ must be positive and finite");
+    }
+  };
+  check_sigmas(position_sigma_m, "position σ");
+  check_sigmas(orientation_sigma_rad, "orientation σ");
+  if (!(default_position_sigma_m > 0.0) || !(default_orientation_sigma_rad > 0.0)) {
+    throw InputError("the default σ for positions and orientations must be positive");
+  }
+  if (!(robust_scale_sigmas > 0.0)) throw InputError("the robust loss scale must be positive");
+  if (!robust_sensors.empty() && static_cast<int>(robust_sensors.size()) != num_sensors) {
+    throw InputError("robust_sensors: expected one flag per sensor");
+  }
+  if (max_iterations < 1) throw InputError("max_iterations must be at least 1");
+  if (!(step_tolerance > 0.0)) throw InputError("step_tolerance must be positive");
+  if (!(prior_sigma > 0.0)) throw InputError("prior σ must be positive");
+  if (!(lock_reference_stiffness > 0.0)) throw InputError("lock reference stiffness must be positive");
+  for (const JointLimit& l : limits) {
+    if (!(l.lower_rad <= l.upper_rad)) throw InputError("a joint limit has lower > upper");
+    if (l.axis < 0 || l.axis > 2) throw InputError("a joint limit's axis must be 1, 2 or 3");
+  }
+}
+
+LmSolver::LmSolver(const Model& model, const LmOptions& options)
+    : model_(model), options_(options), n_(model.num_dof()), kd_(model) {
+  const int ns = static_cast<int>(model.sensors().size());
+  options_.Validate(ns);
+  for (const JointLimit& l : options_.limits) {
+    if (l.joint < 0 || l.joint >= static_cast<int>(model.joints().size())) throw InputError("a joint limit names no joint");
+  }
+  w_pos_.resize(ns);
+  w_rot_.resize(ns);
+  for (int s = 0; s < ns; ++s) {
+    w_pos_[s] = 1.0 / (options_.position_sigma_m.empty() ? options_.default_position_sigma_m : options_.position_sigma_m[s]);
+    w_rot_[s] = 1.0 / (options_.orientation_sigma_rad.empty() ? options_.default_orientation_sigma_rad
+                                                             : options_.orientation_sigma_rad[s]);
+  }
+  // The tangent columns that move a sensor: the root's 6 and every joint on its path.
+  sensor_cols_.resize(ns);
+  for (int s = 0; s < ns; ++s) {
+    auto& cols = sensor_cols_[s];
+    for (int k = 0; k < 6; ++k) cols.push_back(k);
+    for (int j : model.JointPath(model.sensors()[s].segment)) {
+      const Joint& joint = model.joints()[j];
+      for (int k = 0; k < JointDof(joint.type); ++k) cols.push_back(joint.velocity_offset + k);
+    }
+  }
+  std::size_t max_cols = 6;
+  for (const auto& c : sensor_cols_) max_cols = std::max(max_cols, c.size());
+  robust_weight_.assign(ns, 1.0);
+  trial_ = prev_ = prev2_ = pred_ = State::Reference(model);
+  active_locks_.reserve(model.locks().size());
+  Jv_.resize(3, n_);
+  Jw_.resize(3, n_);
+  Jloc_.resize(6, static_cast<Eigen::Index>(max_cols));
+  H_.resize(n_, n_);
+  Hr_.resize(n_, n_);
+  B_.resize(n_, n_);
+  g_.resize(n_);
+  gr_.resize(n_);
+  delta_.resize(n_);
+  xi_.resize(n_);
+  diag_.resize(n_);
+  llt_ = Eigen::LLT<Eigen::MatrixXd>(n_);
+}
+
+void LmSolver::Reset(const State& state) {
+  prev_ = state;
+  prev2_ = state;
+  solved_frames_ = 0;
+}
+
+void LmSolver::SetUpFrame(const FrameTargets& targets) {
+  active_locks_.clear();
+  has_hard_locks_ = false;
+  for (const JointLock& l : model_.locks()) {
+    if (targets.time_s < l.t_begin_s || targets.time_s > l.t_end_s) continue;
+    const double w = std::sqrt(l.stiffness / options_.lock_reference_stiffness) / options_.default_position_sigma_m;
+    const bool hard = l.mode == LockMode::kHard;
+    active_locks_.push_back({l.joint, l.axis, l.angle_rad, w, hard});
+    has_hard_locks_ = has_hard_locks_ || hard;
+  }
+  bool missing = false;
+  for (std::size_t s = 0; s < targets.samples.size(); ++s) missing = missing || !targets.samples[s].valid();
+  prior_active_ = options_.prior_always || missing;
+}
+
+void LmSolver::Predict() {
+  if (solved_frames_ == 0) return;  // pred_ was set to the warm start by Solve
+  if (solved_frames_ == 1) {
+    pred_ = prev_;
+    return;
+  }
+  // Constant velocity: q_pred = q1 ⊕ (q1 ⊖ q2), per block.
+  pred_.X_world_root.p = 2.0 * prev_.X_world_root.p - prev2_.X_world_root.p;
+  pred_.X_world_root.R = prev_.X_world_root.R * (prev2_.X_world_root.R.transpose() * prev_.X_world_root.R);
+  for (std::size_t j = 0; j < pred_.R_jointP_jointC.size(); ++j) {
+    const Mat3& R1 = prev_.R_jointP_jointC[j];
+    pred_.R_jointP_jointC[j] = R1 * (prev2_.R_jointP_jointC[j].transpose() * R1);
+  }
+}
+
+void LmSolver::ProjectHardLocks(State& state) const {
+  if (!has_hard_locks_) return;
+  for (const ActiveLock& l : active_locks_) {
+    if (!l.hard) continue;
+    Vec3 a = Bryant123FromMatrix(state.R_jointP_jointC[l.joint]);
+    a[l.axis] = l.target_rad;
+    state.R_jointP_jointC[l.joint] = MatrixFromBryant123(a);
+  }
+}
+
+// B (n × m): the allowed step directions. Identity except for joints with hard locks,
+// whose block spans the tangent directions that keep the locked angles fixed.
+void LmSolver::BuildReducedBasis(const State& state) {
+  B_.setIdentity();
+  for (std::size_t j = 0; j < model_.joints().size(); ++j) {
+    Eigen::Matrix3d rows;
+    int nlocked = 0;
+    for (const ActiveLock& l : active_locks_) {
+      if (!l.hard || l.joint != static_cast<int>(j)) continue;
+      const Mat3& R = state.R_jointP_jointC[j];
+      rows.row(nlocked++) = BryantRatesPerTangent(R, Bryant123FromMatrix(R)).row(l.axis);
+      if (nlocked == 3) break;
+    }
+    if (nlocked == 0) continue;
+    const int o = model_.joints()[j].velocity_offset;
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(rows.topRows(nlocked).eval(), Eigen::ComputeFullV);
+    B_.block<3, 3>(o, o).setZero();
+    B_.block(o, o, 3, 3 - nlocked) = svd.matrixV().rightCols(3 - nlocked);
+  }
+}
+
+double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool jacobian) {
+  CalcForwardKinematics(model_, state, kd_);
+  double cost = 0.0;
+  if (jacobian) {
+    H_.setZero();
+    g_.setZero();
+  }
+  const double c_robust = options_.robust_scale_sigmas * options_.robust_scale_sigmas;
+  const int ns = static_cast<int>(model_.sensors().size());
+  Eigen::Matrix<double, 6, 1> r;
+  for (int s = 0; s < ns; ++s) {
+    const Sample& sample = targets.samples[s];
+    if (!sample.valid()) {
+      robust_weight_[s] = 1.0;
+      continue;
+    }
+    const Sensor& sensor = model_.sensors()[s];
+    const Pose X = SensorPose(model_, kd_, s);
+    const double sq = std::sqrt(sample.quality);
+    int rows = 0;
+    const bool pos = MeasuresPosition(sensor.kind), rot = MeasuresOrientation(sensor.kind);
+    Vec3 e_rot = Vec3::Zero();
+    if (pos) {
+      r.segment<3>(0) = (w_pos_[s] * sq) * (X.p - sample.p_world);
+      rows = 3;
+    }
+    if (rot) {
+      e_rot = LogSO3(sample.R_world.transpose() * X.R);
+      r.segment<3>(rows) = (w_rot_[s] * sq) * e_rot;
+      rows += 3;
+    }
+    const double s2 = r.head(rows).squaredNorm();
+    const bool robust = options_.robust_loss != RobustLoss::kNone &&
+                        (options_.robust_sensors.empty() || options_.robust_sensors[s]);
+    const auto [rho, drho] = robust ? Robust(options_.robust_loss, s2, c_robust) : std::pair<double, double>{s2, 1.0};
+    robust_weight_[s] = drho;
+    cost += rho;
+    if (!jacobian) continue;
+    CalcSegmentJacobians(model_, state, kd_, sensor.segment, X.p, Jv_, Jw_);
+    const auto& cols = sensor_cols_[s];
+    const int k = static_cast<int>(cols.size());
+    const double root_w = std::sqrt(drho);
+    int row = 0;
+    if (pos) {
+      const double w = w_pos_[s] * sq * root_w;
+      for (int i = 0; i < k; ++i) Jloc_.block<3, 1>(0, i) = w * Jv_.col(cols[i]);
+      row = 3;
+    }
+    if (rot) {
+      // d log(R_measᵀ R_pred) = Jr⁻¹(e) R_predᵀ ω_world.
+      const Mat3 M = (w_rot_[s] * sq * root_w) * RightJacobianInverseSO3(e_rot) * X.R.transpose();
+      for (int i = 0; i < k; ++i) Jloc_.block<3, 1>(row, i) = M * Jw_.col(cols[i]);
+      row += 3;
+    }
+    const auto Jl = Jloc_.topLeftCorner(row, k);
+    const Eigen::Matrix<double, 6, 1> rw = root_w * r;
+    for (int i = 0; i < k; ++i) {
+      g_(cols[i]) += Jl.col(i).dot(rw.head(row));
+      for (int j = 0; j <= i; ++j) H_(cols[i], cols[j]) += Jl.col(i).dot(Jl.col(j));
+    }
+  }
+  // Soft locks and range limits: residuals on Bryant angles of the joint rotation.
+  auto angle_term = [&](int joint, int axis, double residual_rad, double w) {
+    cost += w * w * residual_rad * residual_rad;
+    if (!jacobian) return;
+    const Mat3& R = state.R_jointP_jointC[joint];
+    const Vec3 row = w * BryantRatesPerTangent(R, Bryant123FromMatrix(R)).row(axis).transpose();
+    const int o = model_.joints()[joint].velocity_offset;
+    for (int i = 0; i < 3; ++i) {
+      g_(o + i) += row(i) * w * residual_rad;
+      for (int j = 0; j <= i; ++j) H_(o + i, o + j) += row(i) * row(j);
+    }
+  };
+  for (const ActiveLock& l : active_locks_) {
+    if (l.hard) continue;
+    const Vec3 a = Bryant123FromMatrix(state.R_jointP_jointC[l.joint]);
+    angle_term(l.joint, l.axis, WrapAngle(a[l.axis] - l.target_rad), l.weight);
+  }
+  for (const JointLimit& lim : options_.limits) {
+    const double a = Bryant123FromMatrix(state.R_jointP_jointC[lim.joint])[lim.axis];
+    const double w = 1.0 / options_.limit_sigma_rad;
+    if (a > lim.upper_rad) angle_term(lim.joint, lim.axis, a - lim.upper_rad, w);
+    else if (a < lim.lower_rad) angle_term(lim.joint, lim.axis, a - lim.lower_rad, w);
+  }
+  if (prior_active_) {
+    const double w = 1.0 / options_.prior_sigma;
+    const double w2 = w * w;
+    const Vec3 dp = state.X_world_root.p - pred_.X_world_root.p;
+    cost += w2 * dp.squaredNorm();
+    auto rot_prior = [&](const Mat3& R, const Mat3& R_pred, int o) {
+      const Vec3 e = LogSO3(R_pred.transpose() * R);
+      cost += w2 * e.squaredNorm();
+      if (!jacobian) return;
+      const Mat3 J = RightJacobianInverseSO3(e);
+      const Mat3 JtJ = w2 * J.transpose() * J;
+      const Vec3 Jte = w2 * J.transpose() * e;
+      for (int i = 0; i < 3; ++i) {
+        g_(o + i) += Jte(i);
+        for (int j = 0; j <= i; ++j) H_(o + i, o + j) += JtJ(i, j);
+      }
+    };
+    if (jacobian) {
+      for (int i = 0; i < 3; ++i) {
+        g_(i) += w2 * dp(i);
+        H_(i, i) += w2;
+      }
+    }
+    rot_prior(state.X_world_root.R, pred_.X_world_root.R, 3);
+    for (std::size_t j = 0; j < model_.joints().size(); ++j) {
+      rot_prior(state.R_jointP_jointC[j], pred_.R_jointP_jointC[j], model_.joints()[j].velocity_offset);
+    }
+  }
+  if (jacobian) H_.triangularView<Eigen::StrictlyUpper>() = H_.transpose().triangularView<Eigen::StrictlyUpper>();
+  return cost;
+}
+
+FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span<Pose> X_world_segment) {
+  const auto t_start = std::chrono::steady_clock::now();
+  FrameReport report;
+  SetUpFrame(targets);
+  if (solved_frames_ == 0) pred_ = state;
+  Predict();
+  ProjectHardLocks(state);
+
+  double cost = Evaluate(targets, state, true);
+  double mu = options_.initial_damping;  // relative: damping = μ·diag(JᵀJ)
+  double nu = 2.0;
+  report.termination = Termination::kMaxIterations;
+  report.smallest_damping = mu;
+  int it = 0;
+  for (; it < options_.max_iterations; ++it) {
+    if (!std::isfinite(cost)) {
+      report.termination = Termination::kFailed;
+      break;
+    }
+    // Marquardt scaling: damp each DOF by its own curvature; DOF no sensor sees keep a
+    // floor so the system stays positive definite and they simply do not move.
+    const double dmax = std::max(H_.diagonal().maxCoeff(), 1e-12);
+    bool solved = false;
+    while (!solved) {
+      if (has_hard_locks_) {
+        BuildReducedBasis(state);
+        Hr_.noalias() = B_.transpose() * H_ * B_;
+        gr_.noalias() = B_.transpose() * g_;
+        for (int i = 0; i < n_; ++i) Hr_(i, i) += mu * std::max(Hr_(i, i), 1e-9 * dmax) + 1e-300;
+        llt_.compute(Hr_);
+        if (llt_.info() == Eigen::Success) {
+          xi_ = -gr_;
+          llt_.solveInPlace(xi_);
+          delta_.noalias() = B_ * xi_;
+          solved = true;
+        }
+      } else {
+        Hr_ = H_;
+        for (int i = 0; i < n_; ++i) Hr_(i, i) += mu * std::max(H_(i, i), 1e-9 * dmax) + 1e-300;
+        llt_.compute(Hr_);
+        if (llt_.info() == Eigen::Success) {
+          delta_ = -g_;
+          llt_.solveInPlace(delta_);
+          solved = true;
+        }
+      }
+      if (!solved) {
+        mu = std::max(mu * 10.0, 1e-12);
+        if (mu > 1e20) break;
+      }
+    }
+    if (!solved || !delta_.allFinite()) {
+      report.termination = Termination::kFailed;
+      break;
+    }
+    const double step = delta_.cwiseAbs().maxCoeff();
+    trial_ = state;
+    Integrate(model_, delta_, trial_);
+    ProjectHardLocks(trial_);
+    const double trial_cost = Evaluate(targets, trial_, false);
+    // Gain ratio: actual over predicted decrease of the quadratic model.
+    const double predicted = -(delta_.dot(g_) + 0.5 * delta_.dot(H_ * delta_));
+    const double actual = cost - trial_cost;
+    if (std::isfinite(trial_cost) && actual >= 0.0) {
+      state = trial_;
+      const double rho = predicted > 0.0 ? actual / predicted : 1.0;
+      mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      nu = 2.0;
+      cost = Evaluate(targets, state, true);
+      if (step < options_.step_tolerance || actual <= 1e-15 * cost) {
+        report.termination = Termination::kConverged;
+        ++it;
+        break;
+      }
+    } else {
+      if (step < options_.step_tolerance) {  // no better point nearby: at the minimum
+        report.termination = Termination::kConverged;
+        ++it;
+        break;
+      }
+      mu *= nu;
+      nu *= 2.0;
+      report.smallest_damping = std::max(report.smallest_damping, mu);
+      if (mu > 1e16) {
+        report.termination = Termination::kStepTooSmall;
+        ++it;
+        break;
+      }
+    }
+    if (options_.time_budget_us > 0.0) {
+      const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start).count();
+      if (us > options_.time_budget_us) {
+        report.termination = Termination::kBudgetExceeded;
+        ++it;
+        break;
+      }
+    }
+  }
+  report.iterations = it;
+  report.cost = cost;
+  report.final_f_norm = g_.norm();
+
+  // Final kinematics and unweighted errors.
+  CalcForwardKinematics(model_, state, kd_);
+  double sum_sq = 0.0;
+  int n_pos = 0;
+  for (std::size_t s = 0; s < model_.sensors().size(); ++s) {
+    const Sample& sample = targets.samples[s];
+    if (!sample.valid()) continue;
+    const Sensor& sensor = model_.sensors()[s];
+    const Pose X = SensorPose(model_, kd_, static_cast<int>(s));
+    if (MeasuresPosition(sensor.kind)) {
+      const double e = (X.p - sample.p_world).norm();
+      sum_sq += e * e;
+      ++n_pos;
+      report.max_position_error_m = std::max(report.max_position_error_m, e);
+    }
+    if (MeasuresOrientation(sensor.kind)) {
+      report.max_orientation_error_rad =
+          std::max(report.max_orientation_error_rad, LogSO3(sample.R_world.transpose() * X.R).norm());
+    }
+    if (robust_weight_[s] < 0.5) ++report.num_downweighted;
+  }
+  report.residual_rms_m = n_pos > 0 ? std::sqrt(sum_sq / n_pos) : 0.0;
+  for (std::size_t k = 0; k < X_world_segment.size() && k < kd_.X_world_segment.size(); ++k) {
+    X_world_segment[k] = kd_.X_world_segment[k];
+  }
+  prev2_ = prev_;
+  prev_ = state;
+  ++solved_frames_;
+  return report;
+}
+
+double LmSolver::Cost(const FrameTargets& targets, const State& state) {
+  SetUpFrame(targets);
+  return Evaluate(targets, state, false);
+}
+
+void LmSolver::ResidualAndJacobian(const FrameTargets& targets, const State& state, Eigen::VectorXd& r,
+                                   Eigen::MatrixXd& J) {
+  // Only the data terms (no robust loss, locks or prior): enough to check the analytic
+  // sensor Jacobians, which every other term reuses in form.
+  CalcForwardKinematics(model_, state, kd_);
+  std::vector<double> rv;
+  std::vector<Eigen::RowVectorXd> rows;
+  for (std::size_t s = 0; s < model_.sensors().size(); ++s) {
+    const Sample& sample = targets.samples[s];
+    if (!sample.valid()) continue;
+    const Sensor& sensor = model_.sensors()[s];
+    const Pose X = SensorPose(model_, kd_, static_cast<int>(s));
+    CalcSegmentJacobians(model_, state, kd_, sensor.segment, X.p, Jv_, Jw_);
+    const double sq = std::sqrt(sample.quality);
+    if (MeasuresPosition(sensor.kind)) {
+      const Vec3 e = w_pos_[s] * sq * (X.p - sample.p_world);
+      for (int i = 0; i < 3; ++i) {
+        rv.push_back(e(i));
+        rows.push_back(w_pos_[s] * sq * Jv_.row(i));
+      }
+    }
+    if (MeasuresOrientation(sensor.kind)) {
+      const Vec3 e = LogSO3(sample.R_world.transpose() * X.R);
+      const Eigen::MatrixXd M = (w_rot_[s] * sq) * RightJacobianInverseSO3(e) * X.R.transpose() * Jw_;
+      for (int i = 0; i < 3; ++i) {
+        rv.push_back(w_rot_[s] * sq * e(i));
+        rows.push_back(M.row(i));
+      }
+    }
+  }
+  r = Eigen::Map<Eigen::VectorXd>(rv.data(), static_cast<Eigen::Index>(rv.size()));
+  J.resize(static_cast<Eigen::Index>(rows.size()), n_);
+  for (std::size_t i = 0; i < rows.size(); ++i) J.row(static_cast<Eigen::Index>(i)) = rows[i];
+}
+
+}  // namespace kinefit

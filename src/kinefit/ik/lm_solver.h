@@ -1,0 +1,116 @@
+// kinefit's default per-frame IK solver: weighted nonlinear least squares over the
+// model's generalised coordinates (root pose + one rotation per joint), so joints hold
+// exactly by construction, solved by Levenberg–Marquardt with an analytic Jacobian.
+// Rotations are stepped on SO(3) (R ← R·exp(δ)); Bryant angles appear only where a lock
+// or a range limit needs an angle.
+//
+//   cost = Σ_sensors ρ(‖W_p (p_pred − p_meas)‖², ‖W_o log(R_measᵀ R_pred)‖²)
+//        + Σ_soft locks w² (angle − target)² + Σ_limits w² (angle outside [lo, hi])²
+//        + [frames with missing sensors] w_prior² ‖q ⊖ q_predicted‖²
+// Hard locks remove their DOF from the step and hold the angle exactly.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/SVD>
+#include <chrono>
+#include <vector>
+
+#include "kinefit/ik/frame_solver.h"
+#include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/kinematics/jacobian.h"
+
+namespace kinefit {
+
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+struct JointLimit {
+  int joint = -1;
+  int axis = 0;             // 0..2, Bryant angle index
+  double lower_rad = -M_PI, upper_rad = M_PI;
+};
+
+struct LmOptions {
+  // Residual weights are 1/σ: the measurement noise you expect. Per sensor (model order);
+  // empty = the defaults below for every sensor.
+  std::vector<double> position_sigma_m;
+  std::vector<double> orientation_sigma_rad;
+  double default_position_sigma_m = 1e-3;
+  double default_orientation_sigma_rad = 1.0 * M_PI / 180.0;
+
+  // Robust loss on each sensor's weighted residual norm (IRLS): a single wrong marker
+  // cannot drag the posture. Scale in units of σ: residuals below it are not touched.
+  RobustLoss robust_loss = RobustLoss::kNone;
+  double robust_scale_sigmas = 10.0;
+  std::vector<bool> robust_sensors;  // which sensors the loss applies to; empty = all
+
+  // Soft locks: weight = sqrt(stiffness / reference_stiffness) / default_position_sigma_m,
+  // so a lock's stiffness reads like the thesis's cGE against its cT (1e6).
+  double lock_reference_stiffness = 1e6;
+
+  std::vector<JointLimit> limits;
+  double limit_sigma_rad = 0.1 * M_PI / 180.0;  // how hard a limit pushes back
+
+  // Constant-velocity prior, active in frames where a sensor is missing: keeps DOF that
+  // lost their sensors moving plausibly instead of drifting. σ per unit of tangent (m, rad).
+  double prior_sigma = 1.0;
+  bool prior_always = false;
+
+  int max_iterations = 50;          // per frame
+  double step_tolerance = 1e-9;     // converged when the accepted step's max |δ| is below (m, rad)
+  double time_budget_us = 0.0;      // > 0: stop when exceeded (real-time mode)
+  double initial_damping = 1e-6;    // μ: the step solves (JᵀJ + μ·diag(JᵀJ)) δ = −Jᵀr
+
+  // Throws InputError naming the violated rule.
+  void Validate(int num_sensors) const;
+};
+
+class LmSolver final : public FrameSolver {
+ public:
+  LmSolver(const Model& model, const LmOptions& options);
+  std::string_view name() const override { return "lm"; }
+  FrameReport Solve(const FrameTargets& targets, State& state, std::span<Pose> X_world_segment) override;
+  void Reset(const State& state) override;
+  std::span<const double> SensorRobustWeights() const override { return robust_weight_; }
+
+  // The total cost at `state` for `targets` (same terms as Solve; for tests).
+  double Cost(const FrameTargets& targets, const State& state);
+  // Residual vector and dense Jacobian (rows × num_dof) at `state`, for finite-difference
+  // tests of the analytic Jacobian. Allocates: not for the frame loop.
+  void ResidualAndJacobian(const FrameTargets& targets, const State& state, Eigen::VectorXd& r, Eigen::MatrixXd& J);
+
+ private:
+  struct ActiveLock {
+    int joint, axis;
+    double target_rad, weight;
+    bool hard;
+  };
+  // Evaluates cost; with `jacobian`, also g = Jᵀr and H = JᵀJ (full num_dof space).
+  double Evaluate(const FrameTargets& targets, const State& state, bool jacobian);
+  void SetUpFrame(const FrameTargets& targets);
+  void ProjectHardLocks(State& state) const;
+  void BuildReducedBasis(const State& state);
+  void Predict();  // q_pred_ from the last two solutions
+
+  const Model& model_;
+  LmOptions options_;
+  int n_;
+  std::vector<double> w_pos_, w_rot_;          // 1/σ per sensor
+  std::vector<std::vector<int>> sensor_cols_;  // tangent columns that move each sensor
+  std::vector<double> robust_weight_;
+
+  // Per-frame working data, allocated once.
+  KinematicsData kd_;
+  State trial_, prev_, prev2_, pred_;
+  int solved_frames_ = 0;
+  bool prior_active_ = false;
+  std::vector<ActiveLock> active_locks_;
+  bool has_hard_locks_ = false;
+  Jacobian3 Jv_, Jw_;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> Jloc_;
+  Eigen::MatrixXd H_, Hr_, B_;
+  Eigen::VectorXd g_, gr_, delta_, xi_, diag_;
+  Eigen::LLT<Eigen::MatrixXd> llt_;
+};
+
+}  // namespace kinefit

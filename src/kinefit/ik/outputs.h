@@ -1,0 +1,43 @@
+// What a tracking run writes (docs/outputs.md): joint_angles.mot/.csv, segment_poses.csv,
+// sensor_errors.csv, frames.csv, summary.json, and the console summary (thesis table 9-1).
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "kinefit/ik/tracking.h"
+#include "kinefit/io/sto.h"
+
+namespace kinefit {
+
+// Joint-angle errors against a reference motion (truth.mot of virtual measurements, or a
+// reference .mot with the same column labels), per coordinate label, degrees.
+struct AngleErrors {
+  std::vector<std::string> labels;  // "<joint>_1" ...
+  std::vector<double> max_deg, rms_deg;
+};
+// Compares at the result's frame times (the reference is interpolated linearly).
+// Columns of the reference that the model lacks are ignored; throws InputError when none match.
+AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& reference);
+
+struct RunInfo {
+  std::string model_name, data_path;
+  double duration_s = 0.0;
+  double rate_hz = 0.0;
+};
+
+nlohmann::json SummaryJson(const Model& model, const TrackingResult& result, const RunInfo& info,
+                           const AngleErrors* truth);
+
+// Writes every output file into `dir` (each atomically) and returns their paths.
+std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::path& dir, const Model& model,
+                                                        const TrackingResult& result, const RunInfo& info,
+                                                        const AngleErrors* truth);
+
+// Per-sensor mean/max errors and the run's figures, as a text table.
+std::string FormatTrackingSummary(const Model& model, const TrackingResult& result, const RunInfo& info,
+                                  const AngleErrors* truth);
+
+}  // namespace kinefit

@@ -1,0 +1,403 @@
+#include "kinefit/ik/tracking.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/text.h"
+#include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/kinematics/observability.h"
+#include "kinefit/math/rigid_fit.h"
+#include "kinefit/math/so3.h"
+
+
+namespace kinefit {
+
+void TrackingOptions::Validate() const {
+  if (rate_hz < 0.0 || !std::isfinite(rate_hz)) throw InputError("--rate must be positive");
+  if (!(hold_quality > 0.0 && hold_quality <= 1.0)) throw InputError("hold quality must be in (0, 1]");
+  if (max_gap_fill_s < 0.0) throw InputError("the maximum gap to fill must be >= 0 s");
+  if (!(gap_fill_quality > 0.0 && gap_fill_quality <= 1.0)) throw InputError("gap-fill quality must be in (0, 1]");
+  if (realtime && (realtime_max_iterations < 1 || !(realtime_budget_us > 0.0))) {
+    throw InputError("real-time mode needs at least 1 iteration and a positive time budget");
+  }
+  if (!(reinit_error_m > 0.0) || !(reinit_joint_speed_deg_s > 0.0)) throw InputError("re-initialisation thresholds must be positive");
+}
+
+namespace {
+
+// Does a data sensor of kind `data` serve a model sensor of kind `model`?
+bool KindServes(SensorKind data, SensorKind model) {
+  return data == model || data == SensorKind::kCombined;
+}
+
+Sample Interpolate(const Sample& a, const Sample& b, double t) {
+  Sample s;
+  s.quality = std::min(a.quality, b.quality);
+  s.p_world = (1.0 - t) * a.p_world + t * b.p_world;
+  s.R_world = Slerp(a.R_world, b.R_world, t);
+  return s;
+}
+
+void FillGaps(Measurements& m, double max_gap_s, double quality, std::vector<bool>* filled) {
+  const std::size_t nf = m.num_frames();
+  for (std::size_t s = 0; s < m.num_sensors(); ++s) {
+    std::size_t f = 0;
+    while (f < nf) {
+      if (m.at(f, s).valid()) {
+        ++f;
+        continue;
+      }
+      std::size_t end = f;
+      while (end < nf && !m.at(end, s).valid()) ++end;
+      // [f, end) is a gap; fill only when bounded by valid samples on both sides.
+      if (f > 0 && end < nf && m.time_s[end] - m.time_s[f - 1] <= max_gap_s + 1e-9) {
+        const Sample a = m.at(f - 1, s), b = m.at(end, s);
+        const double t0 = m.time_s[f - 1], t1 = m.time_s[end];
+        for (std::size_t k = f; k < end; ++k) {
+          m.at(k, s) = Interpolate(a, b, (m.time_s[k] - t0) / (t1 - t0));
+          m.at(k, s).quality = quality;
+          if (filled) (*filled)[k] = true;
+        }
+      }
+      f = end;
+    }
+  }
+}
+
+Measurements Resample(const Measurements& in, double rate_hz) {
+  Measurements out;
+  out.sensor_names = in.sensor_names;
+  out.kinds = in.kinds;
+  const double t0 = in.time_s.front(), t1 = in.time_s.back();
+  const auto n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz + 1e-9)) + 1;
+  out.time_s.resize(n);
+  out.samples.resize(n * in.num_sensors());
+  std::size_t i = 0;
+  for (std::size_t f = 0; f < n; ++f) {
+    const double t = t0 + static_cast<double>(f) / rate_hz;
+    out.time_s[f] = t;
+    while (i + 2 < in.num_frames() && in.time_s[i + 1] <= t) ++i;
+    const double u = in.num_frames() < 2 ? 0.0 : std::clamp((t - in.time_s[i]) / (in.time_s[i + 1] - in.time_s[i]), 0.0, 1.0);
+    for (std::size_t s = 0; s < in.num_sensors(); ++s) {
+      const Sample& a = in.at(i, s);
+      if (in.num_frames() < 2 || u < 1e-9) {
+        out.at(f, s) = a;
+        continue;
+      }
+      const Sample& b = in.at(i + 1, s);
+      if (u > 1.0 - 1e-9) out.at(f, s) = b;
+      else if (a.valid() && b.valid()) out.at(f, s) = Interpolate(a, b, u);
+      else out.at(f, s) = Sample{0.0, a.p_world, a.R_world};
+    }
+  }
+  return out;
+}
+
+bool StateIsFinite(const State& s) {
+  if (!s.X_world_root.p.allFinite() || !s.X_world_root.R.allFinite()) return false;
+  for (const Mat3& R : s.R_jointP_jointC) {
+    if (!R.allFinite()) return false;
+  }
+  return true;
+}
+
+double MaxJointTurn_rad(const State& a, const State& b) {
+  double worst = LogSO3(a.X_world_root.R.transpose() * b.X_world_root.R).norm();
+  for (std::size_t j = 0; j < a.R_jointP_jointC.size(); ++j) {
+    worst = std::max(worst, LogSO3(a.R_jointP_jointC[j].transpose() * b.R_jointP_jointC[j]).norm());
+  }
+  return worst;
+}
+
+}  // namespace
+
+Measurements PrepareMeasurements(const Model& model, const Measurements& data, const TrackingOptions& options,
+                                 std::vector<std::string>* warnings, std::vector<bool>* gap_filled_frames) {
+  if (data.num_frames() == 0) throw InputError("the measurements hold no frames");
+  std::vector<std::string> model_names;
+  for (const Sensor& s : model.sensors()) model_names.push_back(s.name);
+  std::vector<int> column(model.sensors().size(), -1);
+  for (std::size_t c = 0; c < data.num_sensors(); ++c) {
+    const int s = model.FindSensor(data.sensor_names[c]);
+    if (s < 0) {
+      const auto close = CloseMatches(data.sensor_names[c], model_names);
+      throw InputError("the data's sensor '" + data.sensor_names[c] + "' is not a sensor of model '" + model.name() + "'" +
+                       (close.empty() ? "; the model's sensors: " + Join(model_names)
+                                      : "; did you mean " + Join(close, " or ") + "?") +
+                       " (give the model's sensor set with --sensors, or a sensor map)");
+    }
+    if (!KindServes(data.kinds[c], model.sensors()[s].kind)) {
+      throw InputError(fmt::format("sensor '{}': the data measure {} but the model's sensor is {}", data.sensor_names[c],
+                                   ToString(data.kinds[c]), ToString(model.sensors()[s].kind)));
+    }
+    column[s] = static_cast<int>(c);
+  }
+  Measurements m;
+  m.sensor_names = model_names;
+  for (const Sensor& s : model.sensors()) m.kinds.push_back(s.kind);
+  m.time_s = data.time_s;
+  m.samples.assign(m.num_frames() * m.num_sensors(), Sample{0.0, Vec3::Zero(), Mat3::Identity()});
+  for (std::size_t s = 0; s < m.num_sensors(); ++s) {
+    if (column[s] < 0) {
+      if (warnings) warnings->push_back("sensor '" + model_names[s] + "' has no data: treated as missing in every frame");
+      continue;
+    }
+    for (std::size_t f = 0; f < m.num_frames(); ++f) m.at(f, s) = data.at(f, static_cast<std::size_t>(column[s]));
+  }
+  std::vector<bool> filled(m.num_frames(), false);
+  if (options.max_gap_fill_s > 0.0) FillGaps(m, options.max_gap_fill_s, options.gap_fill_quality, &filled);
+  if (options.rate_hz > 0.0 && m.num_frames() >= 2 && std::abs(options.rate_hz - m.rate_hz()) > 1e-6 * options.rate_hz) {
+    Measurements r = Resample(m, options.rate_hz);
+    std::vector<bool> rf(r.num_frames(), false);
+    std::size_t i = 0;
+    for (std::size_t f = 0; f < r.num_frames(); ++f) {
+      while (i + 1 < m.num_frames() && m.time_s[i + 1] <= r.time_s[f]) ++i;
+      rf[f] = filled[i] || (i + 1 < m.num_frames() && filled[i + 1]);
+    }
+    m = std::move(r);
+    filled = std::move(rf);
+  }
+  if (gap_filled_frames) *gap_filled_frames = filled;
+  return m;
+}
+
+State InitialPostureFromSensors(const Model& model, std::span<const Sample> samples, const State& fallback) {
+  State state = fallback;
+  KinematicsData kd(model);
+  CalcForwardKinematics(model, fallback, kd);
+  std::vector<Pose> X(model.segments().size());
+
+  // A segment's world rotation from its own sensors, given a known world point
+  // (`anchor`, its joint centre; none for the root). Returns false if they do not fix it.
+  auto fit_segment = [&](int seg, const Vec3* anchor_local, const Vec3* anchor_world, Pose& out) {
+    std::vector<Vec3> local, world;
+    if (anchor_local) {
+      local.push_back(*anchor_local);
+      world.push_back(*anchor_world);
+    }
+    for (int s : model.SensorsOn(seg)) {
+      const Sample& x = samples[s];
+      if (!x.valid()) continue;
+      const Sensor& sensor = model.sensors()[s];
+      if (MeasuresOrientation(sensor.kind)) {
+        out.R = x.R_world * sensor.X_segment_sensor.R.transpose();
+        if (MeasuresPosition(sensor.kind)) out.p = x.p_world - out.R * sensor.X_segment_sensor.p;
+        else if (anchor_local) out.p = *anchor_world - out.R * *anchor_local;
+        else out.p = fallback.X_world_root.p;
+        return true;
+      }
+      local.push_back(sensor.X_segment_sensor.p);
+      world.push_back(x.p_world);
+    }
+    if (local.size() >= 3) {
+      try {
+        out = FitRigid(local, world, {}, 1e-4).X_world_local;
+        return true;
+      } catch (const InputError&) {
+      }
+    }
+    if (local.size() == 2 && anchor_local) {
+      // One marker besides the joint: turn the fallback orientation the least amount
+      // that points the joint→marker direction at the measured marker.
+      const Mat3 R0 = kd.X_world_segment[seg].R;
+      const Vec3 a = (R0 * (local[1] - local[0])).normalized();
+      const Vec3 b = (world[1] - world[0]).normalized();
+      const Vec3 axis = a.cross(b);
+      const double angle = std::atan2(axis.norm(), a.dot(b));
+      out.R = (axis.norm() > 1e-12 ? ExpSO3(axis.normalized() * angle) : Mat3::Identity()) * R0;
+      out.p = world[0] - out.R * local[0];
+      return true;
+    }
+    return false;
+  };
+
+  Pose root = kd.X_world_segment[0];
+  if (fit_segment(0, nullptr, nullptr, root)) state.X_world_root = root;
+  X[0] = state.X_world_root;
+  for (std::size_t j = 0; j < model.joints().size(); ++j) {
+    const Joint& joint = model.joints()[j];
+    const Pose X_world_jointP = X[joint.parent] * joint.X_parent_jointP;
+    Pose child;
+    if (fit_segment(joint.child, &joint.X_child_jointC.p, &X_world_jointP.p, child)) {
+      state.R_jointP_jointC[j] = Orthonormalize(X_world_jointP.R.transpose() * child.R * joint.X_child_jointC.R);
+    }
+    Pose X_world_jointC = X_world_jointP;
+    X_world_jointC.R = X_world_jointP.R * state.R_jointP_jointC[j];
+    X[joint.child] = X_world_jointC * joint.X_child_jointC.Inverse();
+  }
+  return state;
+}
+
+std::unique_ptr<FrameSolver> MakeSolver(const Model& model, const TrackingOptions& options) {
+  LmOptions lm = options.lm;
+  if (options.realtime) {
+    lm.max_iterations = options.realtime_max_iterations;
+    lm.time_budget_us = options.realtime_budget_us;
+  }
+  switch (options.solver) {
+    case SolverKind::kLevenbergMarquardt: return std::make_unique<LmSolver>(model, lm);
+    case SolverKind::kPenalty:
+#ifdef KINEFIT_HAS_PENALTY
+      return std::make_unique<PenaltySolver>(model, options.penalty);
+#else
+      throw InputError("this build of kinefit has no penalty solver");
+#endif
+  }
+  throw InputError("unknown solver");
+}
+
+TrackingResult Track(const Model& model, const Measurements& data, const TrackingOptions& options) {
+  options.Validate();
+  TrackingResult result;
+  std::vector<bool> gap_filled;
+  const Measurements m = PrepareMeasurements(model, data, options, &result.warnings, &gap_filled);
+  const std::size_t nf = m.num_frames(), ns = m.num_sensors();
+
+  // Observability with every sensor the data ever provide.
+  std::vector<bool> ever(ns, false);
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (std::size_t s = 0; s < ns; ++s) ever[s] = ever[s] || m.at(f, s).valid();
+  }
+  const ObservabilityReport obs = CheckObservability(model, ever, m.time_s.front());
+  if (!obs.AllObservable()) {
+    std::string msg = "the sensors leave " + std::to_string(obs.num_dof - obs.rank) + " DOF of model '" + model.name() +
+                      "' undetermined:";
+    for (const auto& u : obs.unobserved) msg += "\n  " + u.message;
+    if (!options.allow_underdetermined) {
+      throw InputError(msg + "\nadd the locks named above, or accept it with --allow-underdetermined");
+    }
+    result.warnings.push_back(msg);
+  }
+  // Frames whose sensor pattern leaves a segment undetermined (dropouts), found before
+  // the loop so the loop does no analysis of its own.
+  std::vector<bool> underdetermined(nf, false);
+  {
+    std::map<std::vector<bool>, bool> cache;
+    std::vector<bool> present(ns);
+    for (std::size_t f = 0; f < nf; ++f) {
+      bool all = true;
+      for (std::size_t s = 0; s < ns; ++s) {
+        present[s] = m.at(f, s).valid();
+        all = all && (present[s] == ever[s]);
+      }
+      if (all) {
+        underdetermined[f] = !obs.AllObservable();
+        continue;
+      }
+      auto it = cache.find(present);
+      if (it == cache.end()) it = cache.emplace(present, !CheckObservability(model, present, m.time_s[f]).AllObservable()).first;
+      underdetermined[f] = it->second;
+    }
+  }
+
+  std::unique_ptr<FrameSolver> solver = MakeSolver(model, options);
+  result.solver = std::string(solver->name());
+  result.time_s = m.time_s;
+  result.states.assign(nf, State::Reference(model));
+  result.X_world_segment.assign(nf, std::vector<Pose>(model.segments().size()));
+  result.frames.resize(nf);
+  result.position_error_m = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns), -1.0);
+  result.orientation_error_rad = result.position_error_m;
+  result.downweighted.assign(nf, std::vector<bool>(ns, false));
+
+  // Initial posture from the first frame's sensors, then assembled by the solver with
+  // the iteration cap lifted (a cold start, like Simbody's assemble before track).
+  std::vector<Sample> samples(ns), held(ns);
+  for (std::size_t s = 0; s < ns; ++s) samples[s] = m.at(0, s);
+  State state = InitialPostureFromSensors(model, samples, State::Reference(model));
+  {
+    LmOptions assemble = options.lm;
+    assemble.max_iterations = 500;
+    assemble.time_budget_us = 0.0;
+    LmSolver assembler(model, assemble);
+    std::vector<Pose> X(model.segments().size());
+    assembler.Solve({m.time_s[0], samples}, state, X);
+  }
+  solver->Reset(state);
+  for (std::size_t s = 0; s < ns; ++s) held[s] = m.at(0, s);
+
+  KinematicsData kd(model);
+  State previous = state, candidate = state;
+  std::vector<Pose> X_candidate(model.segments().size());
+  const double max_turn_per_frame = options.reinit_joint_speed_deg_s * M_PI / 180.0;
+  const auto loop_start = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (std::size_t s = 0; s < ns; ++s) {
+      const Sample& x = m.at(f, s);
+      if (x.valid()) {
+        samples[s] = x;
+        held[s] = x;
+      } else if (options.dropout_policy == DropoutPolicy::kHold && held[s].valid()) {
+        samples[s] = held[s];
+        samples[s].quality = options.hold_quality;
+      } else {
+        samples[s] = x;
+      }
+    }
+    const FrameTargets targets{m.time_s[f], samples};
+    FrameResult& fr = result.frames[f];
+    fr.time_s = m.time_s[f];
+    fr.underdetermined = underdetermined[f];
+    fr.gap_filled = gap_filled[f];
+    previous = state;
+    const auto t0 = std::chrono::steady_clock::now();
+    fr.report = solver->Solve(targets, state, result.X_world_segment[f]);
+    const double dt = f > 0 ? m.time_s[f] - m.time_s[f - 1] : 0.0;
+    const bool jumped = f > 0 && MaxJointTurn_rad(previous, state) > max_turn_per_frame * dt;
+    const bool bad = fr.report.termination == Termination::kFailed || !StateIsFinite(state) ||
+                     fr.report.max_position_error_m > options.reinit_error_m || jumped;
+    if (bad) {
+      // Re-initialise from the sensors (rare: allocation here is acceptable) and keep
+      // whichever solution fits better.
+      candidate = InitialPostureFromSensors(model, samples, StateIsFinite(state) ? previous : previous);
+      solver->Reset(candidate);
+      const FrameReport retry = solver->Solve(targets, candidate, X_candidate);
+      const bool retry_ok = retry.termination != Termination::kFailed && StateIsFinite(candidate);
+      const bool first_ok = fr.report.termination != Termination::kFailed && StateIsFinite(state);
+      if (retry_ok && (!first_ok || retry.cost < fr.report.cost || jumped)) {
+        state = candidate;
+        fr.report = retry;
+        std::copy(X_candidate.begin(), X_candidate.end(), result.X_world_segment[f].begin());
+        fr.reinitialised = true;
+      } else if (!first_ok) {
+        state = previous;
+        CalcForwardKinematics(model, state, kd);
+        std::copy(kd.X_world_segment.begin(), kd.X_world_segment.end(), result.X_world_segment[f].begin());
+        fr.failed = true;
+      }
+      solver->Reset(state);
+    }
+    fr.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    fr.met_budget = !options.realtime || fr.solve_us <= options.realtime_budget_us;
+    result.states[f] = state;
+    // Errors of the pose the solver reports (its segment poses).
+    const auto& Xs = result.X_world_segment[f];
+    const auto weights = solver->SensorRobustWeights();
+    for (std::size_t s = 0; s < ns; ++s) {
+      const Sample& x = m.at(f, s);
+      if (!x.valid()) continue;
+      const Sensor& sensor = model.sensors()[s];
+      const Pose Xs_s = Xs[sensor.segment] * sensor.X_segment_sensor;
+      const auto fi = static_cast<Eigen::Index>(f), si = static_cast<Eigen::Index>(s);
+      if (MeasuresPosition(sensor.kind)) result.position_error_m(fi, si) = (Xs_s.p - x.p_world).norm();
+      if (MeasuresOrientation(sensor.kind)) result.orientation_error_rad(fi, si) = LogSO3(x.R_world.transpose() * Xs_s.R).norm();
+      if (!weights.empty() && weights[s] < 0.5) result.downweighted[f][s] = true;
+    }
+    result.failed_frames += fr.failed;
+    result.reinitialised_frames += fr.reinitialised;
+    result.underdetermined_frames += fr.underdetermined;
+  }
+  result.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+  if (result.underdetermined_frames > 0) {
+    result.warnings.push_back(fmt::format("{} frames had a segment without enough sensors; a constant-velocity prior held "
+                                          "it (flagged in frames.csv)",
+                                          result.underdetermined_frames));
+  }
+  return result;
+}
+
+}  // namespace kinefit

@@ -1,0 +1,353 @@
+#include "kinefit/io/trc.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
+#include "kinefit/io/lines.h"
+
+namespace kinefit::io {
+
+using internal::EqualsIgnoreCase;
+using internal::IsBlank;
+using internal::Quote;
+
+int MarkerTable::MarkerIndex(std::string_view name) const {
+  for (std::size_t i = 0; i < marker_names.size(); ++i) {
+    if (marker_names[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+double MetresPerUnit(std::string_view units) {
+  units = Trim(units);
+  if (EqualsIgnoreCase(units, "mm") || EqualsIgnoreCase(units, "millimeters") ||
+      EqualsIgnoreCase(units, "millimetres")) {
+    return 1e-3;
+  }
+  if (EqualsIgnoreCase(units, "cm") || EqualsIgnoreCase(units, "centimeters") ||
+      EqualsIgnoreCase(units, "centimetres")) {
+    return 1e-2;
+  }
+  if (EqualsIgnoreCase(units, "m") || EqualsIgnoreCase(units, "meters") || EqualsIgnoreCase(units, "metres")) {
+    return 1.0;
+  }
+  return 0.0;
+}
+
+namespace {
+
+// Largest count a header may declare; larger is corrupt, not a big recording.
+constexpr int64_t kMaxHeaderCount = std::numeric_limits<int32_t>::max();
+
+// Data rows are tab-separated (empty cells matter) unless the line has no tab at all.
+std::vector<std::string_view> SplitRow(std::string_view line) {
+  if (line.find('\t') != std::string_view::npos) return SplitEach(line, '\t');
+  return SplitAny(line, " ");
+}
+
+void DropTrailingBlanks(std::vector<std::string_view>& fields) {
+  while (!fields.empty() && Trim(fields.back()).empty()) fields.pop_back();
+}
+
+bool LooksNumeric(std::string_view line) {
+  const std::vector<std::string_view> tokens = SplitAny(line, " \t");
+  return !tokens.empty() && ParseDouble(tokens.front()).has_value();
+}
+
+}  // namespace
+
+MarkerTable ParseTrc(std::string_view text, const std::string& file) {
+  const std::vector<std::string_view> lines = internal::SplitLines(text);
+  MarkerTable table;
+  auto line_no = [](std::size_t index) { return static_cast<int64_t>(index + 1); };
+
+  std::size_t i = 0;
+  while (i < lines.size() && IsBlank(lines[i])) ++i;
+  if (i == lines.size()) {
+    throw InputError::AtLine(file, 1, "empty file; expected a TRC file starting with 'PathFileType'");
+  }
+  {
+    const std::vector<std::string_view> tokens = SplitAny(lines[i], " \t");
+    if (!EqualsIgnoreCase(tokens.front(), "PathFileType")) {
+      throw InputError::AtLine(file, line_no(i),
+                               "expected a TRC header line starting with 'PathFileType', got " +
+                                   Quote(tokens.front()));
+    }
+  }
+  const std::size_t key_index = i + 1, value_index = i + 2, names_index = i + 3;
+  if (names_index >= lines.size()) {
+    throw InputError::AtLine(file, line_no(std::min(names_index, lines.size())),
+                             "truncated header: expected a line of header keys (DataRate CameraRate ...), "
+                             "a line of their values and the 'Frame# Time <markers>' line");
+  }
+
+  // Header keys and values, matched by position.
+  const std::vector<std::string_view> keys = SplitAny(lines[key_index], " \t");
+  const std::vector<std::string_view> values = SplitAny(lines[value_index], " \t");
+  if (keys.size() != values.size()) {
+    table.warnings.push_back(fmt::format("line {}: {} header keys but {} values on line {}", line_no(key_index),
+                                         keys.size(), values.size(), line_no(value_index)));
+  }
+  auto value_of = [&](std::string_view key) -> std::optional<std::string_view> {
+    for (std::size_t k = 0; k < keys.size() && k < values.size(); ++k) {
+      if (EqualsIgnoreCase(keys[k], key)) return values[k];
+    }
+    return std::nullopt;
+  };
+  auto rate = [&](std::string_view key) -> double {
+    const std::optional<std::string_view> v = value_of(key);
+    if (!v) {
+      table.warnings.push_back(fmt::format("header has no {}", key));
+      return 0.0;
+    }
+    const std::optional<double> d = ParseDouble(*v);
+    if (!d || !std::isfinite(*d) || *d <= 0) {
+      table.warnings.push_back(fmt::format("line {}: {}={} is not a positive rate; using 0", line_no(value_index),
+                                           key, Quote(*v)));
+      return 0.0;
+    }
+    return *d;
+  };
+  auto count = [&](std::string_view key) -> std::optional<int64_t> {
+    const std::optional<std::string_view> v = value_of(key);
+    if (!v) return std::nullopt;
+    const std::optional<int64_t> n = internal::ParseInteger(*v);
+    if (!n) {
+      throw InputError::AtLine(file, line_no(value_index),
+                               fmt::format("{}: expected a whole number, got {}", key, Quote(*v)));
+    }
+    if (*n < 0 || *n > kMaxHeaderCount) {
+      throw InputError::AtLine(file, line_no(value_index),
+                               fmt::format("absurd {}={}: expected a count between 0 and {}", key, *n,
+                                           kMaxHeaderCount));
+    }
+    return n;
+  };
+  table.data_rate_hz = rate("DataRate");
+  table.camera_rate_hz = rate("CameraRate");
+  table.orig_data_rate_hz = value_of("OrigDataRate") ? rate("OrigDataRate") : table.data_rate_hz;
+  const std::optional<int64_t> header_frames = count("NumFrames");
+  const std::optional<int64_t> header_markers = count("NumMarkers");
+  // OrigDataStartFrame and OrigNumFrames describe the original capture; nothing here
+  // depends on them, so they are not checked.
+  const std::optional<std::string_view> units = value_of("Units");
+  if (!units) {
+    throw InputError::AtLine(file, line_no(key_index),
+                             "header has no Units; expected Units mm, cm or m among the header keys");
+  }
+  const double scale = MetresPerUnit(*units);
+  if (scale == 0.0) {
+    throw InputError::AtLine(file, line_no(value_index),
+                             "unknown units " + Quote(*units) + ": expected mm, cm or m");
+  }
+  table.units = std::string(Trim(*units));
+
+  // Marker names: the non-empty cells after Frame# and Time (writers disagree on how many
+  // empty cells follow each name, so positions are not trusted).
+  {
+    std::vector<std::string_view> fields = SplitRow(lines[names_index]);
+    DropTrailingBlanks(fields);
+    if (fields.size() < 2 || !EqualsIgnoreCase(Trim(fields[0]), "Frame#") ||
+        !EqualsIgnoreCase(Trim(fields[1]), "Time")) {
+      throw InputError::AtLine(file, line_no(names_index),
+                               "expected the marker-name line to start with 'Frame#' and 'Time', got " +
+                                   Quote(lines[names_index]));
+    }
+    for (std::size_t f = 2; f < fields.size(); ++f) {
+      const std::string_view name = Trim(fields[f]);
+      if (!name.empty()) table.marker_names.emplace_back(name);
+    }
+  }
+  std::size_t data_index = names_index + 1;
+  if (data_index < lines.size() && !LooksNumeric(lines[data_index])) {
+    // The X1 Y1 Z1 ... line: it may reveal markers that have no name.
+    const std::size_t coordinates = SplitAny(lines[data_index], " \t").size();
+    if (coordinates % 3 != 0) {
+      table.warnings.push_back(fmt::format("line {}: {} coordinate labels, not a multiple of 3",
+                                           line_no(data_index), coordinates));
+    }
+    const std::size_t triples = coordinates / 3;
+    if (triples > table.marker_names.size()) {
+      table.warnings.push_back(fmt::format("line {}: {} coordinate triples but only {} marker names; naming "
+                                           "the rest Marker<N>",
+                                           line_no(data_index), triples, table.marker_names.size()));
+      for (std::size_t m = table.marker_names.size(); m < triples; ++m) {
+        table.marker_names.push_back(fmt::format("Marker{}", m + 1));
+      }
+    }
+    ++data_index;
+  }
+  if (auto w = internal::DuplicateWarning(table.marker_names, "marker name", "MarkerIndex() finds the first")) {
+    table.warnings.push_back(std::move(*w));
+  }
+
+  const std::size_t n_markers = table.marker_names.size();
+  const std::size_t n_cells = 3 * n_markers;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> row_major;
+  int64_t short_rows = 0, partial_markers = 0, time_not_increasing = 0;
+  for (std::size_t r = data_index; r < lines.size(); ++r) {
+    if (IsBlank(lines[r])) continue;
+    std::vector<std::string_view> fields = SplitRow(lines[r]);
+    if (fields.size() < 2 + n_cells) ++short_rows;
+    DropTrailingBlanks(fields);
+    if (fields.size() < 2) {
+      throw InputError::AtLine(file, line_no(r),
+                               fmt::format("expected at least the Frame# and Time cells, got {} cell(s)",
+                                           fields.size()));
+    }
+    if (fields.size() > 2 + n_cells) {
+      throw InputError::AtLine(
+          file, line_no(r),
+          fmt::format("inconsistent column count: expected at most {} cells (Frame#, Time and 3 x {} markers), "
+                      "got {}",
+                      2 + n_cells, n_markers, fields.size()));
+    }
+    const std::optional<int64_t> frame = internal::ParseInteger(fields[0]);
+    if (!frame || *frame < std::numeric_limits<int>::min() || *frame > std::numeric_limits<int>::max()) {
+      throw InputError::AtLine(file, line_no(r),
+                               "non-numeric cell " + Quote(fields[0]) + " in column 'Frame#': expected a frame number");
+    }
+    const std::optional<double> time = ParseDouble(fields[1]);
+    if (!time || !std::isfinite(*time)) {
+      throw InputError::AtLine(file, line_no(r),
+                               "non-numeric cell " + Quote(fields[1]) + " in column 'Time': expected a finite time");
+    }
+    if (!table.time_s.empty() && !(*time > table.time_s.back())) ++time_not_increasing;
+    table.frame_numbers.push_back(static_cast<int>(*frame));
+    table.time_s.push_back(*time);
+
+    for (std::size_t m = 0; m < n_markers; ++m) {
+      double xyz[3];
+      int present = 0;
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t f = 2 + 3 * m + static_cast<std::size_t>(c);
+        const std::string_view cell = f < fields.size() ? Trim(fields[f]) : std::string_view();
+        xyz[c] = nan;
+        if (cell.empty()) continue;
+        const std::optional<double> v = ParseDouble(cell);
+        if (!v) {
+          throw InputError::AtLine(file, line_no(r),
+                                   fmt::format("non-numeric cell {} for marker '{}' {}: expected a number, "
+                                               "an empty cell or NaN",
+                                               Quote(cell), table.marker_names[m], "XYZ"[c]));
+        }
+        if (std::isinf(*v)) {
+          throw InputError::AtLine(file, line_no(r),
+                                   fmt::format("infinite coordinate {} for marker '{}' {}", Quote(cell),
+                                               table.marker_names[m], "XYZ"[c]));
+        }
+        if (std::isnan(*v)) continue;
+        xyz[c] = *v * scale;
+        ++present;
+      }
+      if (present != 3) {
+        if (present != 0) ++partial_markers;
+        xyz[0] = xyz[1] = xyz[2] = nan;
+      }
+      row_major.insert(row_major.end(), xyz, xyz + 3);
+    }
+  }
+  const std::size_t n_frames = table.time_s.size();
+  table.xyz_m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      row_major.data(), static_cast<Eigen::Index>(n_frames), static_cast<Eigen::Index>(n_cells));
+
+  if (header_frames && static_cast<std::size_t>(*header_frames) != n_frames) {
+    table.warnings.push_back(fmt::format("header says NumFrames={}, the data hold {} frames; following the data",
+                                         *header_frames, n_frames));
+  }
+  if (header_markers && static_cast<std::size_t>(*header_markers) != n_markers) {
+    table.warnings.push_back(fmt::format(
+        "header says NumMarkers={}, the marker-name line has {} markers; following the names", *header_markers,
+        n_markers));
+  }
+  if (short_rows > 0) {
+    table.warnings.push_back(fmt::format("{} row(s) end before the last marker; the markers they lack are missing",
+                                         short_rows));
+  }
+  if (partial_markers > 0) {
+    table.warnings.push_back(fmt::format(
+        "{} marker sample(s) had only some of X, Y, Z; they are treated as missing", partial_markers));
+  }
+  if (time_not_increasing > 0) {
+    table.warnings.push_back(fmt::format("time does not increase on {} row(s)", time_not_increasing));
+  }
+  return table;
+}
+
+MarkerTable ReadTrc(const std::filesystem::path& path) { return ParseTrc(ReadFile(path), path.string()); }
+
+std::string FormatTrc(const MarkerTable& table, std::string_view units, std::string_view file_name) {
+  const double metres_per_unit = MetresPerUnit(units);
+  if (metres_per_unit == 0.0) {
+    throw InputError("TRC writer: unknown units " + Quote(units) + "; expected mm, cm or m");
+  }
+  const std::size_t n_frames = table.time_s.size();
+  const std::size_t n_markers = table.marker_names.size();
+  if (static_cast<std::size_t>(table.xyz_m.rows()) != n_frames ||
+      static_cast<std::size_t>(table.xyz_m.cols()) != 3 * n_markers) {
+    throw InputError(fmt::format("TRC writer: xyz_m is {}x{}, expected {}x{} (frames x 3*markers)",
+                                 table.xyz_m.rows(), table.xyz_m.cols(), n_frames, 3 * n_markers));
+  }
+  if (!table.frame_numbers.empty() && table.frame_numbers.size() != n_frames) {
+    throw InputError(fmt::format("TRC writer: {} frame numbers for {} frames", table.frame_numbers.size(),
+                                 n_frames));
+  }
+  if (!std::isfinite(table.data_rate_hz) || table.data_rate_hz <= 0) {
+    throw InputError(fmt::format("TRC writer: data_rate_hz = {} is not a positive rate", table.data_rate_hz));
+  }
+  for (const auto& name : table.marker_names) internal::CheckWritableLabel(name, "TRC writer");
+  if (file_name.find_first_of("\t\r\n") != std::string_view::npos) {
+    throw InputError("TRC writer: file name " + Quote(file_name) + " cannot be written");
+  }
+  const double camera_rate = table.camera_rate_hz > 0 ? table.camera_rate_hz : table.data_rate_hz;
+  const double orig_rate = table.orig_data_rate_hz > 0 ? table.orig_data_rate_hz : table.data_rate_hz;
+  auto frame_number = [&](std::size_t f) {
+    return table.frame_numbers.empty() ? static_cast<int>(f) + 1 : table.frame_numbers[f];
+  };
+
+  std::string out;
+  out.reserve(256 + n_frames * (16 + n_markers * 3 * 12));
+  fmt::format_to(std::back_inserter(out), "PathFileType\t4\t(X/Y/Z)\t{}\n", file_name);
+  out += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
+  fmt::format_to(std::back_inserter(out), "{:.12g}\t{:.12g}\t{}\t{}\t{}\t{:.12g}\t{}\t{}\n", table.data_rate_hz,
+                 camera_rate, n_frames, n_markers, Trim(units), orig_rate, n_frames ? frame_number(0) : 1, n_frames);
+  out += "Frame#\tTime";
+  for (const auto& name : table.marker_names) out += "\t" + name + "\t\t";
+  out += "\n\t";
+  for (std::size_t m = 0; m < n_markers; ++m) fmt::format_to(std::back_inserter(out), "\tX{0}\tY{0}\tZ{0}", m + 1);
+  out += "\n\n";
+  for (std::size_t f = 0; f < n_frames; ++f) {
+    const double t = table.time_s[f];
+    if (!std::isfinite(t)) throw InputError(fmt::format("TRC writer: time_s[{}] = {} is not finite", f, t));
+    fmt::format_to(std::back_inserter(out), "{}\t{:.12g}", frame_number(f), t);
+    for (std::size_t m = 0; m < n_markers; ++m) {
+      const Eigen::Vector3d p =
+          table.xyz_m.block<1, 3>(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(3 * m)).transpose();
+      if (p.array().isNaN().any()) {
+        out += "\t\t\t";
+        continue;
+      }
+      const Eigen::Vector3d in_units = p / metres_per_unit;
+      if (!in_units.allFinite()) {
+        throw InputError(fmt::format("TRC writer: marker '{}' at frame {} is infinite in {}", table.marker_names[m], f,
+                                     Trim(units)));
+      }
+      fmt::format_to(std::back_inserter(out), "\t{:.12g}\t{:.12g}\t{:.12g}", in_units(0), in_units(1), in_units(2));
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+void WriteTrc(const std::filesystem::path& path, const MarkerTable& table, std::string_view units) {
+  WriteFileAtomic(path, FormatTrc(table, units, path.filename().string()));
+}
+
+}  // namespace kinefit::io

@@ -1,0 +1,335 @@
+#include "kinefit/io/trc.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "io/io_test_util.h"
+
+namespace kinefit::io {
+namespace {
+
+using testing::ScratchDir;
+using testing::SharedData;
+using testing::ThrowsInputError;
+
+// FormatTrc prints 12 significant digits.
+constexpr double kRoundTripRel = 1e-11;
+// Values in the shared files are printed with 5-9 significant digits; compare exactly
+// what is printed, up to the double rounding of the mm -> m conversion.
+constexpr double kParsedAbs_m = 1e-12;
+
+bool ContainsWarning(const MarkerTable& t, std::string_view fragment) {
+  for (const auto& w : t.warnings) {
+    if (w.find(fragment) != std::string::npos) return true;
+  }
+  return false;
+}
+
+std::string Header(std::string_view rate_frames_markers_units, std::string_view names,
+                   std::string_view coords) {
+  return std::string("PathFileType\t4\t(X/Y/Z)\ttest.trc\n"
+                     "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\t"
+                     "OrigNumFrames\n") +
+         std::string(rate_frames_markers_units) + "\n" + std::string(names) + "\n" + std::string(coords) + "\n";
+}
+
+const std::string kTwoMarkers = Header("100\t100\t2\t2\tmm\t100\t1\t2", "Frame#\tTime\tA\t\t\tB\t\t",
+                                       "\t\tX1\tY1\tZ1\tX2\tY2\tZ2");
+
+// All three coordinates at frame f, columns col..col+2, are NaN.
+bool Missing(const MarkerTable& t, int f, int col) { return t.xyz_m.block(f, col, 1, 3).array().isNaN().all(); }
+
+MarkerTable SampleTable() {
+  MarkerTable t;
+  t.data_rate_hz = 120;
+  t.camera_rate_hz = 120;
+  t.orig_data_rate_hz = 120;
+  t.units = "m";
+  t.marker_names = {"RASI", "LASI", "R.Knee Lat"};
+  const int n = 6;
+  t.xyz_m.resize(n, 9);
+  for (int f = 0; f < n; ++f) {
+    t.frame_numbers.push_back(f + 10);
+    t.time_s.push_back(f / 120.0);
+    for (int c = 0; c < 9; ++c) t.xyz_m(f, c) = 0.123456789012 * (c + 1) - 0.3 * f + 1e-7 * c * f;
+  }
+  t.xyz_m.block<1, 3>(2, 3).setConstant(std::numeric_limits<double>::quiet_NaN());
+  t.xyz_m.block<1, 3>(5, 6).setConstant(std::numeric_limits<double>::quiet_NaN());
+  return t;
+}
+
+void ExpectSameMarkers(const MarkerTable& a, const MarkerTable& b, double rel) {
+  ASSERT_EQ(a.marker_names, b.marker_names);
+  ASSERT_EQ(a.time_s.size(), b.time_s.size());
+  ASSERT_EQ(a.xyz_m.rows(), b.xyz_m.rows());
+  ASSERT_EQ(a.xyz_m.cols(), b.xyz_m.cols());
+  for (int f = 0; f < a.xyz_m.rows(); ++f) {
+    EXPECT_NEAR(a.time_s[f], b.time_s[f], rel * std::abs(b.time_s[f]));
+    for (int c = 0; c < a.xyz_m.cols(); ++c) {
+      const double x = a.xyz_m(f, c), y = b.xyz_m(f, c);
+      if (std::isnan(y)) {
+        EXPECT_TRUE(std::isnan(x)) << f << "," << c;
+      } else {
+        EXPECT_NEAR(x, y, rel * std::abs(y)) << f << "," << c;
+      }
+    }
+  }
+}
+
+TEST(Trc, RoundTripInEachUnit) {
+  const MarkerTable in = SampleTable();
+  for (const char* units : {"mm", "cm", "m"}) {
+    const auto path = ScratchDir() / (std::string("markers_") + units + ".trc");
+    WriteTrc(path, in, units);
+    const MarkerTable out = ReadTrc(path);
+    EXPECT_EQ(out.units, units);
+    EXPECT_EQ(out.data_rate_hz, 120);
+    EXPECT_EQ(out.camera_rate_hz, 120);
+    EXPECT_EQ(out.frame_numbers, in.frame_numbers);
+    EXPECT_TRUE(out.warnings.empty()) << ::testing::PrintToString(out.warnings);
+    ExpectSameMarkers(out, in, kRoundTripRel);
+    EXPECT_EQ(out.MarkerIndex("R.Knee Lat"), 2);
+    EXPECT_EQ(out.MarkerIndex("nope"), -1);
+  }
+}
+
+TEST(Trc, EmptyTableRoundTrips) {
+  MarkerTable t;
+  t.data_rate_hz = 60;
+  t.marker_names = {"A"};
+  t.xyz_m.resize(0, 3);
+  const MarkerTable back = ParseTrc(FormatTrc(t), "empty.trc");
+  EXPECT_EQ(back.marker_names, t.marker_names);
+  EXPECT_EQ(back.num_frames(), 0);
+}
+
+TEST(Trc, MillimetresBecomeMetres) {
+  const MarkerTable t = ParseTrc(kTwoMarkers + "1\t0\t1000\t-2000\t3.5e3\t1\t2\t3\n2\t0.01\t4\t5\t6\t7\t8\t9\n",
+                                 "mm.trc");
+  ASSERT_EQ(t.num_markers(), 2);
+  ASSERT_EQ(t.num_frames(), 2);
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 0), 1.0);
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 1), -2.0);
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 2), 3.5);
+  EXPECT_DOUBLE_EQ(t.xyz_m(1, 5), 0.009);
+  EXPECT_EQ(t.frame_numbers, (std::vector<int>{1, 2}));
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+TEST(Trc, SpacesCrlfTrailingTabsAndMissingSpellings) {
+  std::string text = kTwoMarkers + "1\t0\tnan\tNaN\tNAN\t1\t2\t3\t\t\n2\t0.01\t NaN \t  NaN\t-nan\t\t\t\t\n"
+                                   "3\t0.02\t1\t2\t3\n4 0.03 1 2 3 4 5 6\n";
+  std::string crlf;
+  for (char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  const MarkerTable t = ParseTrc(crlf, "spell.trc");
+  ASSERT_EQ(t.num_frames(), 4);
+  EXPECT_TRUE(Missing(t, 0, 0));
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 3), 0.001);
+  EXPECT_TRUE(t.xyz_m.row(1).array().isNaN().all());
+  EXPECT_DOUBLE_EQ(t.xyz_m(2, 2), 0.003);
+  EXPECT_TRUE(Missing(t, 2, 3));  // short row: trailing marker missing
+  EXPECT_DOUBLE_EQ(t.xyz_m(3, 5), 0.006);
+  EXPECT_TRUE(ContainsWarning(t, "end before the last marker"));
+}
+
+TEST(Trc, PartialMarkerIsMissingAndWarned) {
+  const MarkerTable t = ParseTrc(kTwoMarkers + "1\t0\t1\t\t3\t4\t5\t6\n", "partial.trc");
+  EXPECT_TRUE(Missing(t, 0, 0));
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 3), 0.004);
+  EXPECT_TRUE(ContainsWarning(t, "only some of X, Y, Z"));
+}
+
+TEST(Trc, HeaderCountsThatDisagreeWarn) {
+  const std::string text = Header("100\t100\t7\t5\tm\t100\t1\t7", "Frame#\tTime\tA\t\t\tB", "\t\tX1\tY1\tZ1\tX2\tY2\tZ2") +
+                           "1\t0\t1\t2\t3\t4\t5\t6\n";
+  const MarkerTable t = ParseTrc(text, "counts.trc");
+  EXPECT_EQ(t.num_frames(), 1);
+  EXPECT_EQ(t.num_markers(), 2);
+  EXPECT_TRUE(ContainsWarning(t, "NumFrames=7"));
+  EXPECT_TRUE(ContainsWarning(t, "NumMarkers=5"));
+}
+
+// Found by fuzz_trc: a negative first frame number made the writer emit an
+// OrigDataStartFrame the reader refused.
+TEST(Trc, NegativeFrameNumbersRoundTrip) {
+  const MarkerTable t = ParseTrc(kTwoMarkers + "-1\t0\t1\t2\t3\n0\t0.01\t1\t2\t3\n", "neg.trc");
+  EXPECT_EQ(t.frame_numbers, (std::vector<int>{-1, 0}));
+  EXPECT_EQ(ParseTrc(FormatTrc(t), "again.trc").frame_numbers, t.frame_numbers);
+}
+
+TEST(Trc, RepeatedMarkerNamesWarn) {
+  const std::string text = Header("100\t100\t1\t2\tm\t100\t1\t1", "Frame#\tTime\tA\t\t\tA", "") + "1\t0\t1\t2\t3\n";
+  const MarkerTable t = ParseTrc(text, "dup.trc");
+  EXPECT_TRUE(ContainsWarning(t, "marker name 'A' appears more than once"));
+}
+
+TEST(Trc, UnnamedMarkersFromTheCoordinateLine) {
+  const std::string text = Header("100\t100\t1\t2\tm\t100\t1\t1", "Frame#\tTime\tA", "\t\tX1\tY1\tZ1\tX2\tY2\tZ2") +
+                           "1\t0\t1\t2\t3\t4\t5\t6\n";
+  const MarkerTable t = ParseTrc(text, "unnamed.trc");
+  EXPECT_EQ(t.marker_names, (std::vector<std::string>{"A", "Marker2"}));
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 5), 6.0);
+}
+
+TEST(Trc, NonNumericCellQuotesItWithLineAndMarker) {
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc(kTwoMarkers + "1\t0\t1\t2\t3\t4\tabc\t6\n", "bad.trc"); },
+                               {"bad.trc:6:", "'abc'", "'B'", "Y"}));
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc(kTwoMarkers + "x\t0\t1\t2\t3\n", "frame.trc"); },
+                               {"frame.trc:6:", "'x'", "Frame#"}));
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc(kTwoMarkers + "1\t0\t1\t2\t3\n2\tlate\t1\t2\t3\n", "time.trc"); },
+                               {"time.trc:7:", "'late'", "Time"}));
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc(kTwoMarkers + "1\t0\t1\tinf\t3\n", "inf.trc"); },
+                               {"inf.trc:6:", "'inf'", "'A'"}));
+}
+
+TEST(Trc, TooManyColumnsIsAnError) {
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc(kTwoMarkers + "1\t0\t1\t2\t3\t4\t5\t6\t7\n", "long.trc"); },
+                               {"long.trc:6:", "at most 8", "got 9"}));
+}
+
+TEST(Trc, UnknownUnits) {
+  const std::string text = Header("100\t100\t1\t1\tinches\t100\t1\t1", "Frame#\tTime\tA", "\t\tX1\tY1\tZ1");
+  EXPECT_TRUE(ThrowsInputError([&] { ParseTrc(text, "units.trc"); }, {"units.trc:3:", "'inches'", "mm"}));
+  const std::string no_units = "PathFileType\t4\n DataRate\tNumFrames\n100\t1\nFrame#\tTime\tA\n";
+  EXPECT_TRUE(ThrowsInputError([&] { ParseTrc(no_units, "nounits.trc"); }, {"nounits.trc:2:", "Units"}));
+}
+
+TEST(Trc, AbsurdHeaderCounts) {
+  for (const char* frames : {"99999999999", "-3", "many"}) {
+    const std::string text =
+        Header(std::string("100\t100\t") + frames + "\t1\tmm\t100\t1\t1", "Frame#\tTime\tA", "\t\tX1\tY1\tZ1");
+    EXPECT_TRUE(ThrowsInputError([&] { ParseTrc(text, "absurd.trc"); }, {"absurd.trc:3:", "NumFrames", frames}));
+  }
+}
+
+TEST(Trc, TruncatedOrForeignFiles) {
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc("", "empty.trc"); }, {"empty.trc:1:", "empty"}));
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc("time\ta\n0\t1\n", "sto.trc"); }, {"sto.trc:1:", "PathFileType"}));
+  EXPECT_TRUE(ThrowsInputError([] { ParseTrc("PathFileType\t4\nDataRate\n", "short.trc"); },
+                               {"short.trc:", "truncated header"}));
+  EXPECT_TRUE(ThrowsInputError(
+      [] { ParseTrc(Header("100\t100\t1\t1\tmm\t100\t1\t1", "Marker\tA", "X1\tY1\tZ1"), "names.trc"); },
+      {"names.trc:4:", "Frame#"}));
+}
+
+TEST(Trc, WriterRefusesInconsistentTables) {
+  MarkerTable t = SampleTable();
+  t.xyz_m.resize(6, 8);
+  EXPECT_TRUE(ThrowsInputError([&] { FormatTrc(t); }, {"6x8", "6x9"}));
+  t = SampleTable();
+  EXPECT_TRUE(ThrowsInputError([&] { FormatTrc(t, "ft"); }, {"'ft'"}));
+  t.frame_numbers.pop_back();
+  EXPECT_THROW(FormatTrc(t), InputError);
+  t = SampleTable();
+  t.data_rate_hz = 0;
+  EXPECT_THROW(FormatTrc(t), InputError);
+  t = SampleTable();
+  t.marker_names[1] = "";
+  EXPECT_THROW(FormatTrc(t), InputError);
+}
+
+// --- OpenSim's TRC edge cases -------------------------------------------------------
+
+TEST(TrcSharedData, ExampleFormat) {
+  const auto path = SharedData("trc/opensim-edge-cases/exampleFormat.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  EXPECT_EQ(t.units, "m");
+  EXPECT_EQ(t.data_rate_hz, 100);
+  EXPECT_EQ(t.marker_names, (std::vector<std::string>{"marker1", "marker2", "marker3"}));
+  ASSERT_EQ(t.num_frames(), 5);
+  EXPECT_TRUE(Missing(t, 0, 0));  // empty cells
+  EXPECT_TRUE(Missing(t, 2, 3));  // Nan nan NAN
+  EXPECT_NEAR(t.xyz_m(1, 0), -0.273, kParsedAbs_m);
+  EXPECT_NEAR(t.xyz_m(0, 3), -0.152, kParsedAbs_m);
+  EXPECT_NEAR(t.xyz_m(4, 8), -1.7, kParsedAbs_m);
+  EXPECT_DOUBLE_EQ(t.time_s[4], 0.05);
+}
+
+TEST(TrcSharedData, EFormat) {
+  const auto path = SharedData("trc/opensim-edge-cases/dataWithEformat.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  EXPECT_EQ(t.num_markers(), 14);
+  ASSERT_EQ(t.num_frames(), 5);
+  EXPECT_NEAR(t.data_rate_hz, 119.88012, 1e-9);
+  EXPECT_NEAR(t.xyz_m(0, 0), -0.273, kParsedAbs_m);
+  EXPECT_NEAR(t.xyz_m(0, 2), -1.57, kParsedAbs_m);
+  EXPECT_FALSE(t.xyz_m.array().isNaN().any());
+}
+
+TEST(TrcSharedData, NaNsOfDifferentCases) {
+  const auto path = SharedData("trc/opensim-edge-cases/dataWithNaNsOfDifferentCases.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  ASSERT_EQ(t.num_markers(), 14);
+  ASSERT_EQ(t.num_frames(), 5);
+  const int thigh = t.MarkerIndex("thigh");
+  ASSERT_EQ(thigh, 8);
+  for (int f = 0; f < 5; ++f) {
+    EXPECT_TRUE(Missing(t, f, 3 * thigh)) << f;
+  }
+  EXPECT_NEAR(t.xyz_m(0, 0), 0.175798014, kParsedAbs_m);
+  EXPECT_EQ(t.xyz_m.array().isNaN().count(), 15);
+}
+
+TEST(TrcSharedData, NaNsWithSpaces) {
+  const auto path = SharedData("trc/opensim-edge-cases/dataWithNaNsWithSpaces.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  EXPECT_EQ(t.num_markers(), 42);
+  ASSERT_EQ(t.num_frames(), 427);
+  EXPECT_TRUE(Missing(t, 0, 0));
+  EXPECT_NEAR(t.xyz_m(0, 3), 1.009526917, kParsedAbs_m);
+  EXPECT_NEAR(t.xyz_m(426, 2), -0.482820679, kParsedAbs_m);
+  EXPECT_DOUBLE_EQ(t.time_s.back(), 4.26);
+  EXPECT_EQ(t.frame_numbers.back(), 427);
+}
+
+TEST(TrcSharedData, BlanksForMissingMarkers) {
+  const auto path = SharedData("trc/opensim-edge-cases/dataWithBlanksForMissingMarkers.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  EXPECT_EQ(t.num_markers(), 40);
+  ASSERT_EQ(t.num_frames(), 464);
+  EXPECT_TRUE(t.xyz_m.row(0).array().isNaN().all());
+  EXPECT_NEAR(t.xyz_m(463, 0), 1.55276050, kParsedAbs_m);
+  EXPECT_NEAR(t.xyz_m(463, 2), 0.63657843, kParsedAbs_m);
+  EXPECT_TRUE(t.warnings.empty() || ContainsWarning(t, "end before the last marker"))
+      << ::testing::PrintToString(t.warnings);
+}
+
+TEST(TrcSharedData, GaitTrialsReadAndRoundTrip) {
+  const auto path = SharedData("gait/opensim-gait2354/subject01_walk1.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  EXPECT_EQ(t.num_markers(), 41);
+  EXPECT_EQ(t.num_frames(), 151);
+  EXPECT_EQ(t.data_rate_hz, 60);
+  EXPECT_EQ(t.marker_names.front(), "R.ASIS");
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  EXPECT_NEAR(t.xyz_m(0, 0), 0.61724762, kParsedAbs_m);
+  EXPECT_NEAR(t.xyz_m(150, 2), 0.16986432, kParsedAbs_m);
+  ExpectSameMarkers(ParseTrc(FormatTrc(t), "again.trc"), t, kRoundTripRel);
+
+  const auto static_path = SharedData("gait/opensim-gait2354/subject01_static.trc");
+  const MarkerTable s = ReadTrc(static_path);
+  EXPECT_EQ(s.num_markers(), 49);
+  EXPECT_EQ(s.num_frames(), 300);
+}
+
+TEST(TrcSharedData, OpenSimWalking2Reference) {
+  const auto path = SharedData("c3d/opensim/std_walking2_markers.trc");
+  KINEFIT_REQUIRE_SHARED(path);
+  const MarkerTable t = ReadTrc(path);
+  EXPECT_EQ(t.num_markers(), 44);  // names separated by one empty cell instead of two
+  EXPECT_EQ(t.num_frames(), 126);
+  EXPECT_EQ(t.marker_names.front(), "RTH1");
+  EXPECT_EQ(t.marker_names.back(), "RKJC");
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+}  // namespace
+}  // namespace kinefit::io
