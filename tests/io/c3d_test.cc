@@ -451,6 +451,33 @@ TEST(C3dReader, HeaderEventsAreMergedWithoutDuplicates) {
   EXPECT_NEAR(f.events[1].time_s, 1.25, kEventTol_s);
 }
 
+TEST(C3dReader, UnknownProcessorIsAssumedIntel) {
+  C3dBuilder b;
+  b.Standard({"A"}, 1);
+  b.data = {1, 2, 3, 0};
+  std::string bytes = b.Build();
+  bytes[512 + 3] = 0;
+  const C3dFile f = ParseC3d(bytes, "proc.c3d");
+  EXPECT_TRUE(ContainsWarning(f, "unknown processor type 0"));
+  EXPECT_DOUBLE_EQ(f.points_m(0, 2), 3e-3);
+}
+
+TEST(C3dReader, DataStartPastTheEndHoldsNoFrames) {
+  C3dBuilder b;
+  b.Standard({"A"}, 3);
+  b.data_start = 40;
+  b.Int(1, "DATA_START", {40});
+  const C3dFile f = ParseC3d(b.Build().substr(0, 1536), "nodata.c3d");
+  EXPECT_EQ(f.num_frames(), 0);
+  EXPECT_TRUE(ContainsWarning(f, "the data hold 0"));
+  C3dBuilder c;
+  c.Standard({"A"}, 1);
+  c.data_start = 0;
+  std::string bytes = c.Build();
+  bytes[16] = bytes[17] = 0;
+  EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(bytes, "start0.c3d"); }, {"start0.c3d: byte 16:", "got 0"}));
+}
+
 TEST(C3dReader, AbsurdHeaderCountsStayBounded) {
   C3dBuilder b;
   b.Standard({"A"}, 1);

@@ -204,6 +204,11 @@ TEST(Trc, AbsurdHeaderCounts) {
   }
 }
 
+TEST(Trc, AbsurdMarkerCount) {
+  const std::string text = Header("100\t100\t1\t-7\tmm\t100\t1\t1", "Frame#\tTime\tA", "\t\tX1\tY1\tZ1");
+  EXPECT_TRUE(ThrowsInputError([&] { ParseTrc(text, "m.trc"); }, {"m.trc:3:", "absurd NumMarkers=-7"}));
+}
+
 TEST(Trc, TruncatedOrForeignFiles) {
   EXPECT_TRUE(ThrowsInputError([] { ParseTrc("", "empty.trc"); }, {"empty.trc:1:", "empty"}));
   EXPECT_TRUE(ThrowsInputError([] { ParseTrc("time\ta\n0\t1\n", "sto.trc"); }, {"sto.trc:1:", "PathFileType"}));

@@ -233,7 +233,7 @@ void Reader::ReadParameters() {
   for (int entries = 0;; ++entries) {
     if (entries >= kMaxParameterEntries) {
       throw InputError::AtByte(file_, static_cast<int64_t>(pos),
-                               fmt::format("corrupt parameter section: expected at most {} entries", entries));
+                               fmt::format("corrupt parameter section: expected at most {} entries, got more", entries));
     }
     if (pos + 2 > section_end) break;  // section ends without a terminator: accepted
     const int name_length = b.I8(pos);
@@ -263,8 +263,8 @@ void Reader::ReadParameters() {
       for (const auto& g : groups) {
         if (g.id == -group_id) {
           throw InputError::AtByte(file_, static_cast<int64_t>(pos),
-                                   fmt::format("corrupt parameter section: group id {} defined twice ('{}' and "
-                                               "'{}'), expected unique ids",
+                                   fmt::format("corrupt parameter section: group id {} defined twice: expected "
+                                               "unique group ids, got '{}' and '{}'",
                                                -group_id, g.name, name));
         }
       }
@@ -316,9 +316,9 @@ void Reader::ReadParameters() {
     const int64_t next = static_cast<int64_t>(offset_pos) + offset;
     if (next <= static_cast<int64_t>(pos)) {
       throw InputError::AtByte(file_, static_cast<int64_t>(offset_pos),
-                               fmt::format("corrupt parameter section: the offset {} after '{}' points back to byte "
-                                           "{}; expected an offset to a later byte",
-                                           offset, name, next));
+                               fmt::format("corrupt parameter section: the offset after '{}' points back: "
+                                           "expected an offset to a later byte, got {} (to byte {})",
+                                           name, offset, next));
     }
     if (static_cast<std::size_t>(next) + 2 > section_end) {
       // Some writers leave garbage in the last entry's offset (c3d.org's sgi_int.c3d).
@@ -511,9 +511,9 @@ void Reader::Decode() {
       const int64_t count = *e - *s + 1;
       if (count > kMaxFrames || *s > kMaxFrames) {
         throw InputError::AtByte(file_, OffsetOf("TRIAL", "ACTUAL_END_FIELD"),
-                                 fmt::format("absurd frame count in TRIAL:ACTUAL_START_FIELD/END_FIELD: frames {}..{}; "
-                                             "expected at most {} frames",
-                                             *s, *e, kMaxFrames));
+                                 fmt::format("absurd frame count in TRIAL:ACTUAL_START_FIELD/END_FIELD: expected at "
+                                             "most {} frames, got frames {}..{}",
+                                             kMaxFrames, *s, *e));
       }
       if (count >= 0) {
         declared.push_back({"TRIAL:ACTUAL_START_FIELD/END_FIELD", count, *s});
@@ -533,9 +533,9 @@ void Reader::Decode() {
                        header_first, header_last));
     } else {
       throw InputError::AtByte(file_, 8,
-                               fmt::format("negative frame count: the header's last frame {} is before its first "
-                                           "frame {}; expected last >= first - 1",
-                                           header_last, header_first));
+                               fmt::format("negative frame count: expected the header's last frame >= its first "
+                                           "frame - 1, got first frame {}, last frame {}",
+                                           header_first, header_last));
     }
   }
   if (const C3dParameter* frames = P("POINT", "FRAMES"); frames && !frames->numbers.empty()) {
