@@ -1,3 +1,7 @@
 # Google Benchmark programs. Run them pinned to one CPU: see bench/RESULTS.md.
-foreach(b IN ITEMS ${KINEFIT_BENCHES})
-endforeach()
+# The default solver (issue 3): µs per frame, iterations, heap allocations per frame.
+add_executable(ik_benchmark ik_benchmark.cc)
+target_link_libraries(ik_benchmark PRIVATE kinefit_ik kinefit_synth benchmark::benchmark)
+# The thesis's penalty solver (issue 4): faithful vs robust mode, µs per frame.
+add_executable(penalty_benchmark penalty_benchmark.cc)
+target_link_libraries(penalty_benchmark PRIVATE kinefit_ik kinefit_synth benchmark::benchmark)

@@ -215,3 +215,20 @@ TEST(Bryant, IdentityAndPiRotations) {
 
 }  // namespace
 }  // namespace kinefit
+
+namespace kinefit {
+namespace {
+TEST(SO3, ReOrthonormalizeSquaresTheError) {
+  const Mat3 R = ExpSO3(Vec3(0.3, -1.2, 2.0));
+  Mat3 E;
+  E << 1, 2, -1, 0.5, -3, 2, 1, 1, 1;
+  const Mat3 noisy = R + 1e-5 * E;
+  const double before = (noisy.transpose() * noisy - Mat3::Identity()).cwiseAbs().maxCoeff();
+  const Mat3 fixed = ReOrthonormalize(noisy);
+  const double after = (fixed.transpose() * fixed - Mat3::Identity()).cwiseAbs().maxCoeff();
+  EXPECT_GT(before, 1e-5);
+  EXPECT_LT(after, 10.0 * before * before);
+  EXPECT_LT((fixed - Orthonormalize(noisy)).cwiseAbs().maxCoeff(), 1e-9);
+}
+}  // namespace
+}  // namespace kinefit

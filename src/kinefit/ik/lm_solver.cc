@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "kinefit/common/error.h"
+#include "kinefit/ik/small_cholesky.h"
 #include "kinefit/kinematics/jacobian.h"
 #include "kinefit/math/so3.h"
 
@@ -88,33 +89,43 @@ LmSolver::LmSolver(const Model& model, const LmOptions& options)
     w_rot_[s] = 1.0 / (options_.orientation_sigma_rad.empty() ? options_.default_orientation_sigma_rad
                                                              : options_.orientation_sigma_rad[s]);
   }
-  // The tangent columns that move a sensor: the root's 6 and every joint on its path.
-  sensor_cols_.resize(ns);
-  for (int s = 0; s < ns; ++s) {
-    auto& cols = sensor_cols_[s];
-    for (int k = 0; k < 6; ++k) cols.push_back(k);
-    for (int j : model.JointPath(model.sensors()[s].segment)) {
-      const Joint& joint = model.joints()[j];
-      for (int k = 0; k < JointDof(joint.type); ++k) cols.push_back(joint.velocity_offset + k);
-    }
-  }
-  std::size_t max_cols = 6;
-  for (const auto& c : sensor_cols_) max_cols = std::max(max_cols, c.size());
   robust_weight_.assign(ns, 1.0);
   trial_ = prev_ = prev2_ = pred_ = State::Reference(model);
   active_locks_.reserve(model.locks().size());
   Jv_.resize(3, n_);
   Jw_.resize(3, n_);
-  Jloc_.resize(6, static_cast<Eigen::Index>(max_cols));
+  // Tangent columns as a tree: each column's parent is the previous DOF of its joint or
+  // the last DOF of the parent joint (the root's DOF form a chain). JᵀJ is nonzero only
+  // between a column and its ancestors, and factorises without fill in that order.
+  col_twist_.resize(n_);
+  col_segment_.assign(n_, 0);
+  col_parent_.assign(n_, -1);
+  std::vector<int> last_col_of_segment(model.segments().size(), 5);
+  for (int k = 1; k < 6; ++k) col_parent_[k] = k - 1;
+  for (std::size_t j = 0; j < model.joints().size(); ++j) {
+    const Joint& joint = model.joints()[j];
+    int parent = last_col_of_segment[joint.parent];
+    for (int k = 0; k < JointDof(joint.type); ++k) {
+      const int c = joint.velocity_offset + k;
+      col_segment_[c] = joint.child;
+      col_parent_[c] = parent;
+      parent = c;
+    }
+    last_col_of_segment[joint.child] = parent;
+  }
+  M_seg_.resize(model.segments().size());
+  f_seg_.resize(model.segments().size());
   H_.resize(n_, n_);
+  Ht_.resize(n_, n_);
+  BtH_.resize(n_, n_);
   Hr_.resize(n_, n_);
   B_.resize(n_, n_);
   g_.resize(n_);
+  gt_.resize(n_);
   gr_.resize(n_);
   delta_.resize(n_);
   xi_.resize(n_);
-  diag_.resize(n_);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(n_);
+  Hdelta_.resize(n_);
 }
 
 void LmSolver::Reset(const State& state) {
@@ -144,12 +155,15 @@ void LmSolver::Predict() {
     pred_ = prev_;
     return;
   }
-  // Constant velocity: q_pred = q1 ⊕ (q1 ⊖ q2), per block.
+  // Constant velocity: q_pred = q1 ⊕ (q1 ⊖ q2), per block. The product R1·R2ᵀ·R1 triples
+  // any orthonormality error, and the warm start feeds it back frame after frame, so
+  // it is re-orthonormalised each time (without, the error grows ~2.6× per frame).
   pred_.X_world_root.p = 2.0 * prev_.X_world_root.p - prev2_.X_world_root.p;
-  pred_.X_world_root.R = prev_.X_world_root.R * (prev2_.X_world_root.R.transpose() * prev_.X_world_root.R);
+  pred_.X_world_root.R =
+      ReOrthonormalize(prev_.X_world_root.R * (prev2_.X_world_root.R.transpose() * prev_.X_world_root.R));
   for (std::size_t j = 0; j < pred_.R_jointP_jointC.size(); ++j) {
     const Mat3& R1 = prev_.R_jointP_jointC[j];
-    pred_.R_jointP_jointC[j] = R1 * (prev2_.R_jointP_jointC[j].transpose() * R1);
+    pred_.R_jointP_jointC[j] = ReOrthonormalize(R1 * (prev2_.R_jointP_jointC[j].transpose() * R1));
   }
 }
 
@@ -184,12 +198,41 @@ void LmSolver::BuildReducedBasis(const State& state) {
   }
 }
 
-double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool jacobian) {
+void LmSolver::PrepareColumns(const State& state) {
+  // Twists about a reference point near the model (the root origin) rather than the world
+  // origin, so that products of positions do not cancel digits.
+  const Pose& X_root = kd_.X_world_segment[0];
+  p_ref_ = X_root.p;
+  for (int k = 0; k < 3; ++k) {
+    col_twist_[k] << Vec3::Unit(k), Vec3::Zero();
+    const Vec3 w = X_root.R.col(k);  // R ← R exp(δ): ω = R δ about the root origin
+    col_twist_[3 + k] << (X_root.p - p_ref_).cross(w), w;
+  }
+  for (std::size_t j = 0; j < model_.joints().size(); ++j) {
+    const Joint& joint = model_.joints()[j];
+    const Pose& X_jc = kd_.X_world_jointC[j];
+    switch (joint.type) {
+      case JointType::kBall:
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 w = X_jc.R.col(k);  // ω = R_world_jointC δ, about the joint centre
+          col_twist_[joint.velocity_offset + k] << (X_jc.p - p_ref_).cross(w), w;
+        }
+        break;
+    }
+  }
+  for (auto& M : M_seg_) M.setZero();
+  for (auto& f : f_seg_) f.setZero();
+  (void)state;
+}
+
+double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool jacobian, Eigen::MatrixXd& H,
+                          Eigen::VectorXd& g) {
   CalcForwardKinematics(model_, state, kd_);
   double cost = 0.0;
   if (jacobian) {
-    H_.setZero();
-    g_.setZero();
+    H.setZero();
+    g.setZero();
+    PrepareColumns(state);
   }
   const double c_robust = options_.robust_scale_sigmas * options_.robust_scale_sigmas;
   const int ns = static_cast<int>(model_.sensors().size());
@@ -222,27 +265,48 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
     robust_weight_[s] = drho;
     cost += rho;
     if (!jacobian) continue;
-    CalcSegmentJacobians(model_, state, kd_, sensor.segment, X.p, Jv_, Jw_);
-    const auto& cols = sensor_cols_[s];
-    const int k = static_cast<int>(cols.size());
+    // Each sensor adds to its segment's 6×6 "composite" matrix: a tangent column with
+    // spatial twist S = (v, ω) (v = velocity of the point at the reference origin) moves
+    // the sensor point by A S with A = [I, −[p]×], and turns its frame by ω; so the
+    // sensor's part of JᵀJ between columns c1, c2 is S_c1ᵀ (AᵀA) S_c2. Summing AᵀA over a
+    // subtree (below) turns JᵀJ into one 6-vector product per ancestor pair of columns,
+    // whatever the number of sensors: the composite-rigid-body idea applied to markers.
     const double root_w = std::sqrt(drho);
-    int row = 0;
+    Mat6& Mseg = M_seg_[sensor.segment];
+    Vec6& fseg = f_seg_[sensor.segment];
     if (pos) {
-      const double w = w_pos_[s] * sq * root_w;
-      for (int i = 0; i < k; ++i) Jloc_.block<3, 1>(0, i) = w * Jv_.col(cols[i]);
-      row = 3;
+      const double wp = w_pos_[s] * sq * root_w;
+      const double w2 = wp * wp;
+      const Vec3 p = X.p - p_ref_;
+      const Mat3 P = Hat(p);
+      const Vec3 rp = root_w * wp * r.segment<3>(0);  // wp·A ᵀ applied to the weighted residual
+      Mseg.topLeftCorner<3, 3>().diagonal().array() += w2;
+      Mseg.topRightCorner<3, 3>() -= w2 * P;
+      Mseg.bottomLeftCorner<3, 3>() += w2 * P;
+      Mseg.bottomRightCorner<3, 3>() -= w2 * P * P;
+      fseg.head<3>() += rp;
+      fseg.tail<3>() += p.cross(rp);
     }
     if (rot) {
       // d log(R_measᵀ R_pred) = Jr⁻¹(e) R_predᵀ ω_world.
-      const Mat3 M = (w_rot_[s] * sq * root_w) * RightJacobianInverseSO3(e_rot) * X.R.transpose();
-      for (int i = 0; i < k; ++i) Jloc_.block<3, 1>(row, i) = M * Jw_.col(cols[i]);
-      row += 3;
+      const Mat3 Mr = (w_rot_[s] * sq * root_w) * RightJacobianInverseSO3(e_rot) * X.R.transpose();
+      Mseg.bottomRightCorner<3, 3>() += Mr.transpose() * Mr;
+      fseg.tail<3>() += Mr.transpose() * (root_w * r.segment<3>(rows - 3));
     }
-    const auto Jl = Jloc_.topLeftCorner(row, k);
-    const Eigen::Matrix<double, 6, 1> rw = root_w * r;
-    for (int i = 0; i < k; ++i) {
-      g_(cols[i]) += Jl.col(i).dot(rw.head(row));
-      for (int j = 0; j <= i; ++j) H_(cols[i], cols[j]) += Jl.col(i).dot(Jl.col(j));
+  }
+  if (jacobian) {
+    // Composites: children are stored after parents, so one backward sweep sums subtrees.
+    for (std::size_t k = model_.segments().size() - 1; k >= 1; --k) {
+      const int parent = model_.joints()[model_.segments()[k].parent_joint].parent;
+      M_seg_[parent] += M_seg_[k];
+      f_seg_[parent] += f_seg_[k];
+    }
+    // H(c1, c2) = S_c1ᵀ M_sub(c1) S_c2 for c2 = c1 and its ancestor columns; zero elsewhere.
+    for (int c1 = 0; c1 < n_; ++c1) {
+      const int seg = col_segment_[c1];
+      const Vec6 T = M_seg_[seg] * col_twist_[c1];
+      g(c1) += col_twist_[c1].dot(f_seg_[seg]);
+      for (int c2 = c1; c2 >= 0; c2 = col_parent_[c2]) H(c1, c2) += col_twist_[c2].dot(T);
     }
   }
   // Soft locks and range limits: residuals on Bryant angles of the joint rotation.
@@ -253,8 +317,8 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
     const Vec3 row = w * BryantRatesPerTangent(R, Bryant123FromMatrix(R)).row(axis).transpose();
     const int o = model_.joints()[joint].velocity_offset;
     for (int i = 0; i < 3; ++i) {
-      g_(o + i) += row(i) * w * residual_rad;
-      for (int j = 0; j <= i; ++j) H_(o + i, o + j) += row(i) * row(j);
+      g(o + i) += row(i) * w * residual_rad;
+      for (int j = 0; j <= i; ++j) H(o + i, o + j) += row(i) * row(j);
     }
   };
   for (const ActiveLock& l : active_locks_) {
@@ -281,14 +345,14 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       const Mat3 JtJ = w2 * J.transpose() * J;
       const Vec3 Jte = w2 * J.transpose() * e;
       for (int i = 0; i < 3; ++i) {
-        g_(o + i) += Jte(i);
-        for (int j = 0; j <= i; ++j) H_(o + i, o + j) += JtJ(i, j);
+        g(o + i) += Jte(i);
+        for (int j = 0; j <= i; ++j) H(o + i, o + j) += JtJ(i, j);
       }
     };
     if (jacobian) {
       for (int i = 0; i < 3; ++i) {
-        g_(i) += w2 * dp(i);
-        H_(i, i) += w2;
+        g(i) += w2 * dp(i);
+        H(i, i) += w2;
       }
     }
     rot_prior(state.X_world_root.R, pred_.X_world_root.R, 3);
@@ -296,7 +360,7 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       rot_prior(state.R_jointP_jointC[j], pred_.R_jointP_jointC[j], model_.joints()[j].velocity_offset);
     }
   }
-  if (jacobian) H_.triangularView<Eigen::StrictlyUpper>() = H_.transpose().triangularView<Eigen::StrictlyUpper>();
+  if (jacobian) H.triangularView<Eigen::StrictlyUpper>() = H.transpose().triangularView<Eigen::StrictlyUpper>();
   return cost;
 }
 
@@ -306,9 +370,12 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
   SetUpFrame(targets);
   if (solved_frames_ == 0) pred_ = state;
   Predict();
+  // Warm start from the constant-velocity prediction: its error is O(a·dt²) where the
+  // previous posture's is O(v·dt), which saves about one iteration per frame.
+  if (options_.extrapolate && solved_frames_ >= 2) state = pred_;
   ProjectHardLocks(state);
 
-  double cost = Evaluate(targets, state, true);
+  double cost = Evaluate(targets, state, true, H_, g_);
   double mu = options_.initial_damping;  // relative: damping = μ·diag(JᵀJ)
   double nu = 2.0;
   report.termination = Termination::kMaxIterations;
@@ -326,23 +393,22 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
     while (!solved) {
       if (has_hard_locks_) {
         BuildReducedBasis(state);
-        Hr_.noalias() = B_.transpose() * H_ * B_;
+        BtH_.noalias() = B_.transpose() * H_;
+        Hr_.noalias() = BtH_ * B_;
         gr_.noalias() = B_.transpose() * g_;
         for (int i = 0; i < n_; ++i) Hr_(i, i) += mu * std::max(Hr_(i, i), 1e-9 * dmax) + 1e-300;
-        llt_.compute(Hr_);
-        if (llt_.info() == Eigen::Success) {
+        if (CholeskyInPlace(Hr_)) {
           xi_ = -gr_;
-          llt_.solveInPlace(xi_);
+          CholeskySolveInPlace(Hr_, xi_);
           delta_.noalias() = B_ * xi_;
           solved = true;
         }
       } else {
         Hr_ = H_;
         for (int i = 0; i < n_; ++i) Hr_(i, i) += mu * std::max(H_(i, i), 1e-9 * dmax) + 1e-300;
-        llt_.compute(Hr_);
-        if (llt_.info() == Eigen::Success) {
+        if (TreeCholeskyInPlace(Hr_, col_parent_)) {
           delta_ = -g_;
-          llt_.solveInPlace(delta_);
+          TreeCholeskySolveInPlace(Hr_, col_parent_, delta_);
           solved = true;
         }
       }
@@ -356,26 +422,35 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
       break;
     }
     const double step = delta_.cwiseAbs().maxCoeff();
+    // A step below tolerance is the last one: its trial point needs the cost only.
+    const bool last = step < options_.step_tolerance;
+    Hdelta_.noalias() = H_ * delta_;
+    const double predicted = -(delta_.dot(g_) + 0.5 * delta_.dot(Hdelta_));
     trial_ = state;
     Integrate(model_, delta_, trial_);
     ProjectHardLocks(trial_);
-    const double trial_cost = Evaluate(targets, trial_, false);
-    // Gain ratio: actual over predicted decrease of the quadratic model.
-    const double predicted = -(delta_.dot(g_) + 0.5 * delta_.dot(H_ * delta_));
+    // Evaluating the Jacobian at the trial point right away saves a pass per iteration;
+    // it is wasted only when the step is rejected.
+    const double trial_cost = Evaluate(targets, trial_, !last, Ht_, gt_);
     const double actual = cost - trial_cost;
     if (std::isfinite(trial_cost) && actual >= 0.0) {
       state = trial_;
+      cost = trial_cost;
+      if (!last) {
+        H_.swap(Ht_);
+        g_.swap(gt_);
+      }
       const double rho = predicted > 0.0 ? actual / predicted : 1.0;
       mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
       nu = 2.0;
-      cost = Evaluate(targets, state, true);
-      if (step < options_.step_tolerance || actual <= 1e-15 * cost) {
+      if (last || actual <= options_.cost_tolerance * cost) {
         report.termination = Termination::kConverged;
         ++it;
         break;
       }
     } else {
-      if (step < options_.step_tolerance) {  // no better point nearby: at the minimum
+      // No better point nearby (or only rounding in the way): at the minimum.
+      if (last || std::abs(actual) <= 1e-14 * std::max(cost, 1e-300)) {
         report.termination = Termination::kConverged;
         ++it;
         break;
@@ -435,7 +510,7 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
 
 double LmSolver::Cost(const FrameTargets& targets, const State& state) {
   SetUpFrame(targets);
-  return Evaluate(targets, state, false);
+  return Evaluate(targets, state, false, Ht_, gt_);
 }
 
 void LmSolver::ResidualAndJacobian(const FrameTargets& targets, const State& state, Eigen::VectorXd& r,

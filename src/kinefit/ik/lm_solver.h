@@ -10,7 +10,6 @@
 // Hard locks remove their DOF from the step and hold the angle exactly.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SVD>
 #include <chrono>
@@ -52,12 +51,20 @@ struct LmOptions {
   double limit_sigma_rad = 0.1 * M_PI / 180.0;  // how hard a limit pushes back
 
   // Constant-velocity prior, active in frames where a sensor is missing: keeps DOF that
-  // lost their sensors moving plausibly instead of drifting. σ per unit of tangent (m, rad).
-  double prior_sigma = 1.0;
+  // lost their sensors moving plausibly instead of drifting. σ per unit of tangent (m,
+  // rad): weak enough (1e-4 per rad² against ≈ 1e4 from the data) to leave every
+  // observed DOF where the sensors put it, and the only term for an unobserved one.
+  double prior_sigma = 100.0;
   bool prior_always = false;
 
   int max_iterations = 50;          // per frame
-  double step_tolerance = 1e-9;     // converged when the accepted step's max |δ| is below (m, rad)
+  // Converged when the accepted step's max |δ| is below step_tolerance (m, rad) or the
+  // cost fell by less than cost_tolerance (relative). Gauss–Newton converges quadratically
+  // on consistent data (error ≈ step² ≈ 1e-10 after the last step) and linearly with
+  // factor ≈ 0.1 on noisy data (error ≈ 1e-6 rad, far below the noise's effect).
+  double step_tolerance = 1e-5;
+  double cost_tolerance = 1e-12;
+  bool extrapolate = true;          // warm start from the constant-velocity prediction
   double time_budget_us = 0.0;      // > 0: stop when exceeded (real-time mode)
   double initial_damping = 1e-6;    // μ: the step solves (JᵀJ + μ·diag(JᵀJ)) δ = −Jᵀr
 
@@ -85,8 +92,13 @@ class LmSolver final : public FrameSolver {
     double target_rad, weight;
     bool hard;
   };
-  // Evaluates cost; with `jacobian`, also g = Jᵀr and H = JᵀJ (full num_dof space).
-  double Evaluate(const FrameTargets& targets, const State& state, bool jacobian);
+  // Evaluates the cost at `state`; with `jacobian`, also g = Jᵀr and H = JᵀJ (lower
+  // triangle mirrored; full num_dof space) into the given buffers.
+  double Evaluate(const FrameTargets& targets, const State& state, bool jacobian, Eigen::MatrixXd& H,
+                  Eigen::VectorXd& g);
+  // After forward kinematics: each tangent column's world axis and the point it turns
+  // about (translation columns: the axis only), shared by every sensor's Jacobian.
+  void PrepareColumns(const State& state);
   void SetUpFrame(const FrameTargets& targets);
   void ProjectHardLocks(State& state) const;
   void BuildReducedBasis(const State& state);
@@ -96,7 +108,6 @@ class LmSolver final : public FrameSolver {
   LmOptions options_;
   int n_;
   std::vector<double> w_pos_, w_rot_;          // 1/σ per sensor
-  std::vector<std::vector<int>> sensor_cols_;  // tangent columns that move each sensor
   std::vector<double> robust_weight_;
 
   // Per-frame working data, allocated once.
@@ -106,11 +117,16 @@ class LmSolver final : public FrameSolver {
   bool prior_active_ = false;
   std::vector<ActiveLock> active_locks_;
   bool has_hard_locks_ = false;
-  Jacobian3 Jv_, Jw_;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> Jloc_;
-  Eigen::MatrixXd H_, Hr_, B_;
-  Eigen::VectorXd g_, gr_, delta_, xi_, diag_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
+  Jacobian3 Jv_, Jw_;                          // for ResidualAndJacobian (tests)
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  std::vector<Vec6> col_twist_;                // per tangent column: (v at p_ref_, ω)
+  std::vector<int> col_segment_, col_parent_;  // the segment a column moves; its parent column
+  std::vector<Mat6> M_seg_;                    // per segment, then per subtree: Σ AᵀA
+  std::vector<Vec6> f_seg_;                    // per segment, then per subtree: Σ Aᵀr
+  Vec3 p_ref_ = Vec3::Zero();
+  Eigen::MatrixXd H_, Ht_, Hr_, B_, BtH_;           // Ht_/gt_: at the trial point, swapped in on acceptance
+  Eigen::VectorXd g_, gt_, gr_, delta_, xi_, Hdelta_;
 };
 
 }  // namespace kinefit

@@ -66,7 +66,7 @@ void CalcForwardKinematics(const Model& model, const State& state, KinematicsDat
     Pose X_world_jointC = data.X_world_segment[joint.parent] * joint.X_parent_jointP;
     X_world_jointC.R = X_world_jointC.R * state.R_jointP_jointC[j];
     data.X_world_jointC[j] = X_world_jointC;
-    data.X_world_segment[joint.child] = X_world_jointC * joint.X_child_jointC.Inverse();
+    data.X_world_segment[joint.child] = X_world_jointC * joint.X_jointC_child;
   }
 }
 

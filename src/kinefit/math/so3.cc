@@ -84,6 +84,8 @@ Mat3 Orthonormalize(const Mat3& M) {
   return U * V.transpose();
 }
 
+Mat3 ReOrthonormalize(const Mat3& R) { return 0.5 * R * (3.0 * Mat3::Identity() - R.transpose() * R); }
+
 bool IsRotation(const Mat3& R, double tolerance) {
   if (!R.allFinite()) return false;
   const double err = (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff();

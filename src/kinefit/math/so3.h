@@ -28,6 +28,11 @@ Mat3 RightJacobianInverseSO3(const Vec3& r);
 // The nearest rotation matrix (Frobenius norm) to M, via SVD, with det = +1.
 Mat3 Orthonormalize(const Mat3& M);
 
+// One Newton–Schulz step towards the nearest rotation, R·(3I − RᵀR)/2: for a matrix
+// within ε of orthonormal it leaves an error of about 1.5ε². Cheap (two 3×3 products),
+// for keeping long chains of rotation products orthonormal.
+Mat3 ReOrthonormalize(const Mat3& R_nearly);
+
 // True when R is orthonormal with det +1 within `tolerance` (max abs element of RᵀR − I).
 bool IsRotation(const Mat3& R, double tolerance = 1e-6);
 

@@ -43,6 +43,7 @@ struct Joint {
   int child = -1;            // segment index
   Pose X_parent_jointP;      // the parent's joint frame, in the parent segment frame
   Pose X_child_jointC;       // the child's joint frame, in the child segment frame
+  Pose X_jointC_child;       // its inverse, kept because forward kinematics needs it per frame
   int velocity_offset = 0;   // first index of this joint's DOF in the tangent vector
 };
 

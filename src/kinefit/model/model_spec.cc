@@ -150,6 +150,7 @@ Model ModelBuilderAccess::Build(const ModelSpec& spec) {
     joint.child = static_cast<int>(k);
     joint.X_parent_jointP = CheckedPose(js.X_parent_jointP, js.at, "joint '" + js.name + "' parent frame");
     joint.X_child_jointC = CheckedPose(js.X_child_jointC, js.at, "joint '" + js.name + "' child frame");
+    joint.X_jointC_child = joint.X_child_jointC.Inverse();
     joint.velocity_offset = m.num_dof_;
     m.num_dof_ += JointDof(joint.type);
     m.joints_.push_back(joint);

@@ -1,0 +1,123 @@
+// Per-frame cost of kinefit's default solver (LmSolver) on the thesis's scenarios.
+// Run pinned to one CPU (the two vCPUs differ in speed):
+//   taskset -c 0 build/release/bench/ik_benchmark
+// Counters: iterations per frame, heap allocations per frame (must be 0), time factor at
+// 50 Hz (compute time / motion duration).
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "kinefit/ik/lm_solver.h"
+#include "kinefit/model/model_file.h"
+#include "kinefit/synth/synth.h"
+
+// Counts every heap allocation of the process, so a benchmark can assert the frame loop
+// does none.
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace kinefit {
+namespace {
+
+struct Scenario {
+  Model model;
+  SynthResult data;
+  std::vector<std::vector<Sample>> frames;  // per frame, per model sensor
+};
+
+Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_rad, int markers_per_segment = 0) {
+  Model model = LoadModel("lower-limb", sensors);
+  if (markers_per_segment > 0) {
+    // Extra markers per segment for the scaling study: spread on a ring around the bone.
+    std::vector<SensorSpec> specs;
+    for (const Segment& seg : model.segments()) {
+      for (int k = 0; k < markers_per_segment; ++k) {
+        const double a = 2.0 * M_PI * k / markers_per_segment;
+        SensorSpec s;
+        s.name = seg.name + "_m" + std::to_string(k);
+        s.kind = "position";
+        s.segment = seg.name;
+        s.X_segment_sensor.p = Vec3(0.06 * std::cos(a), 0.06 * std::sin(a), -0.05 - 0.2 * k / markers_per_segment);
+        specs.push_back(s);
+      }
+    }
+    model = WithSensors(model, specs);
+  }
+  SynthOptions o;
+  o.noise_position_m = noise_m;
+  o.noise_orientation_rad = noise_rad;
+  Scenario sc{model, Synthesize(model, SampleBuiltinMotion("sit-down", model, 50.0), o), {}};
+  for (std::size_t f = 0; f < sc.data.measurements.num_frames(); ++f) {
+    std::vector<Sample> x(model.sensors().size());
+    for (std::size_t s = 0; s < x.size(); ++s) x[s] = sc.data.measurements.at(f, s);
+    sc.frames.push_back(x);
+  }
+  return sc;
+}
+
+void RunTrial(benchmark::State& bs, const Scenario& sc) {
+  LmSolver solver(sc.model, {});
+  std::vector<Pose> X(sc.model.segments().size());
+  State state = StateFromCurves(sc.model, sc.data.truth, 0);
+  const State start = state;
+  long frames = 0, iterations = 0, allocations = 0;
+  std::size_t f = 0;
+  for (auto _ : bs) {
+    if (f == sc.frames.size()) {  // restart the trial (outside the timed solve would be cleaner,
+      f = 0;                      // but a copy of a same-sized State allocates nothing)
+      state = start;
+      solver.Reset(state);
+    }
+    const long before = g_allocations.load(std::memory_order_relaxed);
+    const FrameReport r = solver.Solve({sc.data.measurements.time_s[f], sc.frames[f]}, state, X);
+    allocations += g_allocations.load(std::memory_order_relaxed) - before;
+    iterations += r.iterations;
+    ++frames;
+    ++f;
+  }
+  bs.counters["iterations"] = benchmark::Counter(static_cast<double>(iterations) / frames);
+  bs.counters["allocs_per_frame"] = benchmark::Counter(static_cast<double>(allocations) / frames);
+  bs.counters["sensors"] = static_cast<double>(sc.model.sensors().size());
+  bs.counters["time_factor_50Hz"] = benchmark::Counter(50.0 * frames, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_V1Consistent(benchmark::State& s) {
+  static const Scenario sc = MakeScenario("v1-markers", 0.0, 0.0);
+  RunTrial(s, sc);
+}
+void BM_V1Noise1mm(benchmark::State& s) {
+  static const Scenario sc = MakeScenario("v1-markers", 1e-3, 0.0);
+  RunTrial(s, sc);
+}
+void BM_V2Consistent(benchmark::State& s) {
+  static const Scenario sc = MakeScenario("v2-combined", 0.0, 0.0);
+  RunTrial(s, sc);
+}
+void BM_V2Noise(benchmark::State& s) {
+  static const Scenario sc = MakeScenario("v2-combined", 1e-3, 0.5 * M_PI / 180.0);
+  RunTrial(s, sc);
+}
+// Cost against markers per segment (1 mm noise).
+void BM_MarkersPerSegment(benchmark::State& s) {
+  const Scenario sc = MakeScenario("v1-markers", 1e-3, 0.0, static_cast<int>(s.range(0)));
+  RunTrial(s, sc);
+}
+
+BENCHMARK(BM_V1Consistent)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_V1Noise1mm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_V2Consistent)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_V2Noise)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MarkersPerSegment)->Arg(3)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace kinefit
+
+BENCHMARK_MAIN();
