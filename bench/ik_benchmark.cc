@@ -33,8 +33,26 @@ struct Scenario {
   std::vector<std::vector<Sample>> frames;  // per frame, per model sensor
 };
 
-Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_rad, int markers_per_segment = 0) {
-  Model model = LoadModel("lower-limb", sensors);
+// A smooth, non-planar motion for any model: every coordinate a slow sine of its own.
+MotionCurves GenericMotion(const Model& model, double rate_hz, double duration_s) {
+  MotionCurves c;
+  c.labels = MotionLabels(model);
+  const auto n = static_cast<Eigen::Index>(duration_s * rate_hz) + 1;
+  c.values.resize(n, static_cast<Eigen::Index>(c.labels.size()));
+  for (Eigen::Index f = 0; f < n; ++f) {
+    const double t = static_cast<double>(f) / rate_hz;
+    c.time_s.push_back(t);
+    for (Eigen::Index k = 0; k < c.values.cols(); ++k) {
+      const double amp = k < 3 ? 0.1 : 0.4;
+      c.values(f, k) = (k == 2 ? 0.9 : 0.0) + amp * std::sin(0.7 * t + 0.37 * static_cast<double>(k));
+    }
+  }
+  return c;
+}
+
+Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_rad, int markers_per_segment = 0,
+                      const std::string& model_name = "lower-limb") {
+  Model model = LoadModel(model_name, sensors);
   if (markers_per_segment > 0) {
     // Extra markers per segment for the scaling study: spread on a ring around the bone.
     std::vector<SensorSpec> specs;
@@ -54,7 +72,9 @@ Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_r
   SynthOptions o;
   o.noise_position_m = noise_m;
   o.noise_orientation_rad = noise_rad;
-  Scenario sc{model, Synthesize(model, SampleBuiltinMotion("sit-down", model, 50.0), o), {}};
+  const MotionCurves motion =
+      model_name == "lower-limb" ? SampleBuiltinMotion("sit-down", model, 50.0) : GenericMotion(model, 50.0, 6.0);
+  Scenario sc{model, Synthesize(model, motion, o), {}};
   for (std::size_t f = 0; f < sc.data.measurements.num_frames(); ++f) {
     std::vector<Sample> x(model.sensors().size());
     for (std::size_t s = 0; s < x.size(); ++s) x[s] = sc.data.measurements.at(f, s);
@@ -111,11 +131,20 @@ void BM_MarkersPerSegment(benchmark::State& s) {
   RunTrial(s, sc);
 }
 
+// Cost against model size: 3 markers per segment, 1 mm noise, 7 vs 15 segments.
+void BM_ModelSize(benchmark::State& s) {
+  const Scenario sc = MakeScenario("", 1e-3, 0.0, 3, s.range(0) == 7 ? "lower-limb" : "full-body");
+  RunTrial(s, sc);
+  s.counters["segments"] = static_cast<double>(sc.model.segments().size());
+  s.counters["dof"] = sc.model.num_dof();
+}
+
 BENCHMARK(BM_V1Consistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V1Noise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V2Consistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V2Noise)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MarkersPerSegment)->Arg(3)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ModelSize)->Arg(7)->Arg(15)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace kinefit
