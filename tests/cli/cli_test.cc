@@ -1,0 +1,106 @@
+// The CLI as a user runs it: exit codes, messages on stderr, files written.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "kinefit/common/files.h"
+
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Result {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+Result RunKinefit(const std::string& args) {
+  const std::string cmd = std::string(KINEFIT_BINARY_DIR) + "/apps/kinefit/kinefit " + args + " 2>&1";
+  Result r{-1, ""};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::filesystem::path Temp(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("kinefit_cli_" + name);
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+TEST(Cli, ModelShowLowerLimb) {
+  const Result r = RunKinefit("model show lower-limb --sensors v1-markers");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("7 segments, 6 joints (6 ball), 24 DOF, 15 sensors"));
+  EXPECT_THAT(r.output, HasSubstr("every segment is observable"));
+}
+
+TEST(Cli, ModelShowFullBodyIsJustAFile) {
+  const Result r = RunKinefit("model show full-body");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("15 segments, 14 joints (14 ball), 48 DOF"));
+}
+
+TEST(Cli, ModelShowBadFileNamesTheLine) {
+  const auto dir = Temp("badmodel");
+  kinefit::WriteFileAtomic(dir / "m.yaml", "kinefit_model: 1\nsegments:\n  - {name: A}\n  - {name: A}\n");
+  const Result r = RunKinefit("model show " + (dir / "m.yaml").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("m.yaml:4: duplicate segment name 'A'"));
+}
+
+TEST(Cli, SynthThenIkOnItsOutput) {
+  const auto dir = Temp("pipeline");
+  Result r = RunKinefit("synth --model lower-limb --sensors v1-markers --motion sit-down --rate 50 -o " +
+                        (dir / "data").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("15 sensors x 301 frames at 50 Hz"));
+  r = RunKinefit("ik --model lower-limb --sensors v1-markers --data " + (dir / "data").string() + " -o " +
+                 (dir / "ik").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"joint_angles.mot", "joint_angles.csv", "segment_poses.csv", "sensor_errors.csv", "frames.csv",
+                        "summary.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "ik" / f)) << f;
+  }
+  const std::string summary = kinefit::ReadFile(dir / "ik" / "summary.json");
+  EXPECT_THAT(summary, HasSubstr("\"frames\": 301"));
+  EXPECT_THAT(summary, HasSubstr("\"failed_frames\": 0"));
+  EXPECT_THAT(summary, HasSubstr("angle_error_rms_deg"));
+}
+
+TEST(Cli, BadOptionsExitWithClearMessages) {
+  const auto dir = Temp("bad");
+  Result r = RunKinefit("synth --misplace LFoot2:30,0 -o " + dir.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--misplace 'LFoot2:30,0': expected SENSOR:dx,dy,dz"));
+  r = RunKinefit("synth --dropout Nope:1-2 -o " + dir.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--dropout: unknown sensor 'Nope'"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "measurements.tsv"));  // nothing half-written
+  r = RunKinefit("ik --sensors v1-markers --data /nonexistent -o " + dir.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("/nonexistent"));
+  r = RunKinefit("frobnicate");
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(Cli, IkRefusesUnderdeterminedSensorsUnlessAllowed) {
+  const auto dir = Temp("underdetermined");
+  ASSERT_EQ(RunKinefit("synth --without LFoot2 -o " + (dir / "data").string()).exit_code, 0);
+  Result r = RunKinefit("ik --sensors v1-markers --data " + (dir / "data").string() + " -o " + (dir / "ik").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--lock LAnkle:"));
+  r = RunKinefit("ik --sensors v1-markers --allow-underdetermined --data " + (dir / "data").string() + " -o " +
+                 (dir / "ik").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
+}  // namespace
