@@ -365,3 +365,92 @@ TEST(Tracking, RealtimeModeBoundsIterations) {
 
 }  // namespace
 }  // namespace kinefit
+
+namespace kinefit {
+namespace {
+
+// --- Locks and limits -------------------------------------------------------------------
+
+LockSpec Lock(const std::string& joint, int axis, const std::string& mode = "soft") {
+  LockSpec l;
+  l.joint = joint;
+  l.axis = axis;
+  l.mode = mode;
+  return l;
+}
+
+TEST(Locks, HardLockHoldsTheAngleExactlySoftLockNearly) {
+  const Model base = LoadModel("lower-limb", "v1-markers");
+  const Model hard = WithLocks(base, {Lock("LKnee", 3, "hard")});
+  const Model soft = WithLocks(base, {Lock("LKnee", 3, "soft")});
+  const ScenarioRun h = TrackScenario(hard, {}, {});
+  const ScenarioRun s = TrackScenario(soft, {}, {});
+  ExpectRanThrough(h);
+  ExpectRanThrough(s);
+  const int knee = base.FindJoint("LKnee");
+  double hard_max = 0.0, soft_max = 0.0;
+  for (std::size_t f = 0; f < h.result.states.size(); ++f) {
+    hard_max = std::max(hard_max, std::abs(JointAngles(h.result.states[f], knee).z()));
+    soft_max = std::max(soft_max, std::abs(JointAngles(s.result.states[f], knee).z()));
+  }
+  EXPECT_LT(hard_max * kDeg, 1e-9);  // the DOF is removed: exactly the target
+  EXPECT_LT(soft_max * kDeg, 1.0);   // cGE/cT = 10 against the data's 6.5° of knee rotation
+  EXPECT_GT(soft_max * kDeg, 1e-6);
+}
+
+TEST(Locks, LockSwitchedOnForAnInterval) {
+  LockSpec l = Lock("LKnee", 3, "hard");
+  l.t_begin_s = 2.0;
+  l.t_end_s = 3.0;
+  const Model model = WithLocks(LoadModel("lower-limb", "v1-markers"), {l});
+  const ScenarioRun r = TrackScenario(model, {}, {});
+  ExpectRanThrough(r);
+  const int knee = model.FindJoint("LKnee");
+  for (std::size_t f = 0; f < r.result.states.size(); ++f) {
+    const double t = r.result.time_s[f];
+    const double a3 = JointAngles(r.result.states[f], knee).z();
+    const double truth = JointAngles(StateFromCurves(model, r.data.truth, f), knee).z();
+    if (t >= 2.0 && t <= 3.0) EXPECT_LT(std::abs(a3), 1e-9) << t;
+    else if (t < 1.9 || t > 3.3) EXPECT_NEAR(a3, truth, 1e-6) << t;  // exact again soon after
+  }
+}
+
+TEST(Limits, KneeFlexionLimitIsRespected) {
+  TrackingOptions o;
+  JointLimit lim;
+  lim.joint = LoadModel("lower-limb").FindJoint("LKnee");
+  lim.axis = 0;
+  lim.lower_rad = -60.0 / kDeg;  // the data flex to −92°
+  lim.upper_rad = 5.0 / kDeg;
+  o.lm.limits = {lim};
+  const ScenarioRun r = TrackScenario(LoadModel("lower-limb", "v1-markers"), {}, o);
+  ExpectRanThrough(r);
+  double min_flexion = 0.0;
+  for (const State& s : r.result.states) min_flexion = std::min(min_flexion, JointAngles(s, lim.joint).x() * kDeg);
+  EXPECT_GT(min_flexion, -62.0);  // a stiff limit (σ 0.1°) against 30 markers pulling
+  EXPECT_LT(min_flexion, -55.0);
+}
+
+// --- The noisy worst case: foot inversion ---------------------------------------------
+
+TEST(ThesisV1, TemporalPriorTamesTheWeakAnkleAxis) {
+  // Two markers per foot observe inversion (ankle axis 2) weakly: with 1 mm noise it is
+  // the worst axis. Robust losses do not help Gaussian noise; weights only move the error
+  // between markers; what helps is information over time: the constant-velocity prior on
+  // every frame (σ 0.5° per frame) acts as a smoother.
+  SynthOptions s;
+  s.noise_position_m = 1e-3;
+  TrackingOptions smooth;
+  smooth.lm.prior_always = true;
+  smooth.lm.prior_sigma = 0.5 / kDeg;
+  const Model model = LoadModel("lower-limb", "v1-markers");
+  const ScenarioRun plain = TrackScenario(model, s, {});
+  const ScenarioRun prior = TrackScenario(model, s, smooth);
+  ExpectRanThrough(prior);
+  const double before = AxisError(plain, "LAnkle_2", true), after = AxisError(prior, "LAnkle_2", true);
+  EXPECT_LT(after, 0.8 * before);
+  EXPECT_LT(AxisError(prior, "LHip_1", true), AxisError(plain, "LHip_1", true) * 1.2);  // and costs nothing elsewhere
+}
+
+}  // namespace
+}  // namespace kinefit
