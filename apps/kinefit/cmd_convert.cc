@@ -1,0 +1,33 @@
+// `kinefit convert IN OUT`: measurement files from one format to another (C3D, TRC,
+// OpenSense quaternions, kinefit measurements), optionally through a sensor map.
+#include <fmt/format.h>
+
+#include "commands.h"
+#include "kinefit/common/text.h"
+#include "kinefit/motion/lab_files.h"
+#include "kinefit/motion/sensor_map.h"
+
+namespace kinefit::cli {
+
+void RegisterConvertCommand(CLI::App& app) {
+  static std::string in, out;
+  static ConvertOptions o;
+  auto* c = app.add_subcommand(
+      "convert", "Convert measurement files by extension: .c3d, .trc, .sto (OpenSense quaternions), .tsv (kinefit)");
+  c->add_option("in", in, "Input: .c3d, .trc, .sto (DataType=Quaternion), .tsv or a 'kinefit synth' directory")->required();
+  c->add_option("out", out, "Output: .trc (markers), .c3d (points), .tsv (kinefit measurements), .sto (OpenSense)")
+      ->required();
+  c->add_option("--map", o.map,
+                "Sensor map (built-in: " + Join(BuiltinSensorMaps()) + ", or a file): rename, select, combine sensors");
+  c->add_option("--every", o.every, "Keep every Nth frame (and the last; C3D output: multiples of N only)")
+      ->capture_default_str();
+  c->add_option("--units", o.trc_units, "Units of a TRC output: mm, cm or m")->capture_default_str();
+  c->callback([] {
+    const ConvertSummary s = ConvertLabFile(in, out, o);
+    for (const auto& w : s.warnings) fmt::print(stderr, "warning: {}\n", w);
+    fmt::print("{} -> {}: {} of {} frames, {} sensors, wrote {}\n", ToString(s.from), s.to, s.frames_out, s.frames_in,
+               s.sensors_out, out);
+  });
+}
+
+}  // namespace kinefit::cli
