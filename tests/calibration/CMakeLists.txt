@@ -1,5 +1,12 @@
+# One binary per *_test.cc. cli_test also compiles the `kinefit calibrate` command
+# (apps/kinefit/cmd_calibrate.cc) into a harness that behaves like main.cc.
 file(GLOB calibration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(src ${calibration_tests})
   get_filename_component(name ${src} NAME_WE)
-  kinefit_test(calibration_${name} SOURCES ${src} DEPS kinefit_calibration kinefit_synth)
+  if(name STREQUAL "cli_test")
+    kinefit_test(calibration_${name} SOURCES ${src} ${PROJECT_SOURCE_DIR}/apps/kinefit/cmd_calibrate.cc
+                 DEPS kinefit_calibration kinefit_synth kinefit_motion CLI11::CLI11 fmt::fmt)
+  else()
+    kinefit_test(calibration_${name} SOURCES ${src} DEPS kinefit_calibration kinefit_synth)
+  endif()
 endforeach()

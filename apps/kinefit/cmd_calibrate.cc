@@ -1,0 +1,135 @@
+// `kinefit calibrate`: a subject model from calibration exercises (thesis ch. 6), with a
+// feedback table per joint on stdout and, optionally, calibration.json.
+//
+//   kinefit calibrate --model lower-limb --sensors v3-clusters --data hips knees ankles \
+//                     -o subject.yaml --json calibration.json
+//
+// Errors are kinefit::InputError, which main.cc prints to stderr with a non-zero exit.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "kinefit/calibration/calibration.h"
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
+#include "kinefit/model/model_file.h"
+#include "kinefit/model/model_spec.h"
+#include "kinefit/motion/lab_files.h"
+#include "kinefit/motion/sensor_map.h"
+
+namespace kinefit::cli {
+
+void RegisterCalibrateCommand(CLI::App& app);  // called from main.cc's registration list
+
+namespace {
+
+struct CalibrateArgs {
+  std::string model = "lower-limb", sensors, map, out, json, name;
+  std::vector<std::string> data;
+  int reference_exercise = 1;  // 1-based on the command line
+  double reference_at_s = NAN, reference_duration_s = 0.5;
+  std::string frame_selection = "rotation", lateral_axis = "hip-line";
+  double min_rotation_change_deg = 2.0, epsilon_k_mm = 2.0;
+  bool keep_unmoved = false, no_refine = false;
+  int refine_frames = 1000;
+};
+
+CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::string>& names) {
+  CalibrationOptions o;
+  if (a.reference_exercise < 1 || static_cast<std::size_t>(a.reference_exercise) > a.data.size()) {
+    throw InputError(fmt::format("--reference-exercise {}: there are {} --data files (count from 1)", a.reference_exercise, a.data.size()));
+  }
+  o.reference_exercise = a.reference_exercise - 1;
+  if (!std::isnan(a.reference_at_s)) o.reference_begin_s = a.reference_at_s;
+  o.reference_duration_s = a.reference_duration_s;
+  if (a.frame_selection == "rotation") o.frame_selection = FrameSelection::kRelativeRotation;
+  else if (a.frame_selection == "distance") o.frame_selection = FrameSelection::kSensorDistance;
+  else if (a.frame_selection == "all") o.frame_selection = FrameSelection::kAll;
+  else throw InputError("--frame-selection must be rotation, distance or all, got '" + a.frame_selection + "'");
+  if (a.lateral_axis == "hip-line") o.lateral_axis = LateralAxis::kHipLine;
+  else if (a.lateral_axis == "functional") o.lateral_axis = LateralAxis::kFunctionalAxis;
+  else throw InputError("--knee-axis must be hip-line or functional, got '" + a.lateral_axis + "'");
+  o.min_rotation_change_deg = a.min_rotation_change_deg;
+  o.epsilon_k_m = a.epsilon_k_mm * 1e-3;
+  o.unmoved_joint = a.keep_unmoved ? UnmovedJointPolicy::kKeepGeneric : UnmovedJointPolicy::kError;
+  o.refine = !a.no_refine;
+  o.refine_max_frames = a.refine_frames;
+  o.exercise_names = names;
+  o.Validate();
+  return o;
+}
+
+void RunCalibrate(const CalibrateArgs& a) {
+  Model generic = LoadModel(a.model, a.sensors);
+  std::vector<Measurements> exercises;
+  std::vector<std::string> names, notes;
+  std::optional<SensorMap> map;
+  if (!a.map.empty()) map = LoadSensorMap(a.map);
+  for (const std::string& path : a.data) {
+    Measurements m = LoadMeasurements(path, &notes);
+    if (map) m = ApplySensorMap(*map, m, nullptr, &notes);  // lab labels → the model's sensors
+    exercises.push_back(std::move(m));
+    names.push_back(std::filesystem::path(path).filename().string());
+  }
+  if (generic.sensors().empty()) {
+    if (!map) {
+      throw InputError("model '" + generic.name() + "' has no sensors: give --sensors (a built-in set such as v3-clusters, or a file) or --map");
+    }
+    // The map names the sensors; their placements are what calibration determines.
+    generic = WithSensors(generic, SensorSpecsFromMap(*map, generic, &exercises.front()));
+  }
+  for (const std::string& n : notes) fmt::print("note: {}\n", n);
+  CalibrationResult r = Calibrate(generic, exercises, ToOptions(a, names));
+  if (!a.name.empty()) {
+    ModelSpec spec = ToSpec(r.model);
+    spec.name = a.name;
+    r.model = BuildModel(spec);
+  }
+  fmt::print("{}", FormatCalibrationTable(r));
+  WriteFileAtomic(a.out, ModelToYaml(r.model, "Subject model calibrated by `kinefit calibrate` from " + Join(names) + " (generic model " +
+                                                  r.generic_model_name + "; reference posture " + r.reference + ")."));
+  fmt::print("wrote {}\n", a.out);
+  if (!a.json.empty()) {
+    WriteCalibrationJson(a.json, r);
+    fmt::print("wrote {}\n", a.json);
+  }
+}
+
+}  // namespace
+
+void RegisterCalibrateCommand(CLI::App& app) {
+  // The arguments live as long as the subcommand's callback that holds them.
+  const auto args = std::make_shared<CalibrateArgs>();
+  CalibrateArgs& a = *args;
+  auto* c = app.add_subcommand("calibrate", "Calibrate a subject model from calibration exercises (joint centres, lengths, sensor placement)");
+  c->add_option("--model", a.model, "Generic model: built-in or model file")->capture_default_str();
+  c->add_option("--sensors", a.sensors, "Sensor set the data were recorded with (built-in or file); default: the model file's own");
+  c->add_option("--data", a.data, "Calibration exercises: kinefit .tsv, 'kinefit synth' directories, .c3d, .trc, OpenSense .sto")
+      ->required()
+      ->expected(1, -1);
+  c->add_option("--map", a.map, "Sensor map for lab files: data labels → the model's sensors");
+  c->add_option("-o,--out", a.out, "The calibrated subject model (YAML, for kinefit ik --model)")->required();
+  c->add_option("--json", a.json, "Write the per-joint feedback as calibration.json");
+  c->add_option("--name", a.name, "Name of the calibrated model (default: the generic model's)");
+  c->add_option("--reference-exercise", a.reference_exercise, "Which --data file starts with the reference posture (from 1)")->capture_default_str();
+  c->add_option("--reference-at", a.reference_at_s, "Start of the reference posture in that file, s (default: its first frame)");
+  c->add_option("--reference-duration", a.reference_duration_s, "Length of the still reference posture averaged, s")->capture_default_str();
+  c->add_option("--frame-selection", a.frame_selection, "rotation (default), distance (thesis 6.14) or all")->capture_default_str();
+  c->add_option("--min-rotation-change", a.min_rotation_change_deg, "rotation: least change of relative rotation for a new frame, deg")
+      ->capture_default_str();
+  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: the thesis's εK, mm")->capture_default_str();
+  c->add_option("--knee-axis", a.lateral_axis, "1-axis of thigh and shank: hip-line (default) or functional")->capture_default_str();
+  c->add_flag("--keep-unmoved", a.keep_unmoved, "Keep generic centres for joints that did not rotate instead of failing");
+  c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
+  c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
+  c->callback([args] { RunCalibrate(*args); });
+}
+
+}  // namespace kinefit::cli

@@ -1,0 +1,133 @@
+// Virtual subjects and calibration exercises for the calibration tests.
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "kinefit/calibration/calibration.h"
+#include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/math/so3.h"
+#include "kinefit/model/model_file.h"
+#include "kinefit/model/model_spec.h"
+#include "kinefit/synth/synth.h"
+
+namespace kinefit::test {
+
+constexpr double kDeg = M_PI / 180.0;
+
+inline Model Generic(const std::string& sensors) { return LoadModel("lower-limb", sensors); }
+
+// A subject unlike the generic model: other segment lengths, hip width, and every sensor
+// moved on its segment (up to 3 cm, up to 12° for sensors that measure orientation).
+inline Model Subject(const std::string& sensors) {
+  const Model generic = Generic(sensors);
+  ModelSpec spec = ToSpec(generic);
+  for (std::size_t s = 0; s < spec.sensors.size(); ++s) {
+    const double k = static_cast<double>(s);
+    spec.sensors[s].X_segment_sensor.p += Vec3(0.012 * std::sin(1.3 * k), 0.015 * std::cos(0.7 * k), 0.02 * std::sin(2.1 * k + 0.4));
+    if (spec.sensors[s].kind != "position") {
+      spec.sensors[s].X_segment_sensor.R =
+          spec.sensors[s].X_segment_sensor.R * MatrixFromBryant123(Vec3(8.0 * std::sin(k), -6.0 * std::cos(1.7 * k), 12.0 * std::sin(0.9 * k + 1.0)) * kDeg);
+    }
+  }
+  const Model misplaced = BuildModel(spec);
+  return ScaleSegments(misplaced, {{"Pelvis", 0.16}, {"LThigh", 0.45}, {"RThigh", 0.44}, {"LLowerLeg", 0.37}, {"RLowerLeg", 0.365}});
+}
+
+struct VirtualSession {
+  std::vector<Measurements> exercises;
+  std::vector<std::string> names;
+  std::vector<Vec3> centres_reference;  // truth joint centres, world, first frame of exercise 0
+};
+
+inline VirtualSession Record(const Model& truth, const std::vector<std::string>& motions, const SynthOptions& synth,
+                             double rate_hz = 50.0) {
+  VirtualSession v;
+  for (std::size_t k = 0; k < motions.size(); ++k) {
+    SynthOptions o = synth;
+    o.seed = synth.seed + 17 * k;  // independent noise per exercise
+    SynthResult r = Synthesize(truth, SampleBuiltinMotion(motions[k], truth, rate_hz), o);
+    if (k == 0) v.centres_reference = r.joint_centres_world.front();
+    v.exercises.push_back(std::move(r.measurements));
+    v.names.push_back(motions[k]);
+  }
+  return v;
+}
+
+inline VirtualSession Record(const Model& truth, const MotionCurves& motion, const SynthOptions& synth) {
+  VirtualSession v;
+  SynthResult r = Synthesize(truth, motion, synth);
+  v.centres_reference = r.joint_centres_world.front();
+  v.exercises.push_back(std::move(r.measurements));
+  v.names.push_back("custom");
+  return v;
+}
+
+inline const std::vector<std::string>& ThreeExercises() {
+  static const std::vector<std::string> m{"calib-hips", "calib-knees", "calib-ankles"};
+  return m;
+}
+
+inline double AngleDeg(const Mat3& A, const Mat3& B) { return LogSO3(A.transpose() * B).norm() / kDeg; }
+
+// Largest differences between a calibrated model and the truth it was made from.
+struct ModelErrors {
+  double joint_position_m = 0.0;   // X_parent_jointP.p
+  double joint_rotation_deg = 0.0; // X_parent_jointP.R
+  double length_m = 0.0;           // segment lengths
+  double sensor_position_m = 0.0;  // sensors that measure position
+  double sensor_rotation_deg = 0.0;  // sensors that measure orientation
+};
+
+inline ModelErrors Compare(const Model& calibrated, const Model& truth) {
+  ModelErrors e;
+  for (std::size_t j = 0; j < truth.joints().size(); ++j) {
+    e.joint_position_m = std::max(e.joint_position_m, (calibrated.joints()[j].X_parent_jointP.p - truth.joints()[j].X_parent_jointP.p).norm());
+    e.joint_rotation_deg = std::max(e.joint_rotation_deg, AngleDeg(calibrated.joints()[j].X_parent_jointP.R, truth.joints()[j].X_parent_jointP.R));
+  }
+  for (std::size_t g = 0; g < truth.segments().size(); ++g) {
+    e.length_m = std::max(e.length_m, std::abs(calibrated.segments()[g].length_m - truth.segments()[g].length_m));
+  }
+  for (std::size_t s = 0; s < truth.sensors().size(); ++s) {
+    const Sensor& c = calibrated.sensors()[s];
+    const Sensor& t = truth.sensors()[s];
+    if (MeasuresPosition(t.kind)) e.sensor_position_m = std::max(e.sensor_position_m, (c.X_segment_sensor.p - t.X_segment_sensor.p).norm());
+    if (MeasuresOrientation(t.kind)) e.sensor_rotation_deg = std::max(e.sensor_rotation_deg, AngleDeg(c.X_segment_sensor.R, t.X_segment_sensor.R));
+  }
+  return e;
+}
+
+// Per joint: distance of the calibrated centre (world, reference posture) from the truth.
+inline std::vector<double> CentreErrors(const CalibrationResult& r, const VirtualSession& v) {
+  std::vector<double> e;
+  for (std::size_t j = 0; j < r.joints.size(); ++j) e.push_back((r.joints[j].c_world_reference - v.centres_reference[j]).norm());
+  return e;
+}
+
+}  // namespace kinefit::test
+
+namespace kinefit::test {
+
+// The same recording in a world turned about the vertical (the subject faces elsewhere).
+inline Measurements TurnWorld(const Measurements& m, double yaw_rad, const Vec3& shift_m = Vec3::Zero()) {
+  Measurements out = m;
+  const Mat3 R = AxisRotation(2, yaw_rad);
+  for (Sample& s : out.samples) {
+    s.p_world = R * s.p_world + shift_m;
+    s.R_world = R * s.R_world;
+  }
+  return out;
+}
+
+// Pure flexion: the built-in knee exercise without its rotations about axes 2 and 3.
+inline MotionCurves HingeKnees(const Model& model, double rate_hz = 50.0) {
+  MotionCurves c = SampleBuiltinMotion("calib-knees", model, rate_hz);
+  for (std::size_t k = 0; k < c.labels.size(); ++k) {
+    const std::string& l = c.labels[k];
+    if (l == "LKnee_2" || l == "LKnee_3" || l == "RKnee_2" || l == "RKnee_3") c.values.col(static_cast<Eigen::Index>(k)).setZero();
+  }
+  return c;
+}
+
+}  // namespace kinefit::test

@@ -1,0 +1,98 @@
+// `kinefit calibrate` end to end, in a harness that handles errors as main.cc does.
+#include <gtest/gtest.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <unistd.h>
+
+#include "calib_test_util.h"
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+
+namespace kinefit::cli {
+void RegisterCalibrateCommand(CLI::App& app);
+}
+
+namespace kinefit::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = 0;
+  std::string error;
+};
+
+CliRun Kinefit(std::vector<std::string> args) {
+  CLI::App app{"kinefit"};
+  app.require_subcommand(1);
+  cli::RegisterCalibrateCommand(app);
+  args.insert(args.begin(), "kinefit");
+  std::vector<char*> argv;
+  for (std::string& s : args) argv.push_back(s.data());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    return {app.exit(e) == 0 ? 0 : 2, e.what()};
+  } catch (const InputError& e) {
+    return {1, e.what()};
+  }
+  return {};
+}
+
+class CalibrateCommand : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // ctest runs each test as its own process, in parallel: one directory per process.
+    dir_ = fs::temp_directory_path() / ("kinefit_calibrate_cli_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    const Model truth = Subject("v2-combined");
+    for (const std::string& motion : ThreeExercises()) {
+      const SynthResult r = Synthesize(truth, SampleBuiltinMotion(motion, truth, 25.0), {});
+      WriteSynthOutputs(dir_ / motion, truth, r);
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path CalibrateCommand::dir_;
+
+TEST_F(CalibrateCommand, WritesTheSubjectModelAndTheJson) {
+  const fs::path out = dir_ / "subject.yaml", json = dir_ / "calibration.json";
+  const CliRun r = Kinefit({"calibrate", "--model", "lower-limb", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(),
+                         (dir_ / "calib-knees").string(), (dir_ / "calib-ankles" / "measurements.tsv").string(), "-o",
+                         out.string(), "--json", json.string(), "--name", "subject-1"});
+  ASSERT_EQ(r.code, 0) << r.error;
+  const Model m = LoadModel(out.string());
+  EXPECT_EQ(m.name(), "subject-1");
+  EXPECT_NEAR(m.segments()[m.FindSegment("LThigh")].length_m, 0.45, 1e-6);
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(json));
+  EXPECT_EQ(j["joints"].size(), 6u);
+  EXPECT_EQ(j["exercises"][2]["name"], "measurements.tsv");
+  EXPECT_EQ(j["joints"][0]["verdict"], "ok");
+}
+
+TEST_F(CalibrateCommand, ErrorsAreReportedWithNonZeroExit) {
+  // Only the hip exercise: knees and ankles never rotate.
+  CliRun r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "x.yaml").string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("too little rotation"), std::string::npos) << r.error;
+  EXPECT_FALSE(fs::exists(dir_ / "x.yaml"));
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "x.yaml").string(),
+               "--keep-unmoved"});
+  EXPECT_EQ(r.code, 0) << r.error;
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string(),
+               "--knee-axis", "sideways"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("--knee-axis must be hip-line or functional"), std::string::npos) << r.error;
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "-o", (dir_ / "y.yaml").string()});
+  EXPECT_EQ(r.code, 2) << "missing --data is a usage error";
+  r = Kinefit({"calibrate", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("has no sensors"), std::string::npos) << "[" << r.error << "]";
+}
+
+}  // namespace
+}  // namespace kinefit::test
