@@ -9,6 +9,7 @@ namespace kinefit::cli {
 namespace {
 struct DemoArgs {
   std::string out = "out/demo";
+  bool no_report = false;
 };
 
 // The main job on the built-in default: the lower-limb model with the thesis's 15
@@ -32,6 +33,7 @@ void RunDemo(const DemoArgs& a) {
   ik.sensors = "v1-markers";
   ik.data = data_dir.string();
   ik.out = (std::filesystem::path(a.out) / "ik").string();
+  ik.no_report = a.no_report;
   RunIk(ik, true);
 }
 }  // namespace
@@ -40,6 +42,7 @@ void RegisterDemoCommand(CLI::App& app) {
   static DemoArgs a;
   auto* c = app.add_subcommand("demo", "Run the main job on the built-in default model, motion and sensors");
   c->add_option("-o,--out", a.out, "Output directory")->capture_default_str();
+  c->add_flag("--no-report", a.no_report, "Do not write OUT/ik/report.html");
   c->callback([] { RunDemo(a); });
 }
 

@@ -8,6 +8,9 @@
 #include "kinefit/ik/outputs.h"
 #include "kinefit/ik/weights_file.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/common/files.h"
+#include "kinefit/motion/lab_files.h"
+#include "kinefit/motion/sensor_map.h"
 
 namespace kinefit::cli {
 
@@ -66,11 +69,22 @@ std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args) {
 
 IkRun RunIk(const IkArgs& a, bool print) {
   Model model = LoadModel(a.model, a.sensors);
-  if (model.sensors().empty()) {
-    throw InputError("model '" + model.name() + "' has no sensors: give --sensors (a built-in set such as v1-markers, or a file)");
+  if (model.sensors().empty() && a.map.empty()) {
+    throw InputError("model '" + model.name() + "' has no sensors: give --sensors (a built-in set such as v1-markers, or a file), or --map");
   }
   if (!a.locks.empty()) model = WithLocks(model, ExpandLocks(a.locks));
-  const Measurements data = ReadMeasurements(a.data);
+  std::vector<std::string> notes;
+  std::string model_yaml;  // written beside the outputs when the map gave the model its sensors
+  Measurements data = LoadMeasurements(a.data, &notes);
+  if (!a.map.empty()) {  // lab labels → the model's sensors (docs/real-data.md)
+    const SensorMap map = LoadSensorMap(a.map);
+    data = ApplySensorMap(map, data, nullptr, &notes);
+    if (model.sensors().empty()) {
+      model = ModelWithMapSensors(model, map, data, &notes);
+      model_yaml = ModelToYaml(model, "the model kinefit ik used: sensors from map " + map.source);
+    }
+  }
+  if (print) for (const auto& n : notes) fmt::print("note: {}\n", n);
   TrackingOptions o;
   if (a.solver == "penalty") o.solver = SolverKind::kPenalty;
   else if (a.solver != "lm") throw InputError("--solver must be lm or penalty, got '" + a.solver + "'");
@@ -95,10 +109,12 @@ IkRun RunIk(const IkArgs& a, bool print) {
   if (!reference.empty()) run.truth = CompareAngles(model, run.result, io::ReadSto(reference));
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
   const auto written = WriteTrackingOutputs(a.out, model, run.result, run.info, truth);
+  if (!model_yaml.empty()) WriteFileAtomic(std::filesystem::path(a.out) / "model.yaml", model_yaml);
   if (print) {
     fmt::print("{}", FormatTrackingSummary(model, run.result, run.info, truth));
     fmt::print("wrote {} files to {}\n", written.size(), a.out);
   }
+  if (!a.no_report) WriteRunReport(a, model, data, reference, print);
   return run;
 }
 
@@ -107,7 +123,8 @@ void RegisterIkCommand(CLI::App& app) {
   auto* c = app.add_subcommand("ik", "Track measured motion: inverse kinematics for every frame");
   c->add_option("--model", a.model, "Built-in model or model file (e.g. a calibrated subject)")->capture_default_str();
   c->add_option("--sensors", a.sensors, "Sensor set (built-in or file); default: the model file's own sensors");
-  c->add_option("--data", a.data, "Measurement file, or a directory written by 'kinefit synth'")->required();
+  c->add_option("--data", a.data, "Measurements: .c3d, .trc, OpenSense .sto, kinefit .tsv, or a 'kinefit synth' directory")->required();
+  c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
   c->add_option("-o,--out", a.out, "Output directory")->required();
   c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)");
@@ -119,6 +136,7 @@ void RegisterIkCommand(CLI::App& app) {
   c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
   c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");
   c->add_flag("--allow-underdetermined", a.allow_underdetermined, "Run even if some segment is not observable");
+  c->add_flag("--no-report", a.no_report, "Do not write OUT/report.html");
   c->callback([] { RunIk(a, true); });
 }
 

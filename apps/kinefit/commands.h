@@ -16,13 +16,17 @@ void RegisterModelCommand(CLI::App& app);
 void RegisterSynthCommand(CLI::App& app);
 void RegisterDemoCommand(CLI::App& app);
 void RegisterIkCommand(CLI::App& app);
+void RegisterReportCommand(CLI::App& app);
+void RegisterConvertCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
 struct IkArgs {
   std::string model = "lower-limb", sensors, data, out, solver = "lm", weights, robust, dropout_policy = "remove", reference;
+  std::string map;  // sensor map for lab files (motion/sensor_map.h)
   std::vector<std::string> locks;
   double rate_hz = 0.0, fill_gaps_s = 0.0;
   bool realtime = false, allow_underdetermined = false;
+  bool no_report = false;  // skip OUT/report.html
 };
 struct IkRun {
   Model model;
@@ -32,6 +36,9 @@ struct IkRun {
 };
 IkRun RunIk(const IkArgs& args, bool print);
 std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args);
+// Writes a.out/report.html for a run that RunIk just wrote (cmd_report.cc).
+void WriteRunReport(const IkArgs& a, const Model& model, const Measurements& data, const std::filesystem::path& reference,
+                    bool print);
 
 // Exit codes (documented in the README): 0 success, 1 bad input or configuration,
 // 2 bad command line, 3 internal error.

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   kinefit::cli::RegisterSynthCommand(app);
   kinefit::cli::RegisterDemoCommand(app);
   kinefit::cli::RegisterIkCommand(app);
+  kinefit::cli::RegisterReportCommand(app);
+  kinefit::cli::RegisterConvertCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

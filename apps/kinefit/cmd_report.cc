@@ -1,0 +1,53 @@
+// `kinefit report DIR`: the HTML report of a tracking run (src/kinefit/report/report.h),
+// and the report that `kinefit ik` and `kinefit demo` write at their end.
+#include <fmt/format.h>
+
+#include "commands.h"
+#include "kinefit/report/report.h"
+
+namespace kinefit::cli {
+
+namespace {
+struct ReportArgs {
+  std::string dir, model, sensors, data, reference, out;
+};
+
+void PrintResult(const ReportResult& r) {
+  for (const auto& n : r.notes) fmt::print("report: {}\n", n);
+  fmt::print("wrote {} ({:.0f} KiB)\n", r.path.string(), static_cast<double>(r.bytes) / 1024.0);
+}
+}  // namespace
+
+void WriteRunReport(const IkArgs& a, const Model& model, const Measurements& data, const std::filesystem::path& reference,
+                    bool print) {
+  ReportInput in;
+  in.dir = a.out;
+  in.model = model;
+  in.data = a.data;
+  in.measurements = &data;
+  in.reference = reference;
+  const ReportResult r = WriteReport(in);
+  if (print) PrintResult(r);
+}
+
+void RegisterReportCommand(CLI::App& app) {
+  static ReportArgs a;
+  auto* c = app.add_subcommand("report", "Write DIR/report.html: plots, error tables and a 3D view of a tracking run");
+  c->add_option("dir", a.dir, "Output directory of 'kinefit ik'")->required();
+  c->add_option("--model", a.model, "Model the run tracked with (default: DIR/model.yaml or the one beside the measurements)");
+  c->add_option("--sensors", a.sensors, "Sensor set of the run (built-in or file)");
+  c->add_option("--data", a.data, "Measurements of the run (default: summary.json's \"data\")");
+  c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
+  c->add_option("-o,--out", a.out, "Report file (default: DIR/report.html)");
+  c->callback([] {
+    ReportInput in;
+    in.dir = a.dir;
+    in.model = ResolveReportModel(a.dir, a.model, a.sensors);
+    in.data = a.data;
+    in.reference = a.reference;
+    in.out = a.out;
+    PrintResult(WriteReport(in));
+  });
+}
+
+}  // namespace kinefit::cli

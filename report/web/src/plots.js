@@ -1,0 +1,223 @@
+// Time-series plots (uPlot): every plot shares the time axis, a hover cursor synced
+// across plots, shaded intervals (dropouts, flagged frames) and a playhead that follows
+// the report's current frame; clicking a plot moves the current frame there.
+import uPlot from 'uplot';
+
+// Colours of the shaded intervals, by kind (the key in the diagnostics section uses them).
+export const BAND_STYLES = {
+  dropout: { color: 'rgba(110, 110, 120, 0.18)', label: 'sensor dropout' },
+  gap_filled: { color: 'rgba(40, 120, 230, 0.16)', label: 'gap filled' },
+  underdetermined: { color: 'rgba(140, 70, 200, 0.20)', label: 'under-determined' },
+  reinitialised: { color: 'rgba(240, 150, 0, 0.35)', label: 're-initialised' },
+  failed: { color: 'rgba(220, 30, 30, 0.35)', label: 'failed' },
+};
+
+export const PALETTE = ['#1f6feb', '#d6336c', '#2f9e44', '#f08c00', '#7048e8', '#0c8599', '#e8590c', '#5c940d', '#a61e4d', '#364fc7'];
+
+// Intervals [t0, t1] where mask[i] is true; each frame covers half a step either side.
+export function intervals(mask, time) {
+  const out = [];
+  const n = time.length;
+  const half = n > 1 ? (time[n - 1] - time[0]) / (n - 1) / 2 : 0.5;
+  let start = -1;
+  for (let i = 0; i <= n; i++) {
+    const on = i < n && mask[i];
+    if (on && start < 0) start = i;
+    if (!on && start >= 0) {
+      out.push([time[start] - half, time[i - 1] + half]);
+      start = -1;
+    }
+  }
+  return out;
+}
+
+function bandsPlugin(bands) {
+  return {
+    hooks: {
+      // Drawn under the grid and the series.
+      drawClear: [
+        (u) => {
+          const { ctx } = u;
+          const { left, top, width, height } = u.bbox;
+          ctx.save();
+          for (const band of bands) {
+            ctx.fillStyle = BAND_STYLES[band.kind].color;
+            for (const [t0, t1] of band.intervals) {
+              const x0 = Math.max(left, u.valToPos(t0, 'x', true));
+              const x1 = Math.min(left + width, u.valToPos(t1, 'x', true));
+              if (x1 > x0) ctx.fillRect(x0, top, Math.max(1, x1 - x0), height);
+            }
+          }
+          ctx.restore();
+        },
+      ],
+    },
+  };
+}
+
+export class PlotSet {
+  constructor(timeline) {
+    this.timeline = timeline;
+    this.plots = [];
+    this.widths = new Map();
+    this.pending = [];
+    this.sync = uPlot.sync('kinefit');
+    timeline.onChange(() => {
+      this.updatePlayheads();
+      this.updateLegends();
+    });
+    let pending = 0;
+    window.addEventListener('resize', () => {
+      cancelAnimationFrame(pending);
+      pending = requestAnimationFrame(() => this.resize());
+    });
+  }
+
+  // spec: {container, title, section, series: [{label, values, color, dash, scale, width}],
+  //        axes: {y: label, y2: label}, bands: [{kind, intervals}], height}
+  // The plot's box is placed now, in page order; uPlot draws it in build(), a few plots
+  // per task, so the page shows its summary first and stays responsive while it fills.
+  add(spec) {
+    const el = document.createElement('div');
+    el.className = 'plot';
+    el.style.minHeight = `${(spec.height ?? 170) + 60}px`;
+    el.dataset.section = spec.section;
+    el.dataset.series = String(spec.series.length);
+    spec.container.appendChild(el);
+    const dropouts = (spec.bands ?? []).filter((b) => b.kind === 'dropout').reduce((n, b) => n + b.intervals.length, 0);
+    const plot = { u: null, el, playhead: null, title: spec.title, section: spec.section, seriesCount: spec.series.length, dropouts };
+    this.plots.push(plot);
+    this.pending.push(() => this.draw(plot, spec));
+    return plot;
+  }
+
+  // Draws the queued plots in slices of about `sliceMs`, then calls done().
+  build(done, sliceMs = 40) {
+    const step = () => {
+      const until = performance.now() + sliceMs;
+      while (this.pending.length && performance.now() < until) {
+        // One broken plot must not keep the others from being drawn.
+        try {
+          this.pending.shift()();
+        } catch (err) {
+          console.error(err);
+        }
+      }
+      if (this.pending.length) setTimeout(step, 0);
+      else done();
+    };
+    step();
+  }
+
+  draw(plot, spec) {
+    const time = this.timeline.time;
+    const { el } = plot;
+    const usesY2 = spec.series.some((s) => s.scale === 'y2');
+    const series = [{ label: 't (s)', value: (u, v) => (v == null ? '-' : v.toFixed(2)) }];
+    for (const s of spec.series) {
+      series.push({
+        label: s.label,
+        stroke: s.color,
+        width: s.width ?? 1.4,
+        dash: s.dash,
+        scale: s.scale ?? 'y',
+        spanGaps: false,
+        points: { show: false },
+        value: (u, v) => (v == null ? '-' : formatValue(v)),
+      });
+    }
+    const axes = [
+      { size: 30, values: (u, ticks) => ticks.map((t) => `${+t.toFixed(2)}`) },
+      { scale: 'y', label: spec.axes?.y, labelSize: 18, size: 48 },
+    ];
+    if (usesY2) axes.push({ scale: 'y2', side: 1, label: spec.axes?.y2, labelSize: 18, size: 48, grid: { show: false } });
+    const opts = {
+      title: spec.title,
+      width: this.widthOf(spec.container),
+      height: spec.height ?? 170,
+      series,
+      axes,
+      scales: {
+        x: { time: false, range: [time[0], time[time.length - 1]] },
+        // Counts start at 0 and a flat zero line stays near the bottom, not mid-plot.
+        ...(spec.counts ? { y: { range: countRange } } : {}),
+        ...(spec.counts && usesY2 ? { y2: { range: countRange } } : {}),
+      },
+      cursor: { sync: { key: this.sync.key }, drag: { x: false, y: false }, points: { size: 5 } },
+      legend: { show: true, live: true },
+      plugins: [bandsPlugin(spec.bands ?? [])],
+      // The playhead is placed once uPlot knows its scales (after each draw and resize).
+      hooks: { draw: [() => this.placePlayhead(plot)] },
+    };
+    const u = new uPlot(opts, [time, ...spec.series.map((s) => s.values)], el);
+    el.style.minHeight = '';
+    const playhead = document.createElement('div');
+    playhead.className = 'playhead';
+    u.over.appendChild(playhead);
+    u.over.addEventListener('click', (e) => {
+      this.timeline.setTime(u.posToVal(e.offsetX, 'x'));
+    });
+    u.over.addEventListener('mouseenter', () => (plot.hovered = true));
+    u.over.addEventListener('mouseleave', () => {
+      plot.hovered = false;
+      // uPlot blanks the legend as the mouse leaves; show the current frame again after it.
+      setTimeout(() => !plot.hovered && u.setLegend({ idx: this.timeline.frame }), 0);
+    });
+    plot.u = u;
+    plot.playhead = playhead;
+    this.placePlayhead(plot);
+    u.setLegend({ idx: this.timeline.frame });
+  }
+
+  // A plot's width: its grid's column width, measured once per grid (measuring every
+  // new plot would force a layout of the growing page each time).
+  widthOf(grid) {
+    let w = this.widths.get(grid);
+    if (w === undefined) {
+      const style = getComputedStyle(grid);
+      const cols = style.gridTemplateColumns.split(' ').filter(Boolean).length || 1;
+      const gap = parseFloat(style.columnGap) || 0;
+      w = Math.max(240, Math.floor((grid.clientWidth - gap * (cols - 1)) / cols));
+      this.widths.set(grid, w);
+    }
+    return w;
+  }
+
+  placePlayhead(plot) {
+    if (!plot.u || !plot.playhead) return;
+    const x = plot.u.valToPos(this.timeline.time[this.timeline.frame], 'x');
+    if (Number.isFinite(x)) plot.playhead.style.left = `${x}px`;
+  }
+
+  // Away from the mouse, the legends show the values at the current frame.
+  updateLegends() {
+    for (const p of this.plots) if (p.u && !p.hovered) p.u.setLegend({ idx: this.timeline.frame });
+  }
+
+  updatePlayheads() {
+    for (const p of this.plots) this.placePlayhead(p);
+  }
+
+  resize() {
+    this.widths.clear();
+    for (const p of this.plots) {
+      if (!p.u) continue;
+      const w = this.widthOf(p.el.parentElement);
+      if (Math.abs(w - p.u.width) > 1) p.u.setSize({ width: w, height: p.u.height });
+    }
+    this.updatePlayheads();
+  }
+}
+
+function countRange(u, lo, hi) {
+  return [0, Math.max(1, Math.ceil((hi ?? 1) * 1.1))];
+}
+
+export function formatValue(v) {
+  if (Number.isInteger(v)) return String(v);
+  const a = Math.abs(v);
+  if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential(2);
+  if (a >= 100) return v.toFixed(1);
+  if (a >= 1) return v.toFixed(3);
+  return v.toFixed(4);
+}

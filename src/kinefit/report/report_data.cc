@@ -1,0 +1,513 @@
+// Assembles the report's JSON from the files of a tracking run (so `kinefit report DIR`
+// and the report at the end of `kinefit ik` take the same path), the model and the
+// measurements. The layout is documented in docs/report.md; report/web/src reads it.
+#include "kinefit/report/report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <tuple>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
+#include "kinefit/io/sto.h"
+#include "kinefit/kinematics/state.h"
+#include "kinefit/math/so3.h"
+#include "kinefit/model/model_file.h"
+#include "kinefit/motion/measurements.h"
+
+namespace kinefit {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kDeg = 180.0 / M_PI;
+
+// Numbers are rounded to what a reader can see (0.01 mm, 1e-4 degree): the page stays
+// small and the JSON shortest-form printer then writes few digits.
+double Round(double v, double per_unit) { return std::round(v * per_unit) / per_unit; }
+constexpr double kMetre = 1e5, kQuat = 1e5, kAngle = 1e4, kMm = 1e4;
+
+// A comma-separated file with a header line, as the run's writers produce it.
+struct Csv {
+  std::string file;
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  int Column(std::string_view name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  }
+  // The cell as a number; nullopt when empty (no sample) or not a number.
+  std::optional<double> Number(std::size_t row, int col) const {
+    if (col < 0 || static_cast<std::size_t>(col) >= rows[row].size()) return std::nullopt;
+    const std::string_view cell = Trim(rows[row][static_cast<std::size_t>(col)]);
+    if (cell.empty()) return std::nullopt;
+    const auto v = ParseDouble(cell);
+    if (!v || !std::isfinite(*v)) return std::nullopt;
+    return v;
+  }
+};
+
+Csv ReadCsv(const fs::path& path) {
+  Csv csv;
+  csv.file = path.string();
+  const std::string text = ReadFile(path);
+  std::size_t line_no = 0;
+  for (std::string_view line : SplitEach(text, '\n')) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (Trim(line).empty()) continue;
+    std::vector<std::string> cells;
+    for (auto c : SplitEach(line, ',')) cells.emplace_back(c);
+    if (csv.header.empty()) {
+      csv.header = std::move(cells);
+      continue;
+    }
+    if (cells.size() != csv.header.size()) {
+      throw InputError::AtLine(csv.file, static_cast<int64_t>(line_no),
+                               fmt::format("{} cells, the header has {}", cells.size(), csv.header.size()));
+    }
+    csv.rows.push_back(std::move(cells));
+  }
+  if (csv.header.empty() || csv.header[0] != "time") throw InputError::InFile(csv.file, "expected a header line starting with 'time'");
+  return csv;
+}
+
+json NumberOrNull(std::optional<double> v, double per_unit) { return v ? json(Round(*v, per_unit)) : json(nullptr); }
+
+json Vec3Json(const Vec3& v, double per_unit) {
+  return json::array({Round(v.x(), per_unit), Round(v.y(), per_unit), Round(v.z(), per_unit)});
+}
+
+void AppendPoint(json& flat, const Vec3& v) {
+  for (int k = 0; k < 3; ++k) flat.push_back(Round(v(k), kMetre));
+}
+void AppendQuat(json& flat, const Mat3& R) {
+  const Quat q = QuatFromMatrix(R);
+  for (double c : {q.w(), q.x(), q.y(), q.z()}) flat.push_back(Round(c, kQuat));
+}
+void AppendNulls(json& flat, int n) {
+  for (int k = 0; k < n; ++k) flat.push_back(nullptr);
+}
+
+bool IsTranslation(const std::string& label) {
+  return label.size() > 3 && (label.ends_with("_tx") || label.ends_with("_ty") || label.ends_with("_tz"));
+}
+
+std::string MismatchHint(const Model& model) {
+  return fmt::format("is '{}' the model the run tracked with? Give --model and --sensors as for `kinefit ik`", model.name());
+}
+
+// The segment's simple shape, in its own frame: a line to each child joint; a leaf
+// segment (the foot) points from its origin towards its farthest sensor, for its length.
+json SegmentBones(const Model& model, int s) {
+  const Segment& seg = model.segments()[static_cast<std::size_t>(s)];
+  json bones = json::array();
+  for (int j : seg.child_joints) {
+    const Vec3 end = model.joints()[static_cast<std::size_t>(j)].X_parent_jointP.p;
+    if (end.norm() > 1e-6) bones.push_back(json::array({0.0, 0.0, 0.0, Round(end.x(), kMetre), Round(end.y(), kMetre), Round(end.z(), kMetre)}));
+  }
+  if (seg.child_joints.empty() && seg.length_m > 0.0) {
+    Vec3 dir = -Vec3::UnitZ();  // distal, by the model's convention (3-axis up the bone)
+    double farthest = 0.0;
+    for (int k : model.SensorsOn(s)) {
+      const Vec3& p = model.sensors()[static_cast<std::size_t>(k)].X_segment_sensor.p;
+      if (p.norm() > farthest) {
+        farthest = p.norm();
+        dir = p.normalized();
+      }
+    }
+    const Vec3 end = seg.length_m * dir;
+    bones.push_back(json::array({0.0, 0.0, 0.0, Round(end.x(), kMetre), Round(end.y(), kMetre), Round(end.z(), kMetre)}));
+  }
+  return bones;
+}
+
+json ModelJson(const Model& model) {
+  json m;
+  m["name"] = model.name();
+  json segments = json::array();
+  for (std::size_t s = 0; s < model.segments().size(); ++s) {
+    const Segment& seg = model.segments()[s];
+    segments.push_back({{"name", seg.name},
+                        {"parent_joint", seg.parent_joint},
+                        {"length_m", Round(seg.length_m, kMetre)},
+                        {"bones", SegmentBones(model, static_cast<int>(s))}});
+  }
+  m["segments"] = segments;
+  json joints = json::array();
+  for (const Joint& j : model.joints()) {
+    joints.push_back({{"name", j.name}, {"type", std::string(ToString(j.type))}, {"parent", j.parent}, {"child", j.child}});
+  }
+  m["joints"] = joints;
+  json sensors = json::array();
+  for (const Sensor& s : model.sensors()) {
+    sensors.push_back({{"name", s.name},
+                       {"kind", std::string(ToString(s.kind))},
+                       {"segment", s.segment},
+                       {"position", MeasuresPosition(s.kind)},
+                       {"orientation", MeasuresOrientation(s.kind)},
+                       {"position_on_segment_m", Vec3Json(s.X_segment_sensor.p, kMetre)}});
+  }
+  m["sensors"] = sensors;
+  return m;
+}
+
+// Where the run's measurements are: the caller's path, else summary.json's "data"
+// (relative to the working directory of the run, or to DIR).
+std::optional<fs::path> DataPath(const ReportInput& in, const json& summary) {
+  fs::path p = in.data;
+  if (p.empty() && summary.contains("data") && summary["data"].is_string()) p = summary["data"].get<std::string>();
+  if (p.empty()) return std::nullopt;
+  if (fs::exists(p)) return p;
+  if (p.is_relative() && fs::exists(in.dir / p)) return in.dir / p;
+  return p;  // reported missing by the reader
+}
+
+// Index of the data frame at time t (nearest within half a step), or -1.
+long NearestFrame(const std::vector<double>& times, double t) {
+  if (times.empty()) return -1;
+  const auto it = std::lower_bound(times.begin(), times.end(), t);
+  std::size_t best = it == times.end() ? times.size() - 1 : static_cast<std::size_t>(it - times.begin());
+  if (best > 0 && std::abs(times[best - 1] - t) < std::abs(times[best] - t)) --best;
+  const double step = times.size() > 1 ? (times.back() - times.front()) / static_cast<double>(times.size() - 1) : 1.0;
+  return std::abs(times[best] - t) <= 0.5 * step + 1e-9 ? static_cast<long>(best) : -1;
+}
+
+// Linear interpolation of a reference column at t; nullopt outside its time span.
+std::optional<double> Interpolate(const io::NumericTable& ref, int col, double t) {
+  const auto& ts = ref.time_s;
+  if (ts.empty() || t < ts.front() - 1e-9 || t > ts.back() + 1e-9) return std::nullopt;
+  const auto it = std::upper_bound(ts.begin(), ts.end(), t);
+  const std::size_t i = it == ts.begin() ? 0 : static_cast<std::size_t>(it - ts.begin()) - 1;
+  const double v0 = ref.values(static_cast<Eigen::Index>(i), col);
+  if (i + 1 >= ts.size() || t <= ts[i]) return v0;
+  const double u = (t - ts[i]) / (ts[i + 1] - ts[i]);
+  return (1.0 - u) * v0 + u * ref.values(static_cast<Eigen::Index>(i + 1), col);
+}
+
+}  // namespace
+
+Model ResolveReportModel(const fs::path& dir, const std::string& model, const std::string& sensors) {
+  if (!model.empty()) return LoadModel(model, sensors);
+  std::vector<fs::path> candidates{dir / "model.yaml"};
+  std::string summary_model;
+  if (fs::exists(dir / "summary.json")) {
+    const json summary = json::parse(ReadFile(dir / "summary.json"), nullptr, false);
+    if (summary.is_object() && summary.contains("data") && summary["data"].is_string()) {
+      fs::path data = summary["data"].get<std::string>();
+      if (!fs::exists(data) && data.is_relative()) data = dir / data;
+      candidates.push_back((fs::is_directory(data) ? data : data.parent_path()) / "model.yaml");
+    }
+    if (summary.is_object() && summary.contains("model") && summary["model"].is_string()) summary_model = summary["model"].get<std::string>();
+  }
+  for (const fs::path& c : candidates) {
+    if (fs::exists(c)) return LoadModel(c.string(), sensors);
+  }
+  if (!sensors.empty() && !summary_model.empty()) return LoadModel(summary_model, sensors);
+  throw InputError(dir.string() + ": no model.yaml in the run directory or beside its measurements; give --model and --sensors as for `kinefit ik`");
+}
+
+json BuildReportData(const ReportInput& in) {
+  const Model& model = in.model;
+  const fs::path& dir = in.dir;
+  json out;
+  json notes = json::array();
+  out["kinefit_report"] = 1;
+
+  const std::string summary_file = (dir / "summary.json").string();
+  if (!fs::exists(dir / "summary.json")) throw InputError(dir.string() + ": not an output directory of `kinefit ik` (it has no summary.json)");
+  json summary = json::parse(ReadFile(dir / "summary.json"), nullptr, false);
+  if (!summary.is_object()) throw InputError::InFile(summary_file, "not a JSON object (is DIR the output directory of `kinefit ik`?)");
+  if (summary.contains("sensors") && summary["sensors"].is_object()) {
+    for (const Sensor& s : model.sensors()) {
+      if (!summary["sensors"].contains(s.name)) throw InputError::InFile(summary_file, "has no sensor '" + s.name + "': " + MismatchHint(model));
+    }
+  }
+  out["summary"] = summary;
+  out["dir"] = dir.string();
+  out["title"] = fmt::format("kinefit report: {} ({} solver), {}", model.name(), summary.value("solver", std::string("?")),
+                             dir.filename().empty() ? dir.string() : dir.filename().string());
+  out["model"] = ModelJson(model);
+
+  // Segment poses: the frames and the time axis of everything else.
+  const Csv poses = ReadCsv(dir / "segment_poses.csv");
+  const std::size_t nf = poses.rows.size();
+  if (nf == 0) throw InputError::InFile(poses.file, "has no frames");
+  const std::size_t nseg = model.segments().size(), nsen = model.sensors().size();
+  std::vector<double> time(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto t = poses.Number(f, 0);
+    if (!t) throw InputError::AtLine(poses.file, static_cast<int64_t>(f) + 2, "missing or bad time");
+    time[f] = *t;
+  }
+  std::vector<std::vector<Pose>> X(nf, std::vector<Pose>(nseg));
+  for (std::size_t s = 0; s < nseg; ++s) {
+    const std::string& name = model.segments()[s].name;
+    const int c = poses.Column(name + "_x");
+    if (c < 0 || static_cast<std::size_t>(c) + 6 >= poses.header.size() || poses.header[static_cast<std::size_t>(c) + 6] != name + "_qz") {
+      throw InputError::InFile(poses.file, "has no pose columns for segment '" + name + "': " + MismatchHint(model));
+    }
+    for (std::size_t f = 0; f < nf; ++f) {
+      double v[7];
+      for (int k = 0; k < 7; ++k) {
+        const auto x = poses.Number(f, c + k);
+        if (!x) throw InputError::AtLine(poses.file, static_cast<int64_t>(f) + 2, "missing or bad pose value of '" + name + "'");
+        v[k] = *x;
+      }
+      X[f][s] = Pose{MatrixFromQuat(Quat(v[3], v[4], v[5], v[6])), Vec3(v[0], v[1], v[2])};
+    }
+  }
+  json time_json = json::array();
+  for (double t : time) time_json.push_back(Round(t, 1e6));
+  out["time_s"] = time_json;
+
+  // Measurements, matched to the run's frames by time (the run may have resampled).
+  std::optional<Measurements> read;
+  const Measurements* data = in.measurements;
+  std::vector<int> data_column(nsen, -1);
+  std::vector<long> data_frame(nf, -1);
+  const std::optional<fs::path> data_path = DataPath(in, summary);
+  if (data_path) out["data_path"] = data_path->string();
+  if (data || data_path) {
+    try {
+      if (!data) data = &read.emplace(ReadMeasurements(*data_path));
+      int matched = 0;
+      for (std::size_t s = 0; s < nsen; ++s) {
+        data_column[s] = data->FindSensor(model.sensors()[s].name);
+        matched += data_column[s] >= 0;
+      }
+      for (std::size_t f = 0; f < nf; ++f) data_frame[f] = NearestFrame(data->time_s, time[f]);
+      if (matched == 0) notes.push_back("the measurements have none of the model's sensors: measured sensors are not shown");
+    } catch (const InputError& e) {
+      data = nullptr;
+      notes.push_back(std::string("measured sensors are not shown: ") + e.what());
+    }
+  } else {
+    notes.push_back("summary.json names no measurements: measured sensors are not shown (give --data)");
+  }
+
+  // The 3D view's motion: world positions computed here, so the page does no kinematics
+  // beyond placing each segment's shape at its pose.
+  json seg_poses = json::array(), centres = json::array(), body = json::array(), body_q = json::array(),
+       measured = json::array(), measured_q = json::array();
+  Vec3 lo = Vec3::Constant(1e9), hi = Vec3::Constant(-1e9);
+  auto grow = [&](const Vec3& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  };
+  for (std::size_t s = 0; s < nseg; ++s) {
+    json flat = json::array();
+    for (std::size_t f = 0; f < nf; ++f) {
+      AppendPoint(flat, X[f][s].p);
+      AppendQuat(flat, X[f][s].R);
+      grow(X[f][s].p);
+    }
+    seg_poses.push_back(std::move(flat));
+  }
+  for (const Joint& j : model.joints()) {
+    json flat = json::array();
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Vec3 c = X[f][static_cast<std::size_t>(j.parent)] * j.X_parent_jointP.p;
+      AppendPoint(flat, c);
+      grow(c);
+    }
+    centres.push_back(std::move(flat));
+  }
+  for (std::size_t s = 0; s < nsen; ++s) {
+    const Sensor& sensor = model.sensors()[s];
+    json bp = json::array(), bq = json::array(), mp = json::array(), mq = json::array();
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Pose P = X[f][static_cast<std::size_t>(sensor.segment)] * sensor.X_segment_sensor;
+      AppendPoint(bp, P.p);
+      grow(P.p);
+      if (MeasuresOrientation(sensor.kind)) AppendQuat(bq, P.R);
+      const Sample* sample = nullptr;
+      if (data && data_column[s] >= 0 && data_frame[f] >= 0) {
+        const Sample& x = data->at(static_cast<std::size_t>(data_frame[f]), static_cast<std::size_t>(data_column[s]));
+        if (x.valid()) sample = &x;
+      }
+      // A sensor the data lack shows as missing throughout; one whose data measure less
+      // than the model's sensor shows only what the data have.
+      const SensorKind data_kind = data && data_column[s] >= 0 ? data->kinds[static_cast<std::size_t>(data_column[s])] : sensor.kind;
+      const bool has_p = data && MeasuresPosition(sensor.kind) && MeasuresPosition(data_kind);
+      const bool has_q = data && MeasuresOrientation(sensor.kind) && MeasuresOrientation(data_kind);
+      if (has_p) {
+        if (sample) {
+          AppendPoint(mp, sample->p_world);
+          grow(sample->p_world);
+        } else {
+          AppendNulls(mp, 3);
+        }
+      }
+      if (has_q) {
+        if (sample) AppendQuat(mq, sample->R_world);
+        else AppendNulls(mq, 4);
+      }
+    }
+    body.push_back(std::move(bp));
+    body_q.push_back(bq.empty() ? json(nullptr) : std::move(bq));
+    measured.push_back(mp.empty() ? json(nullptr) : std::move(mp));
+    measured_q.push_back(mq.empty() ? json(nullptr) : std::move(mq));
+  }
+  out["motion"] = {{"segment_poses", seg_poses},
+                   {"joint_centres", centres},
+                   {"body_sensors", body},
+                   {"body_sensor_quats", body_q},
+                   {"measured_sensors", measured},
+                   {"measured_sensor_quats", measured_q},
+                   {"bounds_m", json::array({Round(lo.x(), kMetre), Round(lo.y(), kMetre), Round(lo.z(), kMetre), Round(hi.x(), kMetre),
+                                             Round(hi.y(), kMetre), Round(hi.z(), kMetre)})}};
+
+  // Joint angles, and the reference at the same times (unwrapped onto the run's branch so
+  // that the curves overlay; the page plots the difference).
+  const io::NumericTable mot = io::ReadSto(dir / "joint_angles.mot");
+  if (mot.time_s.size() != nf) {
+    throw InputError::InFile((dir / "joint_angles.mot").string(), fmt::format("has {} rows, segment_poses.csv {}", mot.time_s.size(), nf));
+  }
+  const std::vector<std::string> labels = CoordinateLabels(model);
+  std::optional<io::NumericTable> ref;
+  fs::path ref_path = in.reference;
+  if (ref_path.empty() && data_path && fs::is_directory(*data_path) && fs::exists(*data_path / "truth.mot")) ref_path = *data_path / "truth.mot";
+  if (!ref_path.empty()) {
+    if (!in.reference.empty()) {
+      ref = io::ReadSto(ref_path);  // asked for: its errors are the caller's
+    } else {
+      try {
+        ref = io::ReadSto(ref_path);
+      } catch (const InputError& e) {
+        notes.push_back(std::string("the reference motion is not shown: ") + e.what());
+      }
+    }
+  }
+  json angle_values = json::array(), ref_values = json::array(), units = json::array();
+  int ref_columns = 0;
+  for (const std::string& label : labels) {
+    const int c = mot.Column(label);
+    if (c < 0) throw InputError::InFile((dir / "joint_angles.mot").string(), "has no column '" + label + "': " + MismatchHint(model));
+    const bool angle = !IsTranslation(label);
+    const double scale = angle && !mot.in_degrees ? kDeg : 1.0;
+    units.push_back(angle ? "deg" : "m");
+    json values = json::array();
+    std::vector<double> mine(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      mine[f] = mot.values(static_cast<Eigen::Index>(f), c) * scale;
+      values.push_back(Round(mine[f], angle ? kAngle : kMetre));
+    }
+    angle_values.push_back(std::move(values));
+    const int rc = ref ? ref->Column(label) : -1;
+    if (rc < 0) {
+      ref_values.push_back(nullptr);
+      continue;
+    }
+    ++ref_columns;
+    const double rscale = angle && !ref->in_degrees ? kDeg : 1.0;
+    json r = json::array();
+    for (std::size_t f = 0; f < nf; ++f) {
+      std::optional<double> v = Interpolate(*ref, rc, time[f]);
+      if (v && angle) *v = *v * rscale + 360.0 * std::round((mine[f] - *v * rscale) / 360.0);
+      r.push_back(NumberOrNull(v, angle ? kAngle : kMetre));
+    }
+    ref_values.push_back(std::move(r));
+  }
+  if (ref && ref_columns == 0) notes.push_back("the reference " + ref_path.string() + " has none of the model's coordinates");
+  out["angles"] = {{"labels", labels}, {"units", units}, {"values", angle_values}};
+  if (ref && ref_columns > 0) {
+    out["angles"]["reference"] = ref_values;
+    out["reference_path"] = ref_path.string();
+  }
+
+  // Per-sensor errors: sensor_errors.csv's empty cells are frames without a sample.
+  const Csv errors = ReadCsv(dir / "sensor_errors.csv");
+  if (errors.rows.size() != nf) throw InputError::InFile(errors.file, fmt::format("has {} rows, segment_poses.csv {}", errors.rows.size(), nf));
+  json sensor_errors = json::array();
+  std::vector<int> missing_per_frame(nf, 0);
+  for (std::size_t s = 0; s < nsen; ++s) {
+    const Sensor& sensor = model.sensors()[s];
+    json e = {{"name", sensor.name}, {"kind", std::string(ToString(sensor.kind))},
+              {"segment", model.segments()[static_cast<std::size_t>(sensor.segment)].name}};
+    const int pc = MeasuresPosition(sensor.kind) ? errors.Column(sensor.name + "_position_error_m") : -1;
+    const int oc = MeasuresOrientation(sensor.kind) ? errors.Column(sensor.name + "_orientation_error_deg") : -1;
+    if (pc < 0 && oc < 0) throw InputError::InFile(errors.file, "has no column of sensor '" + sensor.name + "': " + MismatchHint(model));
+    int missing = 0;
+    for (const auto& [col, key, factor, unit] : {std::tuple{pc, "position_mm", 1e3, "mm"}, std::tuple{oc, "orientation_deg", 1.0, "deg"}}) {
+      if (col < 0) continue;
+      json series = json::array();
+      double sum = 0.0, max = 0.0;
+      int n = 0;
+      for (std::size_t f = 0; f < nf; ++f) {
+        const auto v = errors.Number(f, col);
+        series.push_back(NumberOrNull(v ? std::optional<double>(*v * factor) : std::nullopt, kMm));
+        if (!v) continue;
+        sum += *v * factor;
+        max = std::max(max, *v * factor);
+        ++n;
+      }
+      e[key] = series;
+      e[std::string("mean_") + unit] = n ? json(Round(sum / n, kMm)) : json(nullptr);
+      e[std::string("max_") + unit] = n ? json(Round(max, kMm)) : json(nullptr);
+      e["samples"] = std::max(n, e.value("samples", 0));
+    }
+    // A frame is missing the sensor when none of its columns has a value.
+    for (std::size_t f = 0; f < nf; ++f) {
+      const bool present = (pc >= 0 && errors.Number(f, pc)) || (oc >= 0 && errors.Number(f, oc));
+      if (!present) {
+        ++missing;
+        ++missing_per_frame[f];
+      }
+    }
+    e["missing_frames"] = missing;
+    if (summary.contains("sensors") && summary["sensors"].contains(sensor.name)) {
+      e["downweighted_frames"] = summary["sensors"][sensor.name].value("downweighted_frames", 0);
+    }
+    sensor_errors.push_back(std::move(e));
+  }
+  out["sensor_errors"] = sensor_errors;
+
+  // Per-frame diagnostics: every column of frames.csv; text columns (termination) as codes.
+  const Csv frames = ReadCsv(dir / "frames.csv");
+  if (frames.rows.size() != nf) throw InputError::InFile(frames.file, fmt::format("has {} rows, segment_poses.csv {}", frames.rows.size(), nf));
+  json fj = json::object();
+  for (std::size_t c = 1; c < frames.header.size(); ++c) {
+    const std::string& name = frames.header[c];
+    bool numeric = true;
+    for (std::size_t f = 0; f < nf && numeric; ++f) numeric = frames.rows[f][c].empty() || ParseDouble(Trim(frames.rows[f][c])).has_value();
+    if (numeric) {
+      json series = json::array();
+      const bool metres = name.ends_with("_m");
+      for (std::size_t f = 0; f < nf; ++f) {
+        const auto v = frames.Number(f, static_cast<int>(c));
+        series.push_back(NumberOrNull(v ? std::optional<double>(metres ? *v * 1e3 : *v) : std::nullopt, kMm));
+      }
+      fj[metres ? name.substr(0, name.size() - 2) + "_mm" : name] = series;
+    } else {
+      std::vector<std::string> names;
+      json codes = json::array();
+      for (std::size_t f = 0; f < nf; ++f) {
+        const std::string& v = frames.rows[f][c];
+        auto it = std::find(names.begin(), names.end(), v);
+        if (it == names.end()) it = names.insert(names.end(), v);
+        codes.push_back(it - names.begin());
+      }
+      fj[name] = {{"names", names}, {"codes", codes}};
+    }
+  }
+  fj["missing_sensors"] = missing_per_frame;
+  out["frames"] = fj;
+
+  // Calibration: shown when the calibration module wrote its file here.
+  if (fs::exists(dir / "calibration.json")) {
+    const json cal = json::parse(ReadFile(dir / "calibration.json"), nullptr, false);
+    if (cal.is_discarded()) notes.push_back("calibration.json is not valid JSON: the calibration section is left out");
+    else out["calibration"] = cal;
+  }
+  out["notes"] = notes;
+  return out;
+}
+
+}  // namespace kinefit

@@ -1,0 +1,292 @@
+// The report's data assembly: a synthetic trial is tracked and written as `kinefit ik`
+// writes it, then BuildReportData must give one value per frame for every series, place
+// joint centres and sensors where the truth has them, and keep dropouts as nulls.
+#include "kinefit/report/report.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+#include "kinefit/ik/outputs.h"
+#include "kinefit/model/model_file.h"
+#include "kinefit/synth/synth.h"
+
+namespace kinefit {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// Each test in its own directory: ctest runs the tests of this binary in parallel.
+fs::path TestDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::temp_directory_path() / "kinefit_report_test" / info->name();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+struct TrackedRun {
+  Model model;
+  SynthResult synth;
+  TrackingResult result;
+  fs::path root, data_dir, ik_dir;
+};
+
+// A sit-down trial at 25 Hz, written as `kinefit synth` and `kinefit ik` write it.
+TrackedRun MakeRun(const std::string& sensors, SolverKind solver, std::vector<Dropout> dropouts = {}) {
+  TrackedRun r;
+  r.root = TestDir();
+  r.model = LoadModel("lower-limb", sensors);
+  SynthOptions o;
+  o.noise_position_m = 1e-3;
+  o.noise_orientation_rad = 0.005;
+  o.dropouts = std::move(dropouts);
+  r.synth = Synthesize(r.model, SampleBuiltinMotion("sit-down", r.model, 25.0), o);
+  r.data_dir = r.root / "data";
+  r.ik_dir = r.root / "ik";
+  WriteSynthOutputs(r.data_dir, r.model, r.synth);
+  TrackingOptions t;
+  t.solver = solver;
+  r.result = Track(r.model, r.synth.measurements, t);
+  RunInfo info;
+  info.model_name = r.model.name();
+  info.data_path = r.data_dir.string();
+  info.duration_s = r.result.time_s.back() - r.result.time_s.front();
+  info.rate_hz = 25.0;
+  WriteTrackingOutputs(r.ik_dir, r.model, r.result, info, nullptr);
+  return r;
+}
+
+json Build(const TrackedRun& r) {
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  return BuildReportData(in);
+}
+
+Vec3 Point(const json& flat, std::size_t f) {
+  return {flat[3 * f].get<double>(), flat[3 * f + 1].get<double>(), flat[3 * f + 2].get<double>()};
+}
+
+TEST(ReportData, EverySeriesHasOneValuePerFrame) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const json d = Build(r);
+  const std::size_t nf = r.result.time_s.size();
+  const std::size_t nseg = r.model.segments().size(), nj = r.model.joints().size(), ns = r.model.sensors().size();
+  ASSERT_EQ(d["time_s"].size(), nf);
+  EXPECT_EQ(d["model"]["segments"].size(), nseg);
+  EXPECT_EQ(d["model"]["joints"].size(), nj);
+  EXPECT_EQ(d["model"]["sensors"].size(), ns);
+
+  const auto labels = CoordinateLabels(r.model);
+  EXPECT_EQ(d["angles"]["labels"].get<std::vector<std::string>>(), labels);
+  ASSERT_EQ(d["angles"]["values"].size(), labels.size());
+  ASSERT_TRUE(d["angles"].contains("reference")) << "truth.mot beside the data is the reference";
+  EXPECT_EQ(d["angles"]["reference"].size(), labels.size());
+  for (std::size_t k = 0; k < labels.size(); ++k) {
+    EXPECT_EQ(d["angles"]["values"][k].size(), nf) << labels[k];
+    EXPECT_EQ(d["angles"]["reference"][k].size(), nf) << labels[k];
+  }
+  EXPECT_EQ(d["reference_path"].get<std::string>(), (r.data_dir / "truth.mot").string());
+
+  const json& m = d["motion"];
+  ASSERT_EQ(m["segment_poses"].size(), nseg);
+  for (const auto& s : m["segment_poses"]) EXPECT_EQ(s.size(), 7 * nf);
+  ASSERT_EQ(m["joint_centres"].size(), nj);
+  for (const auto& j : m["joint_centres"]) EXPECT_EQ(j.size(), 3 * nf);
+  ASSERT_EQ(m["body_sensors"].size(), ns);
+  ASSERT_EQ(m["measured_sensors"].size(), ns);
+  for (std::size_t s = 0; s < ns; ++s) {
+    EXPECT_EQ(m["body_sensors"][s].size(), 3 * nf);
+    EXPECT_EQ(m["measured_sensors"][s].size(), 3 * nf);
+    EXPECT_TRUE(m["body_sensor_quats"][s].is_null()) << "position sensors have no orientation";
+  }
+
+  ASSERT_EQ(d["sensor_errors"].size(), ns);
+  for (const auto& e : d["sensor_errors"]) {
+    EXPECT_EQ(e["position_mm"].size(), nf);
+    EXPECT_FALSE(e.contains("orientation_deg"));
+    EXPECT_EQ(e["missing_frames"], 0);
+    EXPECT_EQ(e["samples"], nf);
+  }
+  for (const char* col : {"iterations", "residual_rms_mm", "max_position_error_mm", "solve_us", "failed", "reinitialised",
+                          "underdetermined", "gap_filled", "missing_sensors"}) {
+    ASSERT_TRUE(d["frames"].contains(col)) << col;
+    EXPECT_EQ(d["frames"][col].size(), nf) << col;
+  }
+  EXPECT_EQ(d["frames"]["termination"]["codes"].size(), nf);
+  EXPECT_FALSE(d["frames"]["termination"]["names"].empty());
+  EXPECT_FALSE(d.contains("calibration"));
+  EXPECT_TRUE(d["notes"].empty()) << d["notes"].dump();
+}
+
+TEST(ReportData, ShapesFollowTheModel) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const json d = Build(r);
+  for (const auto& seg : d["model"]["segments"]) {
+    const std::string name = seg["name"];
+    // The pelvis reaches both hips; thighs and shanks their distal joint; the feet have
+    // no child joint and get one bone of their length.
+    const std::size_t want = name == "Pelvis" ? 2 : 1;
+    ASSERT_EQ(seg["bones"].size(), want) << name;
+    if (name == "LFoot" || name == "RFoot") {
+      const auto& b = seg["bones"][0];
+      EXPECT_NEAR(std::hypot(b[3].get<double>(), b[4].get<double>(), b[5].get<double>()), 0.20, 1e-4) << name;
+      EXPECT_GT(b[4].get<double>(), 0.0) << name << ": the foot points forward, towards its toe marker";
+    }
+  }
+}
+
+TEST(ReportData, JointCentresAndSensorsAreWhereTheyShouldBe) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const json d = Build(r);
+  const json& m = d["motion"];
+  const std::size_t nf = r.result.time_s.size();
+  double worst_centre = 0.0, worst_error = 0.0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (std::size_t j = 0; j < r.model.joints().size(); ++j) {
+      worst_centre = std::max(worst_centre, (Point(m["joint_centres"][j], f) - r.synth.joint_centres_world[f][j]).norm());
+    }
+    for (std::size_t s = 0; s < r.model.sensors().size(); ++s) {
+      // The measured point is the data's sample; its distance from the body sensor is the
+      // error the run wrote.
+      const Vec3 measured = Point(m["measured_sensors"][s], f);
+      EXPECT_NEAR((measured - r.synth.measurements.at(f, s).p_world).norm(), 0.0, 1e-5);
+      const double gap_mm = (measured - Point(m["body_sensors"][s], f)).norm() * 1e3;
+      worst_error = std::max(worst_error, std::abs(gap_mm - d["sensor_errors"][s]["position_mm"][f].get<double>()));
+    }
+  }
+  EXPECT_LT(worst_centre, 0.01) << "tracked joint centres within 1 cm of the truth (1 mm noise)";
+  EXPECT_LT(worst_error, 0.05) << "mm; only rounding separates the drawn error vectors from sensor_errors.csv";
+}
+
+TEST(ReportData, ReferenceOverlaysTheTrackedAngles) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const json d = Build(r);
+  const auto& a = d["angles"];
+  for (std::size_t k = 6; k < a["labels"].size(); ++k) {
+    double worst = 0.0;
+    for (std::size_t f = 0; f < r.result.time_s.size(); ++f) {
+      worst = std::max(worst, std::abs(a["values"][k][f].get<double>() - a["reference"][k][f].get<double>()));
+    }
+    EXPECT_LT(worst, 10.0) << a["labels"][k] << ": the reference is on the tracked angle's branch (no 360° jumps)";
+  }
+}
+
+TEST(ReportData, DropoutsAreNullAndCounted) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {{"LThigh1", 1.0, 1.4}});
+  const json d = Build(r);
+  const int s = r.model.FindSensor("LThigh1");
+  ASSERT_GE(s, 0);
+  const json& e = d["sensor_errors"][static_cast<std::size_t>(s)];
+  int expected = 0;
+  for (std::size_t f = 0; f < r.result.time_s.size(); ++f) {
+    const bool dropped = !r.synth.measurements.at(f, static_cast<std::size_t>(s)).valid();
+    expected += dropped;
+    EXPECT_EQ(e["position_mm"][f].is_null(), dropped) << "frame " << f;
+    EXPECT_EQ(d["motion"]["measured_sensors"][static_cast<std::size_t>(s)][3 * f].is_null(), dropped) << "frame " << f;
+    EXPECT_EQ(d["frames"]["missing_sensors"][f].get<int>(), dropped ? 1 : 0) << "frame " << f;
+  }
+  EXPECT_EQ(expected, 11);  // 1.0 s to 1.4 s at 25 Hz
+  EXPECT_EQ(e["missing_frames"], expected);
+  EXPECT_EQ(e["samples"], static_cast<int>(r.result.time_s.size()) - expected);
+}
+
+TEST(ReportData, OrientationSensorsAndThePenaltySolver) {
+#ifndef KINEFIT_HAS_PENALTY
+  GTEST_SKIP() << "the penalty solver is not built in";
+#endif
+  const TrackedRun r = MakeRun("v2-orientation", SolverKind::kPenalty);
+  const json d = Build(r);
+  EXPECT_EQ(d["summary"]["solver"], "penalty");
+  const std::size_t nf = r.result.time_s.size();
+  int with_positions = 0;
+  for (std::size_t s = 0; s < r.model.sensors().size(); ++s) {
+    const Sensor& sensor = r.model.sensors()[s];
+    const json& e = d["sensor_errors"][s];
+    EXPECT_EQ(e.contains("position_mm"), MeasuresPosition(sensor.kind)) << sensor.name;
+    ASSERT_TRUE(e.contains("orientation_deg")) << sensor.name;
+    EXPECT_EQ(e["orientation_deg"].size(), nf);
+    EXPECT_EQ(d["motion"]["measured_sensors"][s].is_null(), !MeasuresPosition(sensor.kind)) << sensor.name;
+    ASSERT_FALSE(d["motion"]["body_sensor_quats"][s].is_null()) << sensor.name;
+    EXPECT_EQ(d["motion"]["body_sensor_quats"][s].size(), 4 * nf);
+    EXPECT_EQ(d["motion"]["measured_sensor_quats"][s].size(), 4 * nf);
+    with_positions += MeasuresPosition(sensor.kind);
+  }
+  EXPECT_EQ(with_positions, 1) << "v2-orientation: only the pelvis's combined sensor measures a position";
+}
+
+TEST(ReportData, CalibrationJsonIsTakenAsItIs) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const json cal = {{"kinefit_calibration", 1},
+                    {"joints", json::array({{{"name", "LHip"}, {"verdict", "ok"}, {"delta_max_m", 0.004}, {"singular_values", {3, 2, 1}}}})}};
+  WriteFileAtomic(r.ik_dir / "calibration.json", cal.dump());
+  EXPECT_EQ(Build(r)["calibration"], cal);
+  WriteFileAtomic(r.ik_dir / "calibration.json", "{ not json");
+  const json d = Build(r);
+  EXPECT_FALSE(d.contains("calibration"));
+  ASSERT_EQ(d["notes"].size(), 1u);
+  EXPECT_NE(d["notes"][0].get<std::string>().find("calibration.json"), std::string::npos);
+}
+
+TEST(ReportData, RefusesAModelThatDidNotTrackTheRun) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = LoadModel("lower-limb", "v2-combined");
+  EXPECT_THROW(BuildReportData(in), InputError);
+  in.dir = r.root / "nowhere";
+  EXPECT_THROW(BuildReportData(in), InputError);
+}
+
+TEST(ReportData, FindsTheModelBesideTheMeasurements) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const Model m = ResolveReportModel(r.ik_dir, "", "");  // data/model.yaml, via summary.json's "data"
+  EXPECT_EQ(m.sensors().size(), r.model.sensors().size());
+  fs::remove(r.data_dir / "model.yaml");
+  EXPECT_THROW(ResolveReportModel(r.ik_dir, "", ""), InputError);
+  EXPECT_EQ(ResolveReportModel(r.ik_dir, "lower-limb", "v1-markers").sensors().size(), r.model.sensors().size());
+}
+
+TEST(ReportHtml, InlinesTheDataSafely) {
+  const std::string_view page = ReportTemplate();
+  ASSERT_NE(page.find("@@KINEFIT_REPORT_DATA@@"), std::string_view::npos);
+  for (const char* external : {"src=\"http", "href=\"http", "url(http", "https://", "<link rel=\"stylesheet"}) {
+    EXPECT_EQ(page.find(external), std::string_view::npos) << "the page may load nothing: " << external;
+  }
+  json d = {{"title", "a </script><script>alert(1)</script> <!-- title"}, {"x", 1}};
+  const std::string html = RenderReportHtml(d);
+  EXPECT_EQ(html.find("@@KINEFIT_REPORT_DATA@@"), std::string::npos);
+  EXPECT_EQ(html.find("alert(1)</script>"), std::string::npos) << "'<' in the data is escaped";
+  EXPECT_NE(html.find("\\u003c/script>\\u003cscript>alert(1)"), std::string::npos);
+  // The page's own scripts close as many times as before.
+  auto count = [](std::string_view s, std::string_view what) {
+    std::size_t n = 0;
+    for (auto at = s.find(what); at != std::string_view::npos; at = s.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count(html, "</script>"), count(page, "</script>"));
+  // And the data read back are the data.
+  const auto begin = html.find("application/json\">") + std::string("application/json\">").size();
+  EXPECT_EQ(json::parse(html.substr(begin, html.find("</script>", begin) - begin)), d);
+}
+
+TEST(ReportHtml, WritesReportHtmlIntoTheRunDirectory) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  const ReportResult out = WriteReport(in);
+  EXPECT_EQ(out.path, r.ik_dir / "report.html");
+  ASSERT_TRUE(fs::exists(out.path));
+  EXPECT_EQ(fs::file_size(out.path), out.bytes);
+  EXPECT_LT(out.bytes, 3u << 20) << "a 6 s trial at 25 Hz stays far below a few MB";
+  EXPECT_TRUE(out.notes.empty());
+}
+
+}  // namespace
+}  // namespace kinefit
