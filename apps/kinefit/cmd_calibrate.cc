@@ -1,7 +1,7 @@
 // `kinefit calibrate`: a subject model from calibration exercises (thesis ch. 6), with a
 // feedback table per joint on stdout and, optionally, calibration.json.
 //
-//   kinefit calibrate --model lower-limb --sensors v3-clusters --data hips knees ankles \
+//   kinefit calibrate --model lower-limb --sensors v3-clusters --data hips knees ankles
 //                     -o subject.yaml --json calibration.json
 //
 // Errors are kinefit::InputError, which main.cc prints to stderr with a non-zero exit.
@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate_command.h"
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
@@ -26,20 +27,8 @@
 
 namespace kinefit::cli {
 
-void RegisterCalibrateCommand(CLI::App& app);  // called from main.cc's registration list
-
 namespace {
 
-struct CalibrateArgs {
-  std::string model = "lower-limb", sensors, map, out, json, name;
-  std::vector<std::string> data;
-  int reference_exercise = 1;  // 1-based on the command line
-  double reference_at_s = NAN, reference_duration_s = 0.5;
-  std::string frame_selection = "rotation", lateral_axis = "hip-line";
-  double min_rotation_change_deg = 2.0, epsilon_k_mm = 2.0;
-  bool keep_unmoved = false, no_refine = false;
-  int refine_frames = 1000;
-};
 
 CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::string>& names) {
   CalibrationOptions o;
@@ -66,7 +55,9 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
   return o;
 }
 
-void RunCalibrate(const CalibrateArgs& a) {
+}  // namespace
+
+CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
   Model generic = LoadModel(a.model, a.sensors);
   std::vector<Measurements> exercises;
   std::vector<std::string> names, notes;
@@ -85,24 +76,38 @@ void RunCalibrate(const CalibrateArgs& a) {
     // The map names the sensors; their placements are what calibration determines.
     generic = WithSensors(generic, SensorSpecsFromMap(*map, generic, &exercises.front()));
   }
-  for (const std::string& n : notes) fmt::print("note: {}\n", n);
+  if (print) for (const std::string& n : notes) fmt::print("note: {}\n", n);
   CalibrationResult r = Calibrate(generic, exercises, ToOptions(a, names));
   if (!a.name.empty()) {
     ModelSpec spec = ToSpec(r.model);
     spec.name = a.name;
     r.model = BuildModel(spec);
   }
-  fmt::print("{}", FormatCalibrationTable(r));
+  if (print) fmt::print("{}", FormatCalibrationTable(r));
   WriteFileAtomic(a.out, ModelToYaml(r.model, "Subject model calibrated by `kinefit calibrate` from " + Join(names) + " (generic model " +
                                                   r.generic_model_name + "; reference posture " + r.reference + ")."));
-  fmt::print("wrote {}\n", a.out);
+  if (print) fmt::print("wrote {}\n", a.out);
   if (!a.json.empty()) {
     WriteCalibrationJson(a.json, r);
-    fmt::print("wrote {}\n", a.json);
+    if (print) fmt::print("wrote {}\n", a.json);
   }
+  return r;
 }
 
-}  // namespace
+void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
+  c->add_option("--reference-exercise", a.reference_exercise, "Which calibration file starts with the reference posture (from 1)")
+      ->capture_default_str();
+  c->add_option("--reference-at", a.reference_at_s, "Start of the reference posture in that file, s (default: its first frame)");
+  c->add_option("--reference-duration", a.reference_duration_s, "Length of the still reference posture averaged, s")->capture_default_str();
+  c->add_option("--frame-selection", a.frame_selection, "rotation (default), distance (thesis 6.14) or all")->capture_default_str();
+  c->add_option("--min-rotation-change", a.min_rotation_change_deg, "rotation: least change of relative rotation for a new frame, deg")
+      ->capture_default_str();
+  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: the thesis's εK, mm")->capture_default_str();
+  c->add_option("--knee-axis", a.lateral_axis, "1-axis of thigh and shank: hip-line (default) or functional")->capture_default_str();
+  c->add_flag("--keep-unmoved", a.keep_unmoved, "Keep generic centres for joints that did not rotate instead of failing");
+  c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
+  c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
+}
 
 void RegisterCalibrateCommand(CLI::App& app) {
   // The arguments live as long as the subcommand's callback that holds them.
@@ -118,18 +123,8 @@ void RegisterCalibrateCommand(CLI::App& app) {
   c->add_option("-o,--out", a.out, "The calibrated subject model (YAML, for kinefit ik --model)")->required();
   c->add_option("--json", a.json, "Write the per-joint feedback as calibration.json");
   c->add_option("--name", a.name, "Name of the calibrated model (default: the generic model's)");
-  c->add_option("--reference-exercise", a.reference_exercise, "Which --data file starts with the reference posture (from 1)")->capture_default_str();
-  c->add_option("--reference-at", a.reference_at_s, "Start of the reference posture in that file, s (default: its first frame)");
-  c->add_option("--reference-duration", a.reference_duration_s, "Length of the still reference posture averaged, s")->capture_default_str();
-  c->add_option("--frame-selection", a.frame_selection, "rotation (default), distance (thesis 6.14) or all")->capture_default_str();
-  c->add_option("--min-rotation-change", a.min_rotation_change_deg, "rotation: least change of relative rotation for a new frame, deg")
-      ->capture_default_str();
-  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: the thesis's εK, mm")->capture_default_str();
-  c->add_option("--knee-axis", a.lateral_axis, "1-axis of thigh and shank: hip-line (default) or functional")->capture_default_str();
-  c->add_flag("--keep-unmoved", a.keep_unmoved, "Keep generic centres for joints that did not rotate instead of failing");
-  c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
-  c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
-  c->callback([args] { RunCalibrate(*args); });
+  AddCalibrationOptions(c, a);
+  c->callback([args] { RunCalibrate(*args, true); });
 }
 
 }  // namespace kinefit::cli

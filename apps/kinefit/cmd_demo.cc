@@ -12,35 +12,42 @@ struct DemoArgs {
   bool no_report = false;
 };
 
-// The main job on the built-in default: the lower-limb model with the thesis's 15
-// markers (variant 1), virtual measurements of sitting down at 50 Hz with 1 mm noise.
+// The main job on the built-in default: a virtual subject (built-in model
+// "virtual-subject": longer legs than the generic model, 21 markers displaced on their
+// segments) records the three calibration exercises and a sit-down trial at 50 Hz with
+// 1 mm marker noise; the generic lower-limb model is calibrated from the exercises and
+// tracks the trial, which is compared with the subject's true joint angles.
 void RunDemo(const DemoArgs& a) {
-  const Model model = LoadModel("lower-limb", "v1-markers");
-  const MotionCurves motion = SampleBuiltinMotion("sit-down", model, 50.0);
-  SynthOptions o;
-  o.noise_position_m = 1e-3;
-  o.seed = 1;
-  const SynthResult r = Synthesize(model, motion, o);
-  const auto data_dir = std::filesystem::path(a.out) / "data";
-  const auto written = WriteSynthOutputs(data_dir, model, r);
-  fmt::print("kinefit demo: lower-limb model, v1-markers (15 position sensors), sit-down, 50 Hz, 1 mm noise\n");
-  fmt::print("measurements: {} sensors x {} frames ({:.2f} s)\n", r.measurements.num_sensors(), r.measurements.num_frames(),
-             r.measurements.duration_s());
-  for (const auto& p : written) fmt::print("  wrote {}\n", p.string());
+  const Model subject = LoadModel("virtual-subject", "");
+  const std::filesystem::path out(a.out), data = out / "data";
+  fmt::print("kinefit demo: virtual subject with 21 markers (v3-clusters), 50 Hz, 1 mm noise\n");
+  fmt::print("  calibration exercises calib-hips, calib-knees, calib-ankles, then the sit-down trial\n");
+  RunArgs run;
+  const std::vector<std::string> motions{"calib-hips", "calib-knees", "calib-ankles", "sit-down"};
+  for (std::size_t k = 0; k < motions.size(); ++k) {
+    SynthOptions o;
+    o.noise_position_m = 1e-3;
+    o.seed = 1 + k;  // independent noise per recording
+    const SynthResult r = Synthesize(subject, SampleBuiltinMotion(motions[k], subject, 50.0), o);
+    WriteSynthOutputs(data / motions[k], subject, r);
+    fmt::print("  wrote {} ({} sensors x {} frames, {:.1f} s)\n", (data / motions[k]).string(), r.measurements.num_sensors(),
+               r.measurements.num_frames(), r.measurements.duration_s());
+    (k + 1 < motions.size() ? run.calibrate.data : run.trials).push_back((data / motions[k]).string());
+  }
   fmt::print("\n");
-  IkArgs ik;
-  ik.model = "lower-limb";
-  ik.sensors = "v1-markers";
-  ik.data = data_dir.string();
-  ik.out = (std::filesystem::path(a.out) / "ik").string();
-  ik.no_report = a.no_report;
-  RunIk(ik, true);
+  run.calibrate.model = "lower-limb";
+  run.calibrate.sensors = "v3-clusters";
+  run.calibrate.name = "virtual-subject-calibrated";
+  run.out = out.string();
+  run.trial_out = (out / "ik").string();
+  run.ik.no_report = a.no_report;
+  RunCalibrateAndTrack(run);
 }
 }  // namespace
 
 void RegisterDemoCommand(CLI::App& app) {
   static DemoArgs a;
-  auto* c = app.add_subcommand("demo", "Run the main job on the built-in default model, motion and sensors");
+  auto* c = app.add_subcommand("demo", "Run the main job on the built-in default: calibrate a virtual subject, then track a trial");
   c->add_option("-o,--out", a.out, "Output directory")->capture_default_str();
   c->add_flag("--no-report", a.no_report, "Do not write OUT/ik/report.html");
   c->callback([] { RunDemo(a); });

@@ -118,14 +118,7 @@ IkRun RunIk(const IkArgs& a, bool print) {
   return run;
 }
 
-void RegisterIkCommand(CLI::App& app) {
-  static IkArgs a;
-  auto* c = app.add_subcommand("ik", "Track measured motion: inverse kinematics for every frame");
-  c->add_option("--model", a.model, "Built-in model or model file (e.g. a calibrated subject)")->capture_default_str();
-  c->add_option("--sensors", a.sensors, "Sensor set (built-in or file); default: the model file's own sensors");
-  c->add_option("--data", a.data, "Measurements: .c3d, .trc, OpenSense .sto, kinefit .tsv, or a 'kinefit synth' directory")->required();
-  c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
-  c->add_option("-o,--out", a.out, "Output directory")->required();
+void AddTrackingOptions(CLI::App* c, IkArgs& a) {
   c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)");
   c->add_option("--lock", a.locks, "JOINT:AXES[:STIFFNESS|hard][@T0-T1] (repeatable), e.g. LKnee:23");
@@ -137,6 +130,17 @@ void RegisterIkCommand(CLI::App& app) {
   c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");
   c->add_flag("--allow-underdetermined", a.allow_underdetermined, "Run even if some segment is not observable");
   c->add_flag("--no-report", a.no_report, "Do not write OUT/report.html");
+}
+
+void RegisterIkCommand(CLI::App& app) {
+  static IkArgs a;
+  auto* c = app.add_subcommand("ik", "Track measured motion: inverse kinematics for every frame");
+  c->add_option("--model", a.model, "Built-in model or model file (e.g. a calibrated subject)")->capture_default_str();
+  c->add_option("--sensors", a.sensors, "Sensor set (built-in or file); default: the model file's own sensors");
+  c->add_option("--data", a.data, "Measurements: .c3d, .trc, OpenSense .sto, kinefit .tsv, or a 'kinefit synth' directory")->required();
+  c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
+  c->add_option("-o,--out", a.out, "Output directory")->required();
+  AddTrackingOptions(c, a);
   c->callback([] { RunIk(a, true); });
 }
 

@@ -8,14 +8,21 @@ namespace kinefit::cli {
 
 namespace {
 struct SynthArgs {
-  std::string model = "lower-limb", sensors = "v1-markers", motion = "sit-down", out;
+  std::string model = "lower-limb", sensors, motion = "sit-down", out;
   double rate_hz = 50.0, noise_mm = 0.0, noise_deg = 0.0;
   std::vector<std::string> dropouts, misplacements, without;
   uint64_t seed = 1;
 };
 
 void RunSynth(const SynthArgs& a) {
-  const Model model = LoadModel(a.model, a.sensors);
+  // Without --sensors: the model file's own sensors (a calibrated or virtual subject), or
+  // the thesis's 15 markers for a model that has none.
+  Model model = LoadModel(a.model, a.sensors);
+  std::string sensors = a.sensors.empty() ? "the model's own sensors" : a.sensors;
+  if (model.sensors().empty() && a.sensors.empty()) {
+    model = LoadModel(a.model, "v1-markers");
+    sensors = "v1-markers";
+  }
   const MotionCurves motion = LoadMotion(a.motion, model, a.rate_hz);
   SynthOptions o;
   o.noise_position_m = a.noise_mm * 1e-3;
@@ -36,7 +43,7 @@ void RunSynth(const SynthArgs& a) {
   const SynthResult r = Synthesize(model, motion, o);
   const auto written = WriteSynthOutputs(a.out, model, r);
   fmt::print("synth: {} sensors x {} frames at {:g} Hz ({:.2f} s) of '{}' on {} ({})\n", r.measurements.num_sensors(),
-             r.measurements.num_frames(), a.rate_hz, r.measurements.duration_s(), a.motion, model.name(), a.sensors);
+             r.measurements.num_frames(), a.rate_hz, r.measurements.duration_s(), a.motion, model.name(), sensors);
   for (const auto& p : written) fmt::print("  wrote {}\n", p.string());
 }
 }  // namespace
@@ -45,7 +52,7 @@ void RegisterSynthCommand(CLI::App& app) {
   static SynthArgs a;
   auto* c = app.add_subcommand("synth", "Write virtual measurements of a reference motion (thesis 8.2) and its ground truth");
   c->add_option("--model", a.model, "Built-in model or model file")->capture_default_str();
-  c->add_option("--sensors", a.sensors, "Built-in sensor set or sensor-set file")->capture_default_str();
+  c->add_option("--sensors", a.sensors, "Built-in sensor set or sensor-set file (default: the model's own, else v1-markers)");
   c->add_option("--motion", a.motion, "Built-in motion (sit-down, calib-hips, calib-knees, calib-ankles, calib-all) or .mot file")
       ->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Sampling rate, Hz")->capture_default_str();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate_command.h"
 #include "kinefit/ik/outputs.h"
 #include "kinefit/model/model_spec.h"
 
@@ -18,6 +19,8 @@ void RegisterDemoCommand(CLI::App& app);
 void RegisterIkCommand(CLI::App& app);
 void RegisterReportCommand(CLI::App& app);
 void RegisterConvertCommand(CLI::App& app);
+void RegisterCalibrateCommand(CLI::App& app);
+void RegisterRunCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
 struct IkArgs {
@@ -35,7 +38,20 @@ struct IkRun {
   std::optional<AngleErrors> truth;
 };
 IkRun RunIk(const IkArgs& args, bool print);
+// The options of `ik` that tune tracking (solver, locks, weights, dropouts, report), for
+// the commands that track after something else (run).
+void AddTrackingOptions(CLI::App* command, IkArgs& a);
 std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args);
+// `kinefit run`: calibrate from a.calibrate.data into out/subject.yaml and
+// out/calibration.json, then track every trial with that model (cmd_run.cc). One trial is
+// tracked into `trial_out` when set, else into out; several into out/<trial name>/.
+struct RunArgs {
+  CalibrateArgs calibrate;
+  IkArgs ik;
+  std::vector<std::string> trials;
+  std::string out, trial_out;
+};
+void RunCalibrateAndTrack(RunArgs& a);
 // Writes a.out/report.html for a run that RunIk just wrote (cmd_report.cc).
 void WriteRunReport(const IkArgs& a, const Model& model, const Measurements& data, const std::filesystem::path& reference,
                     bool print);

@@ -13,7 +13,9 @@ int main(int argc, char** argv) {
   kinefit::cli::RegisterModelCommand(app);
   kinefit::cli::RegisterSynthCommand(app);
   kinefit::cli::RegisterDemoCommand(app);
+  kinefit::cli::RegisterCalibrateCommand(app);
   kinefit::cli::RegisterIkCommand(app);
+  kinefit::cli::RegisterRunCommand(app);
   kinefit::cli::RegisterReportCommand(app);
   kinefit::cli::RegisterConvertCommand(app);
   try {

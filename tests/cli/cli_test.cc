@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "kinefit/common/files.h"
 
 namespace {
@@ -103,4 +105,46 @@ TEST(Cli, IkRefusesUnderdeterminedSensorsUnlessAllowed) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
 }
 
+TEST(Cli, RunCalibratesThenTracksEveryTrial) {
+  // A virtual subject (longer legs, markers displaced) records the three exercises and two
+  // trials; `run` calibrates the generic model and tracks both with it. 25 Hz keeps it quick.
+  const auto dir = Temp("run");
+  const std::string synth = "synth --model virtual-subject --rate 25 --noise-mm 1 ";
+  std::string calibration, trials;
+  for (const char* m : {"calib-hips", "calib-knees", "calib-ankles"}) {
+    const Result r = RunKinefit(synth + "--motion " + m + " -o " + (dir / m).string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    calibration += " " + (dir / m).string();
+  }
+  for (const char* t : {"trial-a", "trial-b"}) {
+    const Result r = RunKinefit(synth + "--motion sit-down --seed " + std::to_string(t[6]) + " -o " + (dir / t).string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    trials += " " + (dir / t).string();
+  }
+  const auto out = dir / "out";
+  Result r = RunKinefit("run --model lower-limb --sensors v3-clusters --calibration" + calibration + " --data" + trials +
+                        " -o " + out.string() + " --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("LKnee    ok"));
+  EXPECT_THAT(r.output, HasSubstr("tracking " + (dir / "trial-b").string()));
+  EXPECT_TRUE(std::filesystem::exists(out / "subject.yaml"));
+  const auto cal = nlohmann::json::parse(kinefit::ReadFile(out / "calibration.json"));
+  EXPECT_EQ(cal["joints"].size(), 6u);
+  for (const char* t : {"trial-a", "trial-b"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / t / "calibration.json")) << "for the report's calibration table";
+    const auto summary = nlohmann::json::parse(kinefit::ReadFile(out / t / "summary.json"));
+    EXPECT_EQ(summary["failed_frames"], 0);
+    // Against truth.mot beside each trial: the calibrated model tracks within ~2° (the
+    // generic model would be ~10° off; tests/calibration/end_to_end_test.cc).
+    ASSERT_EQ(summary["joints"].size(), 18u);
+    for (const auto& [axis, e] : summary["joints"].items()) EXPECT_LT(e["angle_error_rms_deg"].get<double>(), 2.0) << t << " " << axis;
+  }
+  // Two trials with one name would overwrite each other's outputs.
+  r = RunKinefit("run --sensors v3-clusters --calibration" + calibration + " --data " + (dir / "trial-a").string() + " " +
+                 (dir / "trial-a").string() + "/ -o " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("two trials are named 'trial-a'"));
+}
+
 }  // namespace
+

@@ -1,0 +1,33 @@
+// `kinefit calibrate`'s arguments and runner, shared with `kinefit run` and `kinefit demo`
+// (which calibrate before they track). Kept apart from commands.h so that the calibration
+// CLI test can compile cmd_calibrate.cc on its own.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "kinefit/calibration/calibration.h"
+
+namespace kinefit::cli {
+
+struct CalibrateArgs {
+  std::string model = "lower-limb", sensors, map, out, json, name;
+  std::vector<std::string> data;
+  int reference_exercise = 1;  // 1-based on the command line
+  double reference_at_s = NAN, reference_duration_s = 0.5;
+  std::string frame_selection = "rotation", lateral_axis = "hip-line";
+  double min_rotation_change_deg = 2.0, epsilon_k_mm = 2.0;
+  bool keep_unmoved = false, no_refine = false;
+  int refine_frames = 1000;
+};
+
+void RegisterCalibrateCommand(CLI::App& app);
+// Loads a.data (through a.map), calibrates a.model, writes a.out (and a.json when set);
+// prints the notes and the per-joint table when `print`.
+CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print);
+// The options that tune the calibration itself (reference posture, frame selection, ...).
+void AddCalibrationOptions(CLI::App* command, CalibrateArgs& a);
+
+}  // namespace kinefit::cli
