@@ -7,3 +7,35 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/penalty_benchmark.cc AND EXISTS ${PROJECT_
   add_executable(penalty_benchmark penalty_benchmark.cc)
   target_link_libraries(penalty_benchmark PRIVATE kinefit_ik kinefit_synth benchmark::benchmark)
 endif()
+
+# Issue 8: Simbody's Assembler (OpenSim's IK engine) on the same model and data, for
+# µs-per-frame ratios (simbody_benchmark) and a check that it finds the same postures
+# (simbody_agreement_test). ON when Debian's libsimbody-dev (SimbodyConfig.cmake) is
+# found; only these bench targets link Simbody, never the kinefit libraries.
+find_package(Simbody CONFIG QUIET)
+include(CMakeDependentOption)
+cmake_dependent_option(KINEFIT_SIMBODY_BASELINE "Build the Simbody Assembler baseline (bench/simbody_*)" ON
+                       "Simbody_FOUND" OFF)
+if(KINEFIT_SIMBODY_BASELINE)
+  # One translation unit includes Simbody.h; the benchmark and the test share it.
+  add_library(kinefit_simbody_baseline STATIC simbody_baseline.cc)
+  target_include_directories(kinefit_simbody_baseline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(kinefit_simbody_baseline PUBLIC kinefit_kinematics kinefit_motion
+                        PRIVATE SimTKsimbody SimTKmath SimTKcommon)
+  # -Wno-array-bounds: GCC 12 flags Simbody's own strided Mat33 column views (Vec.h),
+  # inlined from its headers; nothing in this file indexes out of bounds.
+  target_compile_options(kinefit_simbody_baseline PRIVATE -Wall -Wextra -Wno-array-bounds)
+  # Simbody 3.7's headers are C++17 (C++20's reversed operator== makes its index
+  # comparisons ambiguous); simbody_baseline.h is written to be valid in both.
+  set_target_properties(kinefit_simbody_baseline PROPERTIES CXX_STANDARD 17)
+
+  add_executable(simbody_benchmark simbody_benchmark.cc)
+  target_link_libraries(simbody_benchmark PRIVATE kinefit_simbody_baseline kinefit_ik kinefit_synth benchmark::benchmark)
+
+  if(COMMAND kinefit_test)  # defined by tests/ when KINEFIT_BUILD_TESTS is ON
+    find_package(GTest REQUIRED)  # its imported targets are local to tests/: import them here too
+    include(GoogleTest)
+    kinefit_test(simbody_agreement_test SOURCES simbody_agreement_test.cc
+                 DEPS kinefit_simbody_baseline kinefit_ik kinefit_synth)
+  endif()
+endif()
