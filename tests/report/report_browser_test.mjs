@@ -265,7 +265,10 @@ try {
   check(bands.filter((p) => p.dropouts === 1).length >= drop.angles.labels.length + 1, 'the joint-angle and diagnostics plots shade the dropout');
   const calRows = await dropPage.evaluate(() => [...document.querySelectorAll('#calibration table.calibration')].map((t) => t.tBodies[0].rows.length));
   check(JSON.stringify(calRows) === '[2,1]', 'with calibration.json: its joints and segments tables', JSON.stringify(calRows));
-  check((await page.locator('#calibration').count()) === 0, 'without calibration.json: no calibration section');
+  check((await orientPage.locator('#calibration').count()) === 0, 'without calibration.json: no calibration section');
+  // The main job calibrates before it tracks: its report shows the real calibration table.
+  const demoCal = await page.evaluate(() => [...document.querySelectorAll('#calibration table.calibration')].map((t) => t.tBodies[0].rows.length));
+  check(demoCal.length >= 1 && demoCal[0] === 6, 'the demo report shows the calibration of its 6 joints', JSON.stringify(demoCal));
 } catch (e) {
   check(false, 'the browser test ran to its end', e && e.stack ? e.stack : String(e));
 } finally {
