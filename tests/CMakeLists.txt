@@ -22,3 +22,4 @@ foreach(module common math model kinematics motion io synth calibration ik repor
     add_subdirectory(${module})
   endif()
 endforeach()
+add_subdirectory(realdata)

@@ -21,6 +21,8 @@ struct CalibrateArgs {
   double min_rotation_change_deg = 2.0, epsilon_k_mm = 2.0;
   bool keep_unmoved = false, no_refine = false;
   int refine_frames = 1000;
+  std::vector<std::string> landmarks;  // JOINT=SENSOR[,SENSOR...]
+  double hinge_tolerance = 0.02;       // CalibrationOptions::singular_ratio_tolerance
 };
 
 void RegisterCalibrateCommand(CLI::App& app);

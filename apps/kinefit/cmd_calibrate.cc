@@ -51,6 +51,24 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
   o.refine = !a.no_refine;
   o.refine_max_frames = a.refine_frames;
   o.exercise_names = names;
+  if (!(a.hinge_tolerance > 0.0 && a.hinge_tolerance < 1.0)) {
+    throw InputError(fmt::format("--hinge-tolerance must lie between 0 and 1 (exclusive), got {}", a.hinge_tolerance));
+  }
+  o.singular_ratio_tolerance = a.hinge_tolerance;
+  for (const std::string& l : a.landmarks) {
+    // JOINT=SENSOR[,SENSOR...]
+    const auto eq = l.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == l.size()) {
+      throw InputError("--landmark '" + l + "': expected JOINT=SENSOR[,SENSOR...], e.g. LKnee=LKneeLat,LKneeMed");
+    }
+    LandmarkCentre c;
+    c.joint = l.substr(0, eq);
+    const std::string list = l.substr(eq + 1);  // the views below point into it
+    for (auto name : SplitAny(list, ",")) {
+      if (!Trim(name).empty()) c.sensors.emplace_back(Trim(name));
+    }
+    o.landmark_centres.push_back(std::move(c));
+  }
   o.Validate();
   return o;
 }
@@ -107,6 +125,12 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_flag("--keep-unmoved", a.keep_unmoved, "Keep generic centres for joints that did not rotate instead of failing");
   c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
   c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
+  c->add_option("--landmark", a.landmarks,
+                "JOINT=SENSOR[,SENSOR...]: that joint's centre is the mean of these markers in the reference posture "
+                "(e.g. knee epicondyles, malleoli) instead of the motion's (repeatable)");
+  c->add_option("--hinge-tolerance", a.hinge_tolerance,
+                "Smallest/largest singular-value ratio below which a joint counts as hinge-like (its axis is used)")
+      ->capture_default_str();
 }
 
 void RegisterCalibrateCommand(CLI::App& app) {

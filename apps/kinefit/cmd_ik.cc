@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "commands.h"
@@ -96,6 +97,11 @@ IkRun RunIk(const IkArgs& a, bool print) {
   else if (a.dropout_policy != "remove") throw InputError("--dropout-policy must be remove or hold");
   if (!a.robust.empty()) o.lm.robust_loss = ParseRobustLoss(a.robust);
   if (!a.weights.empty()) ApplyWeightsFile(a.weights, model, o.lm);
+  if (a.smooth_deg < 0.0 || !std::isfinite(a.smooth_deg)) throw InputError("--smooth must be a positive number of degrees per frame");
+  if (a.smooth_deg > 0.0) {
+    o.lm.prior_always = true;
+    o.lm.prior_sigma = a.smooth_deg * M_PI / 180.0;
+  }
 
   IkRun run{model, Track(model, data, o), {}, std::nullopt};
   run.info.model_name = model.name();
@@ -125,6 +131,9 @@ void AddTrackingOptions(CLI::App* c, IkArgs& a) {
   c->add_option("--weights", a.weights, "YAML file with per-sensor sigmas and robust-loss choices");
   c->add_option("--robust", a.robust, "Robust loss for every sensor: huber or cauchy");
   c->add_option("--dropout-policy", a.dropout_policy, "remove (default) or hold (the thesis's policy)")->capture_default_str();
+  c->add_option("--smooth", a.smooth_deg,
+                "Constant-velocity prior on every frame, sigma in degrees per frame (e.g. 0.5): smooths noise; default: "
+                "only where a segment is under-determined");
   c->add_option("--fill-gaps", a.fill_gaps_s, "Interpolate gaps up to this many seconds before solving (offline)");
   c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
   c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");

@@ -28,6 +28,7 @@ struct IkArgs {
   std::string map;  // sensor map for lab files (motion/sensor_map.h)
   std::vector<std::string> locks;
   double rate_hz = 0.0, fill_gaps_s = 0.0;
+  double smooth_deg = 0.0;  // > 0: constant-velocity prior on every frame with this σ
   bool realtime = false, allow_underdetermined = false;
   bool no_report = false;  // skip OUT/report.html
 };

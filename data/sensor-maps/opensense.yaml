@@ -12,11 +12,17 @@
 # An IMU's orientation on its segment is unknown until calibrated (placement: calibrate:
 # OpenSense's IMU placer does it from the standing frame). Orientation sensors alone never
 # fix the model's position (thesis 5.3): tracking also needs a position sensor.
+#
+# The pelvis IMU's rotation is given as approximate: it is the base sensor whose heading
+# calibration aligns the model with (OpenSense's base_heading_axis). In these files its
+# x-axis points up and its z-axis forward (the direction the shank's upper end turns to
+# when the knee flexes), so on the pelvis (axes 1 right, 2 forward, 3 up) its axes x, y, z
+# are the pelvis's 3, 1, 2. The other IMUs are placed from the standing frame alone.
 kinefit_sensor_map: 1
 name: opensense
 model: lower-limb
 sensors:
-  - {imu: pelvis_imu,  segment: Pelvis}
+  - {imu: pelvis_imu,  segment: Pelvis, placement: approximate, rotation: [[0, 1, 0], [0, 0, 1], [1, 0, 0]]}
   - {imu: femur_r_imu, segment: RThigh}
   - {imu: tibia_r_imu, segment: RLowerLeg}
   - {imu: calcn_r_imu, segment: RFoot}

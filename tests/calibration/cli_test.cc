@@ -87,6 +87,19 @@ TEST_F(CalibrateCommand, ErrorsAreReportedWithNonZeroExit) {
                "--knee-axis", "sideways"});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.error.find("--knee-axis must be hip-line or functional"), std::string::npos) << r.error;
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string(),
+               "--landmark", "LKnee"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("--landmark 'LKnee': expected JOINT=SENSOR[,SENSOR...]"), std::string::npos) << r.error;
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string(),
+               "--keep-unmoved", "--landmark", "LKnees=LThigh"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("unknown joint 'LKnees'"), std::string::npos) << r.error;
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string(),
+               "--hinge-tolerance", "2"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("--hinge-tolerance must lie between 0 and 1"), std::string::npos) << r.error;
+  EXPECT_FALSE(fs::exists(dir_ / "y.yaml"));
   r = Kinefit({"calibrate", "--sensors", "v2-combined", "-o", (dir_ / "y.yaml").string()});
   EXPECT_EQ(r.code, 2) << "missing --data is a usage error";
   r = Kinefit({"calibrate", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string()});

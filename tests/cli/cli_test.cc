@@ -76,6 +76,14 @@ TEST(Cli, SynthThenIkOnItsOutput) {
   EXPECT_THAT(summary, HasSubstr("\"frames\": 301"));
   EXPECT_THAT(summary, HasSubstr("\"failed_frames\": 0"));
   EXPECT_THAT(summary, HasSubstr("angle_error_rms_deg"));
+  // The offline smoother: a prior on every frame.
+  r = RunKinefit("ik --sensors v1-markers --smooth 0.5 --no-report --data " + (dir / "data").string() + " -o " +
+                 (dir / "smooth").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  r = RunKinefit("ik --sensors v1-markers --smooth -1 --data " + (dir / "data").string() + " -o " + (dir / "bad").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("--smooth must be a positive number"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "summary.json"));
 }
 
 TEST(Cli, BadOptionsExitWithClearMessages) {

@@ -63,6 +63,7 @@ std::string_view ToString(JointVerdict v) {
     case JointVerdict::kTooLittleRotation: return "too little rotation";
     case JointVerdict::kHingeAxisUsed: return "hinge-like: axis used";
     case JointVerdict::kNotLocated: return "not located: generic centre kept";
+    case JointVerdict::kFromLandmarks: return "from landmarks";
   }
   return "?";
 }
@@ -250,6 +251,7 @@ struct JointWork {
   Vec3 x_world_ref = Vec3::Zero();
   Vec3 axis_sourceK = Vec3::Zero();            // unit: principal rotation axis, in K's source frame
   bool hinge = false, located = false;
+  bool landmark = false;                       // centre from CalibrationOptions::landmark_centres
   std::string message;
 };
 
@@ -473,6 +475,35 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   }
   const std::vector<Vec3> rom_prov = RangeOfMotion(generic, R_seg_src_prov, X_src, q_src);
 
+  // Landmark centres: the mean of their sensors in the reference posture.
+  std::vector<std::optional<Vec3>> x_landmark(nj);
+  std::vector<std::string> landmark_names(nj);
+  for (const LandmarkCentre& lc : o.landmark_centres) {
+    const int j = generic.FindJoint(lc.joint);
+    if (j < 0) {
+      std::vector<std::string> names;
+      for (const Joint& jt : generic.joints()) names.push_back(jt.name);
+      const auto close = CloseMatches(lc.joint, names);
+      throw InputError("landmark centre: unknown joint '" + lc.joint + "'" +
+                       (close.empty() ? "; joints: " + Join(names) : "; did you mean " + Join(close, " or ") + "?"));
+    }
+    if (lc.sensors.empty()) throw InputError("landmark centre of " + lc.joint + ": no landmark sensors given");
+    Vec3 sum = Vec3::Zero();
+    for (const std::string& name : lc.sensors) {
+      const int s = generic.FindSensor(name);
+      if (s < 0 || generic.sensors()[s].kind != SensorKind::kPosition) {
+        throw InputError("landmark centre of " + lc.joint + ": '" + name + "' is not a position sensor (marker) of model '" + generic.name() + "'");
+      }
+      if (!ref[s].valid()) {
+        throw InputError("landmark centre of " + lc.joint + ": marker " + name + " has no valid sample in the reference posture (" +
+                         res.reference + ")");
+      }
+      sum += ref[s].p_world;
+    }
+    x_landmark[j] = sum / static_cast<double>(lc.sensors.size());
+    landmark_names[j] = Join(lc.sensors);
+  }
+
   // 6. Functional joint centres (6.6–6.12) over the informative frames (6.14 or the
   //    change of relative rotation).
   std::vector<JointWork> jw(nj);
@@ -486,6 +517,11 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
       if (!src[K].HasPosition() || !X_ref_src[K]) why.push_back(WhyNoPosition(generic, K, src[K], ref));
       if (!src[L].HasPosition() || !X_ref_src[L]) why.push_back(WhyNoPosition(generic, L, src[L], ref));
       w.message = Join(why, "; ");
+      if (x_landmark[j]) {  // the landmarks still place it; no motion to compare with
+        w.located = w.landmark = true;
+        w.x_world_ref = *x_landmark[j];
+        w.message = "centre from landmarks " + landmark_names[j] + " in the reference posture (no functional check: " + w.message + ")";
+      }
       continue;
     }
     w.has_sources = true;
@@ -566,6 +602,22 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
       }
       const Eigen::SelfAdjointEigenSolver<Mat3> es(M);
       w.axis_sourceK = w.hinge ? Vec3(w.fit.axis_sensorK.normalized()) : Vec3(es.eigenvectors().col(2));
+    }
+    if (x_landmark[j]) {
+      // The landmark centre replaces the functional one; its gap (6.12) over the same
+      // frames says how well the two segments' motion agrees with it.
+      const std::string functional = !w.located ? "too little rotation to locate it functionally"
+                                     : w.hinge  ? "the motion alone is hinge-like"
+                                                : fmt::format("the functional centre lies {} away", Mm((w.x_world_ref - *x_landmark[j]).norm()));
+      w.located = w.landmark = true;
+      w.hinge = false;
+      w.x_world_ref = *x_landmark[j];
+      w.fit.c_sensorK = X_ref_src[K]->Inverse() * w.x_world_ref;
+      w.fit.c_sensorL = X_ref_src[L]->Inverse() * w.x_world_ref;
+      const GapStats gap = CalcJointGap(XK, XL, w.fit.c_sensorK, w.fit.c_sensorL);
+      w.fit.delta_max_m = gap.delta_max_m;
+      w.fit.rms_m = gap.rms_m;
+      w.message = "centre from landmarks " + landmark_names[j] + " in the reference posture; " + functional;
     }
   }
 
@@ -668,6 +720,7 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
     for (std::size_t j = 0; j < nj; ++j) {
       const Joint& joint = generic.joints()[j];
       if (!jw[j].located || !long_bone(joint.parent) || !long_bone(joint.child)) continue;
+      if (!X_ref_src[joint.parent] || jw[j].axis_sourceK.squaredNorm() == 0.0) continue;  // a landmark centre without motion
       const Vec3 a = X_ref_src[joint.parent]->R * jw[j].axis_sourceK;
       geo.lateral_ref_world[joint.parent] = a;
       geo.lateral_ref_world[joint.child] = a;
@@ -700,7 +753,7 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
     const Joint& joint = generic.joints()[j];
     if (jw[j].hinge) {
       axis_world[j] = (X_ref_src[joint.parent]->R * jw[j].fit.axis_sensorK + X_ref_src[joint.child]->R * jw[j].fit.axis_sensorL).normalized();
-    } else if (jw[j].located) {
+    } else if (jw[j].located && X_ref_src[joint.parent]) {
       axis_world[j] = X_ref_src[joint.parent]->R * jw[j].axis_sourceK;
     }
   }
@@ -750,7 +803,7 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
     // residual of the reference frame. (Fixing its position along the axis in the
     // parent's working frame would not hold it: that frame can turn against the sensors.)
     for (std::size_t j = 0; j < nj; ++j) {
-      if (!jw[j].located) continue;
+      if (!jw[j].located || jw[j].landmark) continue;  // landmark centres stay where the landmarks put them
       prob.joint_basis[j] = Mat3::Identity();
       if (!jw[j].hinge) continue;
       HingeConstraint h;
@@ -840,7 +893,10 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
     }
     jc.range_of_motion_deg = rom[j];
     jc.refinement_shift_m = (sm.x_joint_world[j] - x_before[j]).norm();
-    if (!w.has_sources) {
+    if (w.landmark) {
+      jc.verdict = JointVerdict::kFromLandmarks;
+      jc.message = w.message;
+    } else if (!w.has_sources) {
       jc.verdict = JointVerdict::kNotLocated;
       jc.message = w.message;
       warn(joint.name + " not located, generic centre kept: " + w.message);

@@ -53,6 +53,15 @@ enum class LateralAxis {
   kFunctionalAxis,  // the knee's functional flexion axis (thesis 9.6's suggestion)
 };
 
+// A joint centre from anatomical landmarks instead of the motion: the mean of these
+// position sensors in the reference posture (the femoral epicondyles for a knee, the
+// malleoli for an ankle), as static-trial protocols place it. For joints the exercises
+// turn about one axis only, such as knees and ankles in walking.
+struct LandmarkCentre {
+  std::string joint;
+  std::vector<std::string> sensors;  // position sensors of the model, seen in the reference posture
+};
+
 struct CalibrationOptions {
   // --- reference posture (segment frames, sensor placement, IMU placer) ---
   // The exercise that starts with (or is) the reference posture.
@@ -87,6 +96,10 @@ struct CalibrationOptions {
   // (the centre is located, but less accurately); the thesis (6.7) asks for large rotations.
   double min_range_of_motion_deg = 30.0;
   UnmovedJointPolicy unmoved_joint = UnmovedJointPolicy::kError;
+  // Joints whose centre comes from landmarks (verdict "from landmarks"); the functional
+  // fit still runs for them, and its gap (6.12) with the landmark centre is reported.
+  // The refinement keeps these centres fixed on their parent segment.
+  std::vector<LandmarkCentre> landmark_centres;
 
   // --- segment frames ---
   // Default kHipLine: it is method.md §2's rule, always defined, and the frames it gives
@@ -120,6 +133,7 @@ enum class JointVerdict {
   kTooLittleRotation,  // "too little rotation" (only with UnmovedJointPolicy::kKeepGeneric)
   kHingeAxisUsed,      // "hinge-like: axis used"
   kNotLocated,         // "not located: generic centre kept" (orientation sensors only)
+  kFromLandmarks,      // "from landmarks" (CalibrationOptions::landmark_centres)
 };
 std::string_view ToString(JointVerdict v);
 
@@ -143,7 +157,7 @@ struct JointCalibration {
   // The per-joint functional fit (6.6–6.12), in the frames of the two pose sources.
   Vec3 c_sensorK = Vec3::Zero(), c_sensorL = Vec3::Zero();
   Eigen::Matrix<double, 6, 1> singular_values = Eigen::Matrix<double, 6, 1>::Zero();  // largest first
-  double delta_max_m = 0.0;              // (6.12) over the frames used
+  double delta_max_m = 0.0;              // (6.12) over the frames used (from landmarks: of the landmark centre)
   double rms_m = 0.0;
   int frames_used = 0;                   // over all exercises
   std::vector<int> frames_used_per_exercise;

@@ -119,7 +119,8 @@ std::string FormatCalibrationTable(const CalibrationResult& r) {
   out += fmt::format("{:<8} {:<24} {:>6}  {:>17}  {:>8} {:>8} {:>6}  {}\n", "joint", "verdict", "frames",
                      "RoM 1/2/3 (deg)", "dmax", "RMS", "s6/s1", "centre in parent frame (mm)");
   for (const JointCalibration& c : r.joints) {
-    const bool fitted = c.verdict == JointVerdict::kOk || c.verdict == JointVerdict::kHingeAxisUsed;
+    const bool fitted = c.verdict == JointVerdict::kOk || c.verdict == JointVerdict::kHingeAxisUsed ||
+                        (c.verdict == JointVerdict::kFromLandmarks && c.frames_used > 0);
     out += fmt::format("{:<8} {:<24} {:>6}  {:>5.0f} {:>5.0f} {:>5.0f}  {:>8} {:>8} {:>6}  {}\n", c.name, ToString(c.verdict),
                        c.frames_used, c.range_of_motion_deg.x(), c.range_of_motion_deg.y(), c.range_of_motion_deg.z(),
                        fitted ? fmt::format("{:.1f} mm", c.delta_max_m * 1e3) : "-",
