@@ -296,9 +296,9 @@ RefineResult Solve(const Model& model0, const RefineProblem& p) {
       Eigen::VectorXd rhs = gc;
       for (std::size_t f = 0; f < nf; ++f) {
         const Eigen::LLT<Eigen::MatrixXd> llt(A[f] + mu * Eigen::MatrixXd::Identity(nd, nd));
-        X[f] = llt.solve(B[f]);
         y[f] = llt.solve(g[f]);
-        if (np > 0) {
+        if (np > 0) {  // (Eigen's solve of an empty right-hand side binds a null reference)
+          X[f] = llt.solve(B[f]);
           S.noalias() -= B[f].transpose() * X[f];
           rhs.noalias() -= B[f].transpose() * y[f];
         }

@@ -192,7 +192,10 @@ void LmSolver::BuildReducedBasis(const State& state) {
     }
     if (nlocked == 0) continue;
     const int o = model_.joints()[j].velocity_offset;
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(rows.topRows(nlocked).eval(), Eigen::ComputeFullV);
+    // 1–3 rows: a fixed-capacity dynamic-row matrix (no heap), not a Matrix3d, whose
+    // construction from fewer rows would leave rows uninitialised.
+    using LockRows = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 3, 3>;
+    Eigen::JacobiSVD<LockRows> svd(LockRows(rows.topRows(nlocked)), Eigen::ComputeFullV);
     B_.block<3, 3>(o, o).setZero();
     B_.block(o, o, 3, 3 - nlocked) = svd.matrixV().rightCols(3 - nlocked);
   }
