@@ -83,8 +83,8 @@ Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_r
   return sc;
 }
 
-void RunTrial(benchmark::State& bs, const Scenario& sc) {
-  LmSolver solver(sc.model, {});
+void RunTrial(benchmark::State& bs, const Scenario& sc, const LmOptions& options = {}) {
+  LmSolver solver(sc.model, options);
   std::vector<Pose> X(sc.model.segments().size());
   State state = StateFromCurves(sc.model, sc.data.truth, 0);
   const State start = state;
@@ -117,6 +117,21 @@ void BM_V1Noise1mm(benchmark::State& s) {
   static const Scenario sc = MakeScenario("v1-markers", 1e-3, 0.0);
   RunTrial(s, sc);
 }
+// The same without the χ² stopping rule (LmOptions::predicted_tolerance), i.e. the
+// step-size rule alone as before 2026-12-15: the noisy cases' before/after in one run.
+LmOptions StepRuleOnly() {
+  LmOptions o;
+  o.predicted_tolerance = 0.0;
+  return o;
+}
+void BM_V1Noise1mm_StepRuleOnly(benchmark::State& s) {
+  static const Scenario sc = MakeScenario("v1-markers", 1e-3, 0.0);
+  RunTrial(s, sc, StepRuleOnly());
+}
+void BM_V2Noise_StepRuleOnly(benchmark::State& s) {
+  static const Scenario sc = MakeScenario("v2-combined", 1e-3, 0.5 * M_PI / 180.0);
+  RunTrial(s, sc, StepRuleOnly());
+}
 void BM_V2Consistent(benchmark::State& s) {
   static const Scenario sc = MakeScenario("v2-combined", 0.0, 0.0);
   RunTrial(s, sc);
@@ -143,6 +158,8 @@ BENCHMARK(BM_V1Consistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V1Noise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V2Consistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V2Noise)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_V1Noise1mm_StepRuleOnly)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_V2Noise_StepRuleOnly)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MarkersPerSegment)->Arg(3)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ModelSize)->Arg(7)->Arg(15)->Unit(benchmark::kMicrosecond);
 

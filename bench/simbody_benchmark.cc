@@ -63,6 +63,7 @@ const Prepared& Get(const std::string& key) {
   const Scenario& s = slot->sc;
   LmOptions tight;
   tight.step_tolerance = 1e-12;
+  tight.predicted_tolerance = 0.0;  // the step rule alone, to the optimum
   tight.cost_tolerance = 0.0;
   tight.max_iterations = 100;
   LmSolver lm(s.model, tight);

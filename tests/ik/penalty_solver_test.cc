@@ -769,7 +769,7 @@ TEST(PenaltyAgreement, MatchesTheLeastSquaresSolverToWithinItsJointGap) {
   // joint centres (mean of the two joint-frame origins) and body-sensor positions within
   // kGapFactor × that frame's largest gap, plus LmSolver's own accuracy.
   constexpr double kGapFactor = 3.0;      // measured: 1.57 (centres), 1.5 (sensors)
-  constexpr double kLmAccuracy_m = 1e-8;  // LmOptions: error ≈ 1e-8 on noisy data
+  constexpr double kLmAccuracy_m = 1e-8;  // LmOptions, step rule only: error ≈ 1e-8 on noisy data
   const Variant1 v;
   SynthOptions noisy;
   noisy.noise_position_m = 1e-3;
@@ -778,7 +778,11 @@ TEST(PenaltyAgreement, MatchesTheLeastSquaresSolverToWithinItsJointGap) {
     PenaltyOptions po;
     po.position_stiffness = po.joint_stiffness * 1e-4;
     PenaltySolver penalty(v.model, po);
-    LmSolver lm(v.model, LmOptions{});
+    // LmSolver run to its optimum: its χ² stopping rule (predicted_tolerance) would stop
+    // it ≈ 1e-6 m short on noisy data, statistically nothing but above kLmAccuracy_m.
+    LmOptions lo;
+    lo.predicted_tolerance = 0.0;
+    LmSolver lm(v.model, lo);
     State s_penalty = StateFromCurves(v.model, data.truth, 0), s_lm = s_penalty;
     lm.Reset(s_lm);
     std::vector<Pose> X_penalty(v.model.segments().size()), X_lm(v.model.segments().size());

@@ -67,6 +67,7 @@ void LmOptions::Validate(int num_sensors) const {
   }
   if (max_iterations < 1) throw InputError("max_iterations must be at least 1");
   if (!(step_tolerance > 0.0)) throw InputError("step_tolerance must be positive");
+  if (!(predicted_tolerance >= 0.0)) throw InputError("predicted_tolerance must be >= 0");
   if (!(prior_sigma > 0.0)) throw InputError("prior σ must be positive");
   if (!(lock_reference_stiffness > 0.0)) throw InputError("lock reference stiffness must be positive");
   for (const JointLimit& l : limits) {
@@ -426,9 +427,10 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
     }
     const double step = delta_.cwiseAbs().maxCoeff();
     // A step below tolerance is the last one: its trial point needs the cost only.
-    const bool last = step < options_.step_tolerance;
     Hdelta_.noalias() = H_ * delta_;
     const double predicted = -(delta_.dot(g_) + 0.5 * delta_.dot(Hdelta_));
+    const bool last = step < options_.step_tolerance ||
+                      (predicted < options_.predicted_tolerance && predicted < 1e-3 * cost);
     trial_ = state;
     Integrate(model_, delta_, trial_);
     ProjectHardLocks(trial_);

@@ -64,6 +64,12 @@ struct LmOptions {
   // factor ≈ 0.1 on noisy data (error ≈ 1e-6 rad, far below the noise's effect).
   double step_tolerance = 1e-5;
   double cost_tolerance = 1e-12;
+  // Also converged when the step's predicted decrease of the cost (Σ (r/σ)², i.e. χ²) is
+  // below predicted_tolerance and below 1e-3 of the cost: on noisy data the optimum is
+  // then within √1e-3 ≈ 3 % of one standard deviation of the fit, statistically nothing;
+  // on consistent data (cost → 0) the relative part never holds, so exactness stays with
+  // step_tolerance. 0 disables it.
+  double predicted_tolerance = 1e-3;
   bool extrapolate = true;          // warm start from the constant-velocity prediction
   double time_budget_us = 0.0;      // > 0: stop when exceeded (real-time mode)
   double initial_damping = 1e-6;    // μ: the step solves (JᵀJ + μ·diag(JᵀJ)) δ = −Jᵀr
