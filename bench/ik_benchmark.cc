@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "bench_scenarios.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
@@ -33,47 +34,19 @@ struct Scenario {
   std::vector<std::vector<Sample>> frames;  // per frame, per model sensor
 };
 
-// A smooth, non-planar motion for any model: every coordinate a slow sine of its own.
-MotionCurves GenericMotion(const Model& model, double rate_hz, double duration_s) {
-  MotionCurves c;
-  c.labels = MotionLabels(model);
-  const auto n = static_cast<Eigen::Index>(duration_s * rate_hz) + 1;
-  c.values.resize(n, static_cast<Eigen::Index>(c.labels.size()));
-  for (Eigen::Index f = 0; f < n; ++f) {
-    const double t = static_cast<double>(f) / rate_hz;
-    c.time_s.push_back(t);
-    for (Eigen::Index k = 0; k < c.values.cols(); ++k) {
-      const double amp = k < 3 ? 0.1 : 0.4;
-      c.values(f, k) = (k == 2 ? 0.9 : 0.0) + amp * std::sin(0.7 * t + 0.37 * static_cast<double>(k));
-    }
-  }
-  return c;
-}
-
 Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_rad, int markers_per_segment = 0,
                       const std::string& model_name = "lower-limb") {
   Model model = LoadModel(model_name, sensors);
   if (markers_per_segment > 0) {
     // Extra markers per segment for the scaling study: spread on a ring around the bone.
-    std::vector<SensorSpec> specs;
-    for (const Segment& seg : model.segments()) {
-      for (int k = 0; k < markers_per_segment; ++k) {
-        const double a = 2.0 * M_PI * k / markers_per_segment;
-        SensorSpec s;
-        s.name = seg.name + "_m" + std::to_string(k);
-        s.kind = "position";
-        s.segment = seg.name;
-        s.X_segment_sensor.p = Vec3(0.06 * std::cos(a), 0.06 * std::sin(a), -0.05 - 0.2 * k / markers_per_segment);
-        specs.push_back(s);
-      }
-    }
+    const std::vector<SensorSpec> specs = bench::RingMarkers(model, markers_per_segment);
     model = WithSensors(model, specs);
   }
   SynthOptions o;
   o.noise_position_m = noise_m;
   o.noise_orientation_rad = noise_rad;
   const MotionCurves motion =
-      model_name == "lower-limb" ? SampleBuiltinMotion("sit-down", model, 50.0) : GenericMotion(model, 50.0, 6.0);
+      model_name == "lower-limb" ? SampleBuiltinMotion("sit-down", model, 50.0) : bench::GenericMotion(model, 50.0, 6.0);
   Scenario sc{model, Synthesize(model, motion, o), {}};
   for (std::size_t f = 0; f < sc.data.measurements.num_frames(); ++f) {
     std::vector<Sample> x(model.sensors().size());

@@ -1,5 +1,5 @@
-// Helpers for the lab-file and sensor-map tests: scratch files, the shared real data,
-// "throws InputError whose message contains", and running the built kinefit binary.
+// Helpers for the lab-file and sensor-map tests: those of test_util.h, and running the
+// built kinefit binary.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -14,49 +14,9 @@
 #include <sys/wait.h>
 
 #include "kinefit/common/error.h"
+#include "test_util.h"
 
 namespace kinefit::testing {
-
-// A per-test scratch directory under the system temp dir, emptied on creation.
-inline std::filesystem::path ScratchDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = std::filesystem::temp_directory_path() / "kinefit_lab_files_test" /
-             (std::string(info->test_suite_name()) + "." + info->name());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
-// Path of a file in ../shared/data (it may not exist: see KINEFIT_REQUIRE_SHARED).
-inline std::filesystem::path SharedData(const std::string& relative) {
-  return std::filesystem::path(KINEFIT_SHARED_DIR) / "data" / relative;
-}
-
-#define KINEFIT_REQUIRE_SHARED(path)                                                      \
-  do {                                                                                    \
-    if (!std::filesystem::exists(path)) {                                                 \
-      GTEST_SKIP() << "../shared/data not found (real recordings): " << (path).string(); \
-    }                                                                                     \
-  } while (0)
-
-// Runs `fn`, expects an InputError whose message contains every fragment.
-inline ::testing::AssertionResult ThrowsInputError(const std::function<void()>& fn,
-                                                   std::initializer_list<std::string_view> fragments) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    for (std::string_view f : fragments) {
-      if (what.find(f) == std::string::npos) {
-        return ::testing::AssertionFailure() << "message \"" << what << "\" lacks \"" << f << "\"";
-      }
-    }
-    return ::testing::AssertionSuccess() << what;
-  } catch (const std::exception& e) {
-    return ::testing::AssertionFailure() << "threw a non-InputError: " << e.what();
-  }
-  return ::testing::AssertionFailure() << "did not throw";
-}
 
 struct RunResult {
   int exit_code = -1;
