@@ -8,6 +8,8 @@
 #include "kinefit/common/text.h"
 #include "kinefit/ik/outputs.h"
 #include "kinefit/ik/weights_file.h"
+#include "kinefit/io/sto.h"
+#include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/common/files.h"
 #include "kinefit/motion/lab_files.h"
@@ -103,16 +105,29 @@ IkRun RunIk(const IkArgs& a, bool print) {
     o.lm.prior_sigma = a.smooth_deg * M_PI / 180.0;
   }
 
+  // The reference is read and checked before the solve, so a wrong file fails at once.
+  std::filesystem::path reference = a.reference;
+  if (reference.empty() && std::filesystem::is_directory(a.data) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
+    reference = std::filesystem::path(a.data) / "truth.mot";
+  }
+  std::optional<io::NumericTable> reference_table;
+  if (!reference.empty()) {
+    reference_table = io::ReadSto(reference);
+    const std::vector<std::string> labels = CoordinateLabels(model);
+    bool any = false;
+    for (std::size_t k = 6; k < labels.size() && !any; ++k) any = reference_table->Column(labels[k]) >= 0;
+    if (!any && labels.size() > 6) {
+      throw InputError::InFile(reference.string(), "no column is one of model '" + model.name() + "''s joint angles (" + labels[6] +
+                                                       ", ...): --reference compares columns of the same name; "
+                                                       "rename the columns or leave --reference out");
+    }
+  }
   IkRun run{model, Track(model, data, o), {}, std::nullopt};
   run.info.model_name = model.name();
   run.info.data_path = a.data;
   run.info.duration_s = run.result.time_s.empty() ? 0.0 : run.result.time_s.back() - run.result.time_s.front();
   run.info.rate_hz = run.result.time_s.size() > 1 ? (run.result.time_s.size() - 1) / run.info.duration_s : 0.0;
-  std::filesystem::path reference = a.reference;
-  if (reference.empty() && std::filesystem::is_directory(a.data) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
-    reference = std::filesystem::path(a.data) / "truth.mot";
-  }
-  if (!reference.empty()) run.truth = CompareAngles(model, run.result, io::ReadSto(reference));
+  if (reference_table) run.truth = CompareAngles(model, run.result, *reference_table);
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
   const auto written = WriteTrackingOutputs(a.out, model, run.result, run.info, truth);
   if (!model_yaml.empty()) WriteFileAtomic(std::filesystem::path(a.out) / "model.yaml", model_yaml);

@@ -84,6 +84,13 @@ TEST(Cli, SynthThenIkOnItsOutput) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("--smooth must be a positive number"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "summary.json"));
+  // A reference whose columns are not the model's joint angles fails before the solve.
+  kinefit::WriteFileAtomic(dir / "other.mot", "other\nversion=1\nnRows=2\nnColumns=2\ninDegrees=yes\nendheader\ntime\tknee_angle_r\n0\t1\n1\t2\n");
+  r = RunKinefit("ik --sensors v1-markers --reference " + (dir / "other.mot").string() + " --data " + (dir / "data").string() +
+                 " -o " + (dir / "ref").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("other.mot: no column is one of model 'lower-limb''s joint angles (LHip_1"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "ref" / "summary.json"));
 }
 
 TEST(Cli, BadOptionsExitWithClearMessages) {
