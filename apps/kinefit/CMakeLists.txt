@@ -8,3 +8,5 @@ foreach(optional calibration ik report)
   endif()
 endforeach()
 target_compile_options(kinefit PRIVATE -Wall -Wextra)
+# CLI11 is header-only and heavy; every command includes it: parse it once.
+target_precompile_headers(kinefit PRIVATE <CLI/CLI.hpp> <fmt/format.h>)
