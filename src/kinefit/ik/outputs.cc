@@ -235,7 +235,7 @@ std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, c
   std::string out = fmt::format(
       "IK ({} solver): {} frames, {:.2f} s of motion at {:g} Hz, computed in {:.4f} s: time factor {:.2e}\n"
       "iterations per frame: mean {:.2f}, max {}; solve time per frame: median {:.1f} us\n"
-      "failed frames: {}, re-initialised: {}, under-determined (prior held): {}\n",
+      "failed frames: {}, re-initialised: {}, under-determined: {}\n",
       r.solver, r.frames.size(), info.duration_s, info.rate_hz, r.compute_s, j["time_factor"].get<double>(),
       j["iterations_mean"].get<double>(), j["iterations_max"].get<int>(), j["solve_us_median"].get<double>(),
       r.failed_frames, r.reinitialised_frames, r.underdetermined_frames);

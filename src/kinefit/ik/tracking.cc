@@ -393,8 +393,12 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
   }
   result.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
   if (result.underdetermined_frames > 0) {
-    result.warnings.push_back(fmt::format("{} frames had a segment without enough sensors; a constant-velocity prior held "
-                                          "it (flagged in frames.csv)",
+    // The prior acts only where samples are missing; a DOF that no sensor of the set ever
+    // observes (e.g. the root position with orientation sensors alone) gets no
+    // information at all and stays where the initial posture put it.
+    result.warnings.push_back(fmt::format("{} frames had a segment without enough sensors (flagged in frames.csv): where "
+                                          "samples were missing a constant-velocity prior held it; DOF that no sensor "
+                                          "observes stay where the initial posture put them",
                                           result.underdetermined_frames));
   }
   return result;
