@@ -85,14 +85,7 @@ std::optional<Mat3> UprightFrame(const Vec3& lateral, const Vec3& up) {
 // Segment frame from its 3-axis and the direction its 1-axis is orthogonalised from
 // (method.md §2); `fallback` when the two are parallel.
 Mat3 FrameFromAxes(const Vec3& e3, const Vec3& lateral, const Mat3& fallback) {
-  Vec3 e1 = lateral - lateral.dot(e3) * e3;
-  if (e1.norm() < 1e-9) return fallback;
-  e1.normalize();
-  Mat3 R;
-  R.col(0) = e1;
-  R.col(1) = e3.cross(e1);
-  R.col(2) = e3;
-  return R;
+  return UprightFrame(lateral, e3).value_or(fallback);
 }
 
 // What the reference posture holds, in the world: everything a subject model is built
