@@ -115,7 +115,7 @@ struct SimbodyBaseline::Impl {
     for (std::size_t k = 0; k < mobods.size(); ++k) {
       const Segment& seg = model.segments()[k];
       if (seg.parent_joint < 0)
-        mobods[k].setQToFitTransform(state, ToTransform(s.X_world_root));
+        mobods[k].setQToFitTransform(state, ToTransform(RootPose(model, s)));
       else
         mobods[k].setQToFitRotation(state, ToRotation(s.R_jointP_jointC[seg.parent_joint]));
     }

@@ -50,7 +50,7 @@ TEST(CalibrateExact, InitialPostureIsTheTruthsFirstFrame) {
     for (std::size_t j = 0; j < truth.joints().size(); ++j) {
       EXPECT_LT(AngleDeg(e.initial_state.R_jointP_jointC[j], Mat3::Identity()), kExact_deg) << e.name;
     }
-    EXPECT_NEAR(e.initial_state.X_world_root.p.z(), 0.4097 + 0.3430 + 0.08, kExact_m);
+    EXPECT_NEAR(RootPose(r.model, e.initial_state).p.z(), 0.4097 + 0.3430 + 0.08, kExact_m);
   }
 }
 

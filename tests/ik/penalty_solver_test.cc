@@ -201,7 +201,7 @@ struct Pendulum {
     o.max_newton_steps = max_steps;
     PenaltySolver solver(model, o);
     State state = State::Reference(model);
-    state.X_world_root.p = Vec3(frame_at_joint ? 0.0 : 1.0, 0, 0);
+    SetRootPose(model, {Mat3::Identity(), Vec3(frame_at_joint ? 0.0 : 1.0, 0, 0)}, state);
     std::vector<Pose> X(1);
     const FrameReport r = solver.Solve({0.0, samples}, state, X);
     if (X_out) *X_out = X[0];
@@ -641,7 +641,7 @@ TEST(PenaltySolver, StateHoldsJointRotationsBetweenJointFrames) {
     const auto samples = FrameSamples(v.model, data.measurements, f);
     solver.Solve({data.measurements.time_s[f], samples}, state, X);
   }
-  EXPECT_LT((state.X_world_root.p - X[0].p).norm(), 1e-15);
+  EXPECT_LT((RootPose(v.model, state).p - X[0].p).norm(), 1e-15);
   for (std::size_t j = 0; j < v.model.joints().size(); ++j) {
     const Joint& joint = v.model.joints()[j];
     const Mat3 R = (X[joint.parent].R * joint.X_parent_jointP.R).transpose() * X[joint.child].R * joint.X_child_jointC.R;

@@ -63,7 +63,7 @@ void ExpectRanThrough(const ScenarioRun& r) {
   EXPECT_EQ(r.result.failed_frames, 0);
   EXPECT_EQ(r.result.states.size(), r.data.measurements.num_frames());
   for (const State& s : r.result.states) {
-    ASSERT_TRUE(s.X_world_root.p.allFinite());
+    ASSERT_TRUE(s.q.allFinite() && s.R_root.allFinite());
     for (const Mat3& R : s.R_jointP_jointC) ASSERT_TRUE(R.allFinite());
   }
 }

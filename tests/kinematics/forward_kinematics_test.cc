@@ -31,8 +31,7 @@ TEST(ForwardKinematics, HandComputedBentKnee) {
   // Pelvis at (1, 2, 1) turned 90° about the vertical; left knee flexed 90° (about axis 1).
   const Model m = LoadModel("lower-limb", "v1-markers");
   State s = State::Reference(m);
-  s.X_world_root.p = Vec3(1, 2, 1);
-  s.X_world_root.R = AxisRotation(2, M_PI / 2);  // pelvis 1-axis → world 2-axis
+  SetRootPose(m, {AxisRotation(2, M_PI / 2), Vec3(1, 2, 1)}, s);  // pelvis 1-axis → world 2-axis
   s.R_jointP_jointC[m.FindJoint("LKnee")] = AxisRotation(0, -M_PI / 2);  // shank points backwards
   KinematicsData d(m);
   CalcForwardKinematics(m, s, d);
@@ -52,8 +51,11 @@ TEST(ForwardKinematics, HandComputedBentKnee) {
 State RandomState(const Model& m, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   State s = State::Reference(m);
-  s.X_world_root.p = Vec3(u(rng), u(rng), 1.0 + u(rng));
-  s.X_world_root.R = ExpSO3(Vec3(u(rng), u(rng), u(rng)));
+  {
+    const Vec3 p(u(rng), u(rng), 1.0 + u(rng));
+    const Vec3 r(u(rng), u(rng), u(rng));
+    SetRootPose(m, {ExpSO3(r), p}, s);
+  }
   for (auto& R : s.R_jointP_jointC) R = ExpSO3(Vec3(u(rng), u(rng), u(rng)));
   return s;
 }
@@ -65,6 +67,7 @@ TEST(ForwardKinematics, JointsHoldInEveryPosture) {
   for (int trial = 0; trial < 100; ++trial) {
     const State s = RandomState(m, rng);
     CalcForwardKinematics(m, s, d);
+    CalcMotionSubspace(m, s, d);
     for (std::size_t j = 0; j < m.joints().size(); ++j) {
       const Joint& joint = m.joints()[j];
       const Vec3 from_parent = d.X_world_segment[joint.parent] * joint.X_parent_jointP.p;
@@ -88,9 +91,10 @@ TEST(Jacobian, MatchesFiniteDifferences) {
   for (int trial = 0; trial < 20; ++trial) {
     const State s = RandomState(m, rng);
     CalcForwardKinematics(m, s, d);
+    CalcMotionSubspace(m, s, d);
     for (std::size_t i = 0; i < m.sensors().size(); ++i) {
       const Pose X = SensorPose(m, d, static_cast<int>(i));
-      CalcSegmentJacobians(m, s, d, m.sensors()[i].segment, X.p, Jv, Jw);
+      CalcSegmentJacobians(m, d, m.sensors()[i].segment, X.p, Jv, Jw);
       for (int k = 0; k < n; ++k) {
         const double h = 1e-6;
         Eigen::VectorXd dq = Eigen::VectorXd::Zero(n);

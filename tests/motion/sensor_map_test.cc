@@ -277,7 +277,7 @@ class PlacementTest : public ::testing::Test {
  protected:
   PlacementTest() : model_(LoadModel("lower-limb", "v3-clusters")), bare_(WithSensors(model_, {})) {
     State state = State::Reference(model_);
-    state.X_world_root = {ExpSO3(Vec3(0.05, -0.1, 0.7)), Vec3(0.3, -0.2, 0.95)};
+    SetRootPose(model_, {ExpSO3(Vec3(0.05, -0.1, 0.7)), Vec3(0.3, -0.2, 0.95)}, state);
     for (std::size_t j = 0; j < state.R_jointP_jointC.size(); ++j) {
       state.R_jointP_jointC[j] = ExpSO3(Vec3(0.3 + 0.05 * j, -0.1, 0.05 * j));
     }

@@ -54,7 +54,7 @@ TEST(RealOpenSense, ImusPlacedFromStandingThenOrientationOnlyIk) {
   EXPECT_EQ(r.failed_frames, 0);
   EXPECT_EQ(r.reinitialised_frames, 0);
   EXPECT_EQ(r.underdetermined_frames, 326);
-  EXPECT_LT((r.states.front().X_world_root.p - r.states.back().X_world_root.p).norm(), 1e-9);
+  EXPECT_LT((r.states.front().q.head<3>() - r.states.back().q.head<3>()).norm(), 1e-9);
   // 7 IMUs, 7 segments with 3 rotational DOF each: every orientation is met exactly.
   for (Eigen::Index f = 0; f < r.orientation_error_rad.rows(); ++f) {
     for (Eigen::Index s = 0; s < r.orientation_error_rad.cols(); ++s) ASSERT_LT(r.orientation_error_rad(f, s), 1e-4 * testing::kDeg);

@@ -152,7 +152,7 @@ void HingeResiduals(const Model& model, const Layout& L, const RefineProblem& p,
       // A joint centre is a point on its parent segment (the child's origin).
       const auto add_point = [&](int joint, const Eigen::RowVector3d& g) {
         const int seg = model.joints()[joint].parent;
-        CalcSegmentJacobians(model, state, data, seg, JointCentre(data, joint), Jv, none);
+        CalcSegmentJacobians(model, data, seg, JointCentre(data, joint), Jv, none);
         J->row(row).head(nd) += k * g * Jv;
         AddPointCalibrationJacobian(model, L, p, data, seg, joint, k * g, nd, *J, row);
       };
@@ -170,6 +170,7 @@ double FrameResiduals(const Model& model, const Layout& L, const RefineProblem& 
                       std::span<const Sample> frame, bool reference, const State& state, KinematicsData& data,
                       Eigen::MatrixXd* J, Eigen::VectorXd* r) {
   CalcForwardKinematics(model, state, data);
+  if (J) CalcMotionSubspace(model, state, data);
   const int nd = model.num_dof();
   int rows = 0;
   for (std::size_t s = 0; s < model.sensors().size(); ++s) {
@@ -193,7 +194,7 @@ double FrameResiduals(const Model& model, const Layout& L, const RefineProblem& 
       const double k = q * w.position;
       r->segment<3>(row) = k * (X_world_sensor.p - sample.p_world);
       if (J) {
-        CalcSegmentJacobians(model, state, data, sensor.segment, X_world_sensor.p, Jv, none);
+        CalcSegmentJacobians(model, data, sensor.segment, X_world_sensor.p, Jv, none);
         J->block(row, 0, 3, nd) = k * Jv;
         if (L.sensor_position[s] >= 0) J->block<3, 3>(row, nd + L.sensor_position[s]) = k * X_world_seg.R;
         // Moving joint j's position (parent frame) translates its whole subtree.
@@ -212,7 +213,7 @@ double FrameResiduals(const Model& model, const Layout& L, const RefineProblem& 
       if (J) {
         // R_pred ← exp(ω) R_pred gives e ← e + Jr⁻¹(e) R_predᵀ ω; R_sensor ← R_sensor exp(δ) gives Jr⁻¹(e) δ.
         const Mat3 Jri = RightJacobianInverseSO3(e);
-        CalcSegmentJacobians(model, state, data, sensor.segment, X_world_sensor.p, none, Jw);
+        CalcSegmentJacobians(model, data, sensor.segment, X_world_sensor.p, none, Jw);
         J->block(row, 0, 3, nd) = k * Jri * X_world_sensor.R.transpose() * Jw;
         if (L.sensor_rotation[s] >= 0) J->block<3, 3>(row, nd + L.sensor_rotation[s]) = k * Jri;
       }

@@ -178,8 +178,8 @@ State EstimatePostureFromSamples(const Model& model, std::span<const Sample> fra
   }
 
   State state = State::Reference(model);
-  if (R_world_seg[0]) state.X_world_root.R = *R_world_seg[0];
-  if (p_world_seg[0]) state.X_world_root.p = *p_world_seg[0];
+  SetRootPose(model, {R_world_seg[0] ? *R_world_seg[0] : Mat3::Identity(), p_world_seg[0] ? *p_world_seg[0] : Vec3::Zero()},
+              state);
   // Joint rotations = relative rotations of the joint frames (6.8); a segment without an
   // orientation keeps its parent's (joint rotation identity).
   KinematicsData data(model);
@@ -197,7 +197,9 @@ State EstimatePostureFromSamples(const Model& model, std::span<const Sample> fra
     CalcForwardKinematics(model, state, data);
     for (std::size_t g = 1; g < nseg; ++g) {
       if (!p_world_seg[g]) continue;
-      state.X_world_root.p += *p_world_seg[g] - data.X_world_segment[g].p;
+      Pose root = RootPose(model, state);
+      root.p += *p_world_seg[g] - data.X_world_segment[g].p;
+      SetRootPose(model, root, state);
       break;
     }
   }

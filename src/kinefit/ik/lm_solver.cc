@@ -82,6 +82,9 @@ LmSolver::LmSolver(const Model& model, const LmOptions& options)
   options_.Validate(ns);
   for (const JointLimit& l : options_.limits) {
     if (l.joint < 0 || l.joint >= static_cast<int>(model.joints().size())) throw InputError("a joint limit names no joint");
+    if (model.joints()[static_cast<std::size_t>(l.joint)].type != JointType::kBall) {
+      throw InputError("joint limits in solver options are for ball joints; give other joints' ranges in the model");
+    }
   }
   w_pos_.resize(ns);
   w_rot_.resize(ns);
@@ -96,17 +99,18 @@ LmSolver::LmSolver(const Model& model, const LmOptions& options)
   Jv_.resize(3, n_);
   Jw_.resize(3, n_);
   // Tangent columns as a tree: each column's parent is the previous DOF of its joint or
-  // the last DOF of the parent joint (the root's DOF form a chain). JᵀJ is nonzero only
-  // between a column and its ancestors, and factorises without fill in that order.
+  // the last DOF of the parent joint (the root joint's DOF form a chain). JᵀJ is nonzero
+  // only between a column and its ancestors, and factorises without fill in that order.
   col_twist_.resize(n_);
   col_segment_.assign(n_, 0);
   col_parent_.assign(n_, -1);
-  std::vector<int> last_col_of_segment(model.segments().size(), 5);
-  for (int k = 1; k < 6; ++k) col_parent_[k] = k - 1;
+  const Joint& root = model.root_joint();
+  for (int k = 0; k < root.num_velocities; ++k) col_parent_[k] = k - 1;
+  std::vector<int> last_col_of_segment(model.segments().size(), root.num_velocities - 1);
   for (std::size_t j = 0; j < model.joints().size(); ++j) {
     const Joint& joint = model.joints()[j];
     int parent = last_col_of_segment[joint.parent];
-    for (int k = 0; k < JointDof(joint.type); ++k) {
+    for (int k = 0; k < joint.num_velocities; ++k) {
       const int c = joint.velocity_offset + k;
       col_segment_[c] = joint.child;
       col_parent_[c] = parent;
@@ -114,13 +118,33 @@ LmSolver::LmSolver(const Model& model, const LmOptions& options)
     }
     last_col_of_segment[joint.child] = parent;
   }
+  coordinate_col_.assign(model.coordinates().size(), -1);
+  auto map_columns = [&](const Joint& joint) {
+    if (joint.type == JointType::kBall) return;
+    for (std::size_t k = 0; k < joint.velocity_coordinates.size(); ++k) {
+      coordinate_col_[static_cast<std::size_t>(joint.velocity_coordinates[k])] = joint.velocity_offset + static_cast<int>(k);
+    }
+  };
+  map_columns(root);
+  for (const Joint& joint : model.joints()) map_columns(joint);
+  limits_ = options_.limits;
+  for (const Coordinate& c : model.coordinates()) {
+    has_constraints_ = has_constraints_ || c.locked || c.coupler >= 0 || (c.clamped && !c.derived);
+    if (c.clamped && !c.derived && c.coupler < 0) bounded_.push_back(static_cast<int>(&c - model.coordinates().data()));
+    if (c.clamped && c.derived && c.joint >= 0 && model.joint(c.joint).type == JointType::kBall) {
+      limits_.push_back({c.joint, c.index_in_joint, c.range_min, c.range_max});
+    }
+  }
+  rcols_.resize(n_);
+  rparent_.assign(n_, -1);
+  col_dropped_.assign(n_, 0);
+  col_to_rlast_.assign(n_, -1);
+  prior_e_.resize(n_);
   M_seg_.resize(model.segments().size());
   f_seg_.resize(model.segments().size());
   H_.resize(n_, n_);
   Ht_.resize(n_, n_);
-  BtH_.resize(n_, n_);
   Hr_.resize(n_, n_);
-  B_.resize(n_, n_);
   g_.resize(n_);
   gt_.resize(n_);
   gr_.resize(n_);
@@ -136,13 +160,18 @@ void LmSolver::Reset(const State& state) {
 }
 
 void LmSolver::SetUpFrame(const FrameTargets& targets) {
+  if (targets.samples.size() != model_.sensors().size()) {
+    throw InputError("the frame has " + std::to_string(targets.samples.size()) + " samples but the model has " +
+                     std::to_string(model_.sensors().size()) + " sensors");
+  }
   active_locks_.clear();
   has_hard_locks_ = false;
   for (const JointLock& l : model_.locks()) {
     if (targets.time_s < l.t_begin_s || targets.time_s > l.t_end_s) continue;
     const double w = std::sqrt(l.stiffness / options_.lock_reference_stiffness) / options_.default_position_sigma_m;
     const bool hard = l.mode == LockMode::kHard;
-    active_locks_.push_back({l.joint, l.axis, l.angle_rad, w, hard});
+    const bool ball = model_.coordinates()[static_cast<std::size_t>(l.coordinate)].derived;
+    active_locks_.push_back({l.joint, l.axis, l.coordinate, l.angle_rad, w, hard, ball});
     has_hard_locks_ = has_hard_locks_ || hard;
   }
   bool missing = false;
@@ -159,74 +188,209 @@ void LmSolver::Predict() {
   // Constant velocity: q_pred = q1 ⊕ (q1 ⊖ q2), per block. The product R1·R2ᵀ·R1 triples
   // any orthonormality error, and the warm start feeds it back frame after frame, so
   // it is re-orthonormalised each time (without, the error grows ~2.6× per frame).
-  pred_.X_world_root.p = 2.0 * prev_.X_world_root.p - prev2_.X_world_root.p;
-  pred_.X_world_root.R =
-      ReOrthonormalize(prev_.X_world_root.R * (prev2_.X_world_root.R.transpose() * prev_.X_world_root.R));
+  pred_.q = 2.0 * prev_.q - prev2_.q;
+  pred_.R_root = ReOrthonormalize(prev_.R_root * (prev2_.R_root.transpose() * prev_.R_root));
   for (std::size_t j = 0; j < pred_.R_jointP_jointC.size(); ++j) {
     const Mat3& R1 = prev_.R_jointP_jointC[j];
     pred_.R_jointP_jointC[j] = ReOrthonormalize(R1 * (prev2_.R_jointP_jointC[j].transpose() * R1));
   }
+  ClampAndHold(pred_);
+}
+
+void LmSolver::ClampAndHold(State& state) const {
+  if (!has_constraints_) return;
+  for (const Coordinate& c : model_.coordinates()) {
+    if (c.derived) continue;
+    double& q = state.q[c.q_index];
+    if (c.locked) q = c.default_value;
+    else if (c.clamped) q = std::clamp(q, c.range_min, c.range_max);
+  }
+  EnforceCouplers(model_, state);
 }
 
 void LmSolver::ProjectHardLocks(State& state) const {
+  ClampAndHold(state);
   if (!has_hard_locks_) return;
   for (const ActiveLock& l : active_locks_) {
     if (!l.hard) continue;
-    Vec3 a = Bryant123FromMatrix(state.R_jointP_jointC[l.joint]);
+    if (!l.ball) {
+      state.q[model_.coordinates()[static_cast<std::size_t>(l.coordinate)].q_index] = l.target_rad;
+      continue;
+    }
+    Mat3& R = JointRotation(state, l.joint);
+    Vec3 a = Bryant123FromMatrix(R);
     a[l.axis] = l.target_rad;
-    state.R_jointP_jointC[l.joint] = MatrixFromBryant123(a);
+    R = MatrixFromBryant123(a);
+  }
+  EnforceCouplers(model_, state);
+}
+
+// The reduced columns of one ball joint with hard locks: the tangent directions (within
+// its 3 columns) that keep the locked angles fixed.
+void LmSolver::AddBallLockColumns(const State& state, int joint, int o) {
+  Eigen::Matrix3d rows;
+  int nlocked = 0;
+  for (const ActiveLock& l : active_locks_) {
+    if (!l.hard || !l.ball || l.joint != joint) continue;
+    const Mat3& R = JointRotation(state, joint);
+    rows.row(nlocked++) = BryantRatesPerTangent(R, Bryant123FromMatrix(R)).row(l.axis);
+    if (nlocked == 3) break;
+  }
+  if (nlocked == 0) {
+    for (int k = 0; k < 3; ++k) {
+      ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
+      rc.n = 1;
+      rc.block = o;
+      rc.index[0] = o + k;
+      rc.coef[0] = 1.0;
+    }
+    return;
+  }
+  // 1–3 rows: a fixed-capacity dynamic-row matrix (no heap), not a Matrix3d, whose
+  // construction from fewer rows would leave rows uninitialised.
+  using LockRows = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 3, 3>;
+  Eigen::JacobiSVD<LockRows> svd(LockRows(rows.topRows(nlocked)), Eigen::ComputeFullV);
+  for (int k = 0; k < 3 - nlocked; ++k) {
+    ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
+    rc.n = 3;
+    rc.block = o;
+    for (int i = 0; i < 3; ++i) {
+      rc.index[static_cast<std::size_t>(i)] = o + i;
+      rc.coef[static_cast<std::size_t>(i)] = svd.matrixV()(i, nlocked + k);
+    }
   }
 }
 
-// B (n × m): the allowed step directions. Identity except for joints with hard locks,
-// whose block spans the tangent directions that keep the locked angles fixed.
-void LmSolver::BuildReducedBasis(const State& state) {
-  B_.setIdentity();
-  for (std::size_t j = 0; j < model_.joints().size(); ++j) {
-    Eigen::Matrix3d rows;
-    int nlocked = 0;
-    for (const ActiveLock& l : active_locks_) {
-      if (!l.hard || l.joint != static_cast<int>(j)) continue;
-      const Mat3& R = state.R_jointP_jointC[j];
-      rows.row(nlocked++) = BryantRatesPerTangent(R, Bryant123FromMatrix(R)).row(l.axis);
-      if (nlocked == 3) break;
-    }
-    if (nlocked == 0) continue;
-    const int o = model_.joints()[j].velocity_offset;
-    // 1–3 rows: a fixed-capacity dynamic-row matrix (no heap), not a Matrix3d, whose
-    // construction from fewer rows would leave rows uninitialised.
-    using LockRows = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 3, 3>;
-    Eigen::JacobiSVD<LockRows> svd(LockRows(rows.topRows(nlocked)), Eigen::ComputeFullV);
-    B_.block<3, 3>(o, o).setZero();
-    B_.block(o, o, 3, 3 - nlocked) = svd.matrixV().rightCols(3 - nlocked);
+bool LmSolver::BuildReducedColumns(const State& state) {
+  if (!has_constraints_ && !has_hard_locks_) return false;
+  std::fill(col_dropped_.begin(), col_dropped_.end(), 0);
+  for (const Coordinate& c : model_.coordinates()) {
+    const int col = coordinate_col_[static_cast<std::size_t>(&c - model_.coordinates().data())];
+    if (col >= 0 && (c.locked || c.coupler >= 0)) col_dropped_[static_cast<std::size_t>(col)] = 1;
   }
+  for (const ActiveLock& l : active_locks_) {
+    if (l.hard && !l.ball) col_dropped_[static_cast<std::size_t>(coordinate_col_[static_cast<std::size_t>(l.coordinate)])] = 1;
+  }
+  // Active bounds: at the bound with the descent direction −g pointing out of the range.
+  for (int ci : bounded_) {
+    const Coordinate& c = model_.coordinates()[static_cast<std::size_t>(ci)];
+    const int col = coordinate_col_[static_cast<std::size_t>(ci)];
+    const double q = state.q[c.q_index];
+    if ((q <= c.range_min && g_(col) > 0.0) || (q >= c.range_max && g_(col) < 0.0)) col_dropped_[static_cast<std::size_t>(col)] = 1;
+  }
+  num_rcols_ = 0;
+  auto add_joint = [&](const Joint& joint, int j) {
+    if (joint.type == JointType::kBall) {
+      AddBallLockColumns(state, j, joint.velocity_offset);
+      return;
+    }
+    for (int k = 0; k < joint.num_velocities; ++k) {
+      const int col = joint.velocity_offset + k;
+      if (joint.type == JointType::kFree && k >= 3) {
+        ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
+        rc = {1, joint.velocity_offset, {col}, {1.0}};
+        continue;
+      }
+      if (col_dropped_[static_cast<std::size_t>(col)]) continue;
+      ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
+      rc = {1, joint.velocity_offset, {col}, {1.0}};
+      const int ci = joint.velocity_coordinates[static_cast<std::size_t>(k)];
+      // Couplers whose argument this coordinate is: the dependent moves along (chain rule).
+      for (const Coupler& cp : model_.couplers()) {
+        for (std::size_t a = 0; a < cp.independent.size(); ++a) {
+          if (cp.independent[a] != ci || rc.n >= kMaxEntries) continue;
+          std::array<double, 8> x{}, dfdx{};
+          for (std::size_t i = 0; i < cp.independent.size(); ++i) {
+            x[i] = state.q[model_.coordinates()[static_cast<std::size_t>(cp.independent[i])].q_index];
+          }
+          cp.function.Evaluate(x.data(), dfdx.data());
+          rc.index[static_cast<std::size_t>(rc.n)] = coordinate_col_[static_cast<std::size_t>(cp.dependent)];
+          rc.coef[static_cast<std::size_t>(rc.n)] = dfdx[a];
+          ++rc.n;
+        }
+      }
+    }
+  };
+  add_joint(model_.root_joint(), kRootJoint);
+  for (std::size_t j = 0; j < model_.joints().size(); ++j) add_joint(model_.joints()[j], static_cast<int>(j));
+  // Elimination tree of the reduced system: within a joint a chain; across joints the
+  // nearest kept ancestor column. Couplers join branches, so then the system is dense.
+  reduced_is_tree_ = model_.couplers().empty();
+  std::fill(rparent_.begin(), rparent_.end(), -1);
+  std::vector<int>& last = col_to_rlast_;
+  std::fill(last.begin(), last.end(), -1);
+  for (int a = 0; a < num_rcols_; ++a) {
+    const ReducedColumn& rc = rcols_[static_cast<std::size_t>(a)];
+    if (a > 0 && rcols_[static_cast<std::size_t>(a - 1)].block == rc.block) {
+      rparent_[static_cast<std::size_t>(a)] = a - 1;
+    } else {
+      for (int v = col_parent_[rc.block]; v >= 0; v = col_parent_[v]) {
+        if (last[static_cast<std::size_t>(v)] >= 0) {
+          rparent_[static_cast<std::size_t>(a)] = last[static_cast<std::size_t>(v)];
+          break;
+        }
+      }
+    }
+    for (int e = 0; e < rc.n; ++e) last[static_cast<std::size_t>(rc.index[static_cast<std::size_t>(e)])] = a;
+  }
+  return true;
+}
+
+// Hr = Cᵀ H C and gr = Cᵀ g over the reduced columns; rows and columns past them are an
+// identity block (so the buffers keep their size and nothing allocates).
+void LmSolver::ReducedSystem() {
+  Hr_.setZero();
+  gr_.setZero();
+  for (int a = 0; a < num_rcols_; ++a) {
+    const ReducedColumn& ra = rcols_[static_cast<std::size_t>(a)];
+    for (int e = 0; e < ra.n; ++e) gr_(a) += ra.coef[static_cast<std::size_t>(e)] * g_(ra.index[static_cast<std::size_t>(e)]);
+    for (int b = 0; b <= a; ++b) {
+      const ReducedColumn& rb = rcols_[static_cast<std::size_t>(b)];
+      double h = 0.0;
+      for (int e = 0; e < ra.n; ++e) {
+        for (int f = 0; f < rb.n; ++f) {
+          h += ra.coef[static_cast<std::size_t>(e)] * rb.coef[static_cast<std::size_t>(f)] *
+               H_(ra.index[static_cast<std::size_t>(e)], rb.index[static_cast<std::size_t>(f)]);
+        }
+      }
+      Hr_(a, b) = h;
+    }
+  }
+  for (int a = num_rcols_; a < n_; ++a) Hr_(a, a) = 1.0;
+}
+
+bool LmSolver::SolveReduced(double mu, double dmax) {
+  ReducedSystem();
+  for (int i = 0; i < num_rcols_; ++i) Hr_(i, i) += mu * std::max(Hr_(i, i), 1e-9 * dmax) + 1e-300;
+  xi_ = -gr_;
+  if (reduced_is_tree_) {
+    if (!TreeCholeskyInPlace(Hr_, rparent_)) return false;
+    TreeCholeskySolveInPlace(Hr_, rparent_, xi_);
+  } else {
+    if (!CholeskyInPlace(Hr_)) return false;
+    CholeskySolveInPlace(Hr_, xi_);
+  }
+  delta_.setZero();
+  for (int a = 0; a < num_rcols_; ++a) {
+    const ReducedColumn& ra = rcols_[static_cast<std::size_t>(a)];
+    for (int e = 0; e < ra.n; ++e) delta_(ra.index[static_cast<std::size_t>(e)]) += ra.coef[static_cast<std::size_t>(e)] * xi_(a);
+  }
+  return true;
 }
 
 void LmSolver::PrepareColumns(const State& state) {
+  CalcMotionSubspace(model_, state, kd_);
   // Twists about a reference point near the model (the root origin) rather than the world
-  // origin, so that products of positions do not cancel digits.
-  const Pose& X_root = kd_.X_world_segment[0];
-  p_ref_ = X_root.p;
-  for (int k = 0; k < 3; ++k) {
-    col_twist_[k] << Vec3::Unit(k), Vec3::Zero();
-    const Vec3 w = X_root.R.col(k);  // R ← R exp(δ): ω = R δ about the root origin
-    col_twist_[3 + k] << (X_root.p - p_ref_).cross(w), w;
-  }
-  for (std::size_t j = 0; j < model_.joints().size(); ++j) {
-    const Joint& joint = model_.joints()[j];
-    const Pose& X_jc = kd_.X_world_jointC[j];
-    switch (joint.type) {
-      case JointType::kBall:
-        for (int k = 0; k < 3; ++k) {
-          const Vec3 w = X_jc.R.col(k);  // ω = R_world_jointC δ, about the joint centre
-          col_twist_[joint.velocity_offset + k] << (X_jc.p - p_ref_).cross(w), w;
-        }
-        break;
-    }
+  // origin, so that products of positions do not cancel digits: (velocity of the body point
+  // at p_ref_, ω).
+  p_ref_ = kd_.X_world_segment[0].p;
+  for (int c = 0; c < n_; ++c) {
+    const Vec3& w = kd_.col_w[static_cast<std::size_t>(c)];
+    const Vec3& centre = JointFrame(kd_, kd_.col_joint[static_cast<std::size_t>(c)]).p;
+    col_twist_[c] << kd_.col_v[static_cast<std::size_t>(c)] + (centre - p_ref_).cross(w), w;
   }
   for (auto& M : M_seg_) M.setZero();
   for (auto& f : f_seg_) f.setZero();
-  (void)state;
 }
 
 double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool jacobian, Eigen::MatrixXd& H,
@@ -313,13 +477,14 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       for (int c2 = c1; c2 >= 0; c2 = col_parent_[c2]) H(c1, c2) += col_twist_[c2].dot(T);
     }
   }
-  // Soft locks and range limits: residuals on Bryant angles of the joint rotation.
+  // Soft locks and range limits: residuals on Bryant angles of ball rotations, or on
+  // scalar coordinates (one tangent column each).
   auto angle_term = [&](int joint, int axis, double residual_rad, double w) {
     cost += w * w * residual_rad * residual_rad;
     if (!jacobian) return;
-    const Mat3& R = state.R_jointP_jointC[joint];
+    const Mat3& R = JointRotation(state, joint);
     const Vec3 row = w * BryantRatesPerTangent(R, Bryant123FromMatrix(R)).row(axis).transpose();
-    const int o = model_.joints()[joint].velocity_offset;
+    const int o = model_.joint(joint).velocity_offset + (model_.joint(joint).type == JointType::kFree ? 3 : 0);
     for (int i = 0; i < 3; ++i) {
       g(o + i) += row(i) * w * residual_rad;
       for (int j = 0; j <= i; ++j) H(o + i, o + j) += row(i) * row(j);
@@ -327,41 +492,54 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
   };
   for (const ActiveLock& l : active_locks_) {
     if (l.hard) continue;
-    const Vec3 a = Bryant123FromMatrix(state.R_jointP_jointC[l.joint]);
+    if (!l.ball) {
+      const double e = state.q[model_.coordinates()[static_cast<std::size_t>(l.coordinate)].q_index] - l.target_rad;
+      cost += l.weight * l.weight * e * e;
+      if (jacobian) {
+        const int col = coordinate_col_[static_cast<std::size_t>(l.coordinate)];
+        g(col) += l.weight * l.weight * e;
+        H(col, col) += l.weight * l.weight;
+      }
+      continue;
+    }
+    const Vec3 a = JointAngles(state, l.joint);
     angle_term(l.joint, l.axis, WrapAngle(a[l.axis] - l.target_rad), l.weight);
   }
-  for (const JointLimit& lim : options_.limits) {
-    const double a = Bryant123FromMatrix(state.R_jointP_jointC[lim.joint])[lim.axis];
+  for (const JointLimit& lim : limits_) {
+    const double a = JointAngles(state, lim.joint)[lim.axis];
     const double w = 1.0 / options_.limit_sigma_rad;
     if (a > lim.upper_rad) angle_term(lim.joint, lim.axis, a - lim.upper_rad, w);
     else if (a < lim.lower_rad) angle_term(lim.joint, lim.axis, a - lim.lower_rad, w);
   }
   if (prior_active_) {
+    // w_prior² ‖state ⊖ pred‖², per joint block: rotations through the right Jacobian of
+    // their log, scalars directly.
     const double w = 1.0 / options_.prior_sigma;
     const double w2 = w * w;
-    const Vec3 dp = state.X_world_root.p - pred_.X_world_root.p;
-    cost += w2 * dp.squaredNorm();
-    auto rot_prior = [&](const Mat3& R, const Mat3& R_pred, int o) {
-      const Vec3 e = LogSO3(R_pred.transpose() * R);
-      cost += w2 * e.squaredNorm();
-      if (!jacobian) return;
-      const Mat3 J = RightJacobianInverseSO3(e);
-      const Mat3 JtJ = w2 * J.transpose() * J;
-      const Vec3 Jte = w2 * J.transpose() * e;
-      for (int i = 0; i < 3; ++i) {
-        g(o + i) += Jte(i);
-        for (int j = 0; j <= i; ++j) H(o + i, o + j) += JtJ(i, j);
-      }
-    };
+    Difference(model_, pred_, state, prior_e_);
+    cost += w2 * prior_e_.squaredNorm();
     if (jacobian) {
-      for (int i = 0; i < 3; ++i) {
-        g(i) += w2 * dp(i);
-        H(i, i) += w2;
-      }
-    }
-    rot_prior(state.X_world_root.R, pred_.X_world_root.R, 3);
-    for (std::size_t j = 0; j < model_.joints().size(); ++j) {
-      rot_prior(state.R_jointP_jointC[j], pred_.R_jointP_jointC[j], model_.joints()[j].velocity_offset);
+      auto rot_block = [&](int o) {
+        const Vec3 e = prior_e_.segment<3>(o);
+        const Mat3 J = RightJacobianInverseSO3(e);
+        const Mat3 JtJ = w2 * J.transpose() * J;
+        const Vec3 Jte = w2 * J.transpose() * e;
+        for (int i = 0; i < 3; ++i) {
+          g(o + i) += Jte(i);
+          for (int j = 0; j <= i; ++j) H(o + i, o + j) += JtJ(i, j);
+        }
+      };
+      auto prior_joint = [&](const Joint& joint) {
+        const int o = joint.velocity_offset;
+        const int first_rot = joint.type == JointType::kBall ? 0 : joint.type == JointType::kFree ? 3 : joint.num_velocities;
+        for (int k = 0; k < first_rot; ++k) {
+          g(o + k) += w2 * prior_e_(o + k);
+          H(o + k, o + k) += w2;
+        }
+        if (joint.has_rotation_matrix) rot_block(o + first_rot);
+      };
+      prior_joint(model_.root_joint());
+      for (const Joint& joint : model_.joints()) prior_joint(joint);
     }
   }
   if (jacobian) H.triangularView<Eigen::StrictlyUpper>() = H.transpose().triangularView<Eigen::StrictlyUpper>();
@@ -393,20 +571,11 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
     // Marquardt scaling: damp each DOF by its own curvature; DOF no sensor sees keep a
     // floor so the system stays positive definite and they simply do not move.
     const double dmax = std::max(H_.diagonal().maxCoeff(), 1e-12);
+    const bool reduced = BuildReducedColumns(state);
     bool solved = false;
     while (!solved) {
-      if (has_hard_locks_) {
-        BuildReducedBasis(state);
-        BtH_.noalias() = B_.transpose() * H_;
-        Hr_.noalias() = BtH_ * B_;
-        gr_.noalias() = B_.transpose() * g_;
-        for (int i = 0; i < n_; ++i) Hr_(i, i) += mu * std::max(Hr_(i, i), 1e-9 * dmax) + 1e-300;
-        if (CholeskyInPlace(Hr_)) {
-          xi_ = -gr_;
-          CholeskySolveInPlace(Hr_, xi_);
-          delta_.noalias() = B_ * xi_;
-          solved = true;
-        }
+      if (reduced) {
+        solved = SolveReduced(mu, dmax);
       } else {
         Hr_ = H_;
         for (int i = 0; i < n_; ++i) Hr_(i, i) += mu * std::max(H_(i, i), 1e-9 * dmax) + 1e-300;
@@ -523,6 +692,7 @@ void LmSolver::ResidualAndJacobian(const FrameTargets& targets, const State& sta
   // Only the data terms (no robust loss, locks or prior): enough to check the analytic
   // sensor Jacobians, which every other term reuses in form.
   CalcForwardKinematics(model_, state, kd_);
+  CalcMotionSubspace(model_, state, kd_);
   std::vector<double> rv;
   std::vector<Eigen::RowVectorXd> rows;
   for (std::size_t s = 0; s < model_.sensors().size(); ++s) {
@@ -530,7 +700,7 @@ void LmSolver::ResidualAndJacobian(const FrameTargets& targets, const State& sta
     if (!sample.valid()) continue;
     const Sensor& sensor = model_.sensors()[s];
     const Pose X = SensorPose(model_, kd_, static_cast<int>(s));
-    CalcSegmentJacobians(model_, state, kd_, sensor.segment, X.p, Jv_, Jw_);
+    CalcSegmentJacobians(model_, kd_, sensor.segment, X.p, Jv_, Jw_);
     const double sq = std::sqrt(sample.quality);
     if (MeasuresPosition(sensor.kind)) {
       const Vec3 e = w_pos_[s] * sq * (X.p - sample.p_world);

@@ -1,17 +1,22 @@
 // kinefit's default per-frame IK solver: weighted nonlinear least squares over the
-// model's generalised coordinates (root pose + one rotation per joint), so joints hold
+// model's generalised coordinates (every joint type: docs/model-format.md), so joints hold
 // exactly by construction, solved by Levenberg–Marquardt with an analytic Jacobian.
-// Rotations are stepped on SO(3) (R ← R·exp(δ)); Bryant angles appear only where a lock
-// or a range limit needs an angle.
+// Ball rotations are stepped on SO(3) (R ← R·exp(δ)); Bryant angles appear only where a
+// lock or a range limit needs an angle.
 //
 //   cost = Σ_sensors ρ(‖W_p (p_pred − p_meas)‖², ‖W_o log(R_measᵀ R_pred)‖²)
-//        + Σ_soft locks w² (angle − target)² + Σ_limits w² (angle outside [lo, hi])²
+//        + Σ_soft locks w² (value − target)² + Σ_ball limits w² (angle outside [lo, hi])²
 //        + [frames with missing sensors] w_prior² ‖q ⊖ q_predicted‖²
-// Hard locks remove their DOF from the step and hold the angle exactly.
+// Hard locks and locked coordinates remove their DOF from the step and hold the value
+// exactly; coupled coordinates follow their coupler exactly (chain rule in the step); a
+// clamped scalar coordinate is a bound (active set: at its bound with the gradient pushing
+// out, it is held for that iteration, and every step is projected into the range), so the
+// result is the constrained optimum that OpenSim's IK defines, not a penalised one.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/SVD>
+#include <array>
 #include <chrono>
 #include <vector>
 
@@ -94,9 +99,17 @@ class LmSolver final : public FrameSolver {
 
  private:
   struct ActiveLock {
-    int joint, axis;
+    int joint, axis, coordinate;
     double target_rad, weight;
-    bool hard;
+    bool hard, ball;  // ball: a Bryant angle of a rotation matrix; else a scalar coordinate
+  };
+  // A column of the reduced step basis: a combination of up to kMaxEntries tangent columns.
+  static constexpr int kMaxEntries = 8;
+  struct ReducedColumn {
+    int n = 0;
+    int block = 0;                       // tangent index of its joint's first column (tree order)
+    std::array<int, kMaxEntries> index{};
+    std::array<double, kMaxEntries> coef{};
   };
   // Evaluates the cost at `state`; with `jacobian`, also g = Jᵀr and H = JᵀJ (lower
   // triangle mirrored; full num_dof space) into the given buffers.
@@ -107,7 +120,14 @@ class LmSolver final : public FrameSolver {
   void PrepareColumns(const State& state);
   void SetUpFrame(const FrameTargets& targets);
   void ProjectHardLocks(State& state) const;
-  void BuildReducedBasis(const State& state);
+  void ClampAndHold(State& state) const;  // locked coordinates, clamped ranges, couplers
+  // The allowed step directions at `state`: hard locks, locked coordinates and active
+  // bounds drop columns, couplers add the dependent's column to the independent's. False
+  // when the step is the full tangent (no constraint is active).
+  bool BuildReducedColumns(const State& state);
+  void AddBallLockColumns(const State& state, int joint, int o);
+  void ReducedSystem();
+  bool SolveReduced(double mu, double dmax);
   void Predict();  // q_pred_ from the last two solutions
 
   const Model& model_;
@@ -123,6 +143,17 @@ class LmSolver final : public FrameSolver {
   bool prior_active_ = false;
   std::vector<ActiveLock> active_locks_;
   bool has_hard_locks_ = false;
+  bool has_constraints_ = false;               // hard locks, locked or coupled coordinates, clamped ranges
+  std::vector<int> coordinate_col_;            // per coordinate: its tangent column (-1 derived)
+  std::vector<int> bounded_;                   // clamped scalar coordinates
+  std::vector<JointLimit> limits_;             // options' limits and the model's clamped ball angles
+  std::vector<ReducedColumn> rcols_;
+  int num_rcols_ = 0;
+  std::vector<int> col_to_rlast_;              // per tangent column: the last reduced column using it
+  std::vector<int> rparent_;                   // elimination tree of the reduced system (-1: none)
+  bool reduced_is_tree_ = true;
+  std::vector<int> col_dropped_;               // per tangent column: 1 when it is held this iteration
+  Eigen::VectorXd prior_e_;
   Jacobian3 Jv_, Jw_;                          // for ResidualAndJacobian (tests)
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   using Mat6 = Eigen::Matrix<double, 6, 6>;
@@ -131,7 +162,7 @@ class LmSolver final : public FrameSolver {
   std::vector<Mat6> M_seg_;                    // per segment, then per subtree: Σ AᵀA
   std::vector<Vec6> f_seg_;                    // per segment, then per subtree: Σ Aᵀr
   Vec3 p_ref_ = Vec3::Zero();
-  Eigen::MatrixXd H_, Ht_, Hr_, B_, BtH_;           // Ht_/gt_: at the trial point, swapped in on acceptance
+  Eigen::MatrixXd H_, Ht_, Hr_;                     // Ht_/gt_: at the trial point, swapped in on acceptance
   Eigen::VectorXd g_, gt_, gr_, delta_, xi_, Hdelta_;
 };
 

@@ -52,7 +52,9 @@ AngleErrors CompareAngles(const Model& model, const TrackingResult& result, cons
   AngleErrors out;
   const std::vector<std::string> labels = CoordinateLabels(model);
   const double scale = ref.in_degrees || !ref.HeaderValue("inDegrees") ? 1.0 : kDeg;
-  for (std::size_t k = 6; k < labels.size(); ++k) {  // joint angles only
+  for (std::size_t k = 0; k < labels.size(); ++k) {  // joint angles only (not the root's, not translations)
+    const Coordinate& c = model.coordinates()[k];
+    if (c.joint == kRootJoint || c.unit != CoordinateUnit::kRadian) continue;
     const int col = ref.Column(labels[k]);
     if (col < 0) continue;
     double max_e = 0.0, sq = 0.0;
@@ -158,7 +160,9 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
   mot.values.resize(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(labels.size()));
   for (std::size_t f = 0; f < nf; ++f) {
     Eigen::VectorXd row = CoordinateRow(model, r.states[f]);
-    row.tail(row.size() - 3) *= kDeg;
+    for (Eigen::Index k = 0; k < row.size(); ++k) {
+      if (model.coordinates()[static_cast<std::size_t>(k)].unit == CoordinateUnit::kRadian) row[k] *= kDeg;
+    }
     mot.values.row(static_cast<Eigen::Index>(f)) = row.transpose();
   }
   io::WriteSto(dir / "joint_angles.mot", mot);

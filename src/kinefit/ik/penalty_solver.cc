@@ -265,6 +265,11 @@ struct PenaltySolver::Impl {
 
 PenaltySolver::Impl::Impl(const Model& m, const PenaltyOptions& o)
     : model(m), options(o), kinematics(m), last_state(State::Reference(m)) {
+  if (!model.IsBallModel()) {
+    throw InputError("the penalty solver (--solver penalty) handles the thesis's models only: ball joints and a free "
+                     "root, without couplers, locked or clamped coordinates; use the default solver (--solver lm) for '" +
+                     model.name() + "'");
+  }
   num_bodies = model.segments().size();
   const std::size_t nj = model.joints().size();
   parent_of.assign(num_bodies, -1);
@@ -762,13 +767,14 @@ void PenaltySolver::Impl::Finish(FrameReport& report, State& state, std::span<Po
 
   // The State a joint-coordinate solver would report: the root's pose and each joint's
   // rotation between its two joint frames (the joints may gap; the angles do not care).
-  state.X_world_root = X_world_segment[0];
+  SetRootPose(model, X_world_segment[0], state);
   for (std::size_t j = 0; j < joints.size(); ++j) {
     const JointSpring& s = joints[j];
     state.R_jointP_jointC[j] = (X_world_segment[s.parent].R * s.R_parent_jointP).transpose() *
                                (X_world_segment[s.child].R * s.R_child_jointC);
   }
-  last_state.X_world_root = state.X_world_root;
+  last_state.q = state.q;
+  last_state.R_root = state.R_root;
   for (std::size_t j = 0; j < joints.size(); ++j) last_state.R_jointP_jointC[j] = state.R_jointP_jointC[j];
 }
 
@@ -776,7 +782,7 @@ namespace {
 
 bool SameState(const State& a, const State& b) {
   if (a.R_jointP_jointC.size() != b.R_jointP_jointC.size()) return false;
-  if (a.X_world_root.p != b.X_world_root.p || a.X_world_root.R != b.X_world_root.R) return false;
+  if (a.q != b.q || a.R_root != b.R_root) return false;
   for (std::size_t j = 0; j < a.R_jointP_jointC.size(); ++j) {
     if (a.R_jointP_jointC[j] != b.R_jointP_jointC[j]) return false;
   }

@@ -98,15 +98,20 @@ Measurements Resample(const Measurements& in, double rate_hz) {
 }
 
 bool StateIsFinite(const State& s) {
-  if (!s.X_world_root.p.allFinite() || !s.X_world_root.R.allFinite()) return false;
+  if (!s.q.allFinite() || !s.R_root.allFinite()) return false;
   for (const Mat3& R : s.R_jointP_jointC) {
     if (!R.allFinite()) return false;
   }
   return true;
 }
 
-double MaxJointTurn_rad(const State& a, const State& b) {
-  double worst = LogSO3(a.X_world_root.R.transpose() * b.X_world_root.R).norm();
+// The largest joint rotation between two postures: rotation matrices by their relative
+// angle, angular coordinates by their change.
+double MaxJointTurn_rad(const Model& model, const State& a, const State& b) {
+  double worst = LogSO3(a.R_root.transpose() * b.R_root).norm();
+  for (const Coordinate& c : model.coordinates()) {
+    if (!c.derived && c.unit == CoordinateUnit::kRadian) worst = std::max(worst, std::abs(a.q[c.q_index] - b.q[c.q_index]));
+  }
   for (std::size_t j = 0; j < a.R_jointP_jointC.size(); ++j) {
     worst = std::max(worst, LogSO3(a.R_jointP_jointC[j].transpose() * b.R_jointP_jointC[j]).norm());
   }
@@ -187,7 +192,7 @@ State InitialPostureFromSensors(const Model& model, std::span<const Sample> samp
         out.R = x.R_world * sensor.X_segment_sensor.R.transpose();
         if (MeasuresPosition(sensor.kind)) out.p = x.p_world - out.R * sensor.X_segment_sensor.p;
         else if (anchor_local) out.p = *anchor_world - out.R * *anchor_local;
-        else out.p = fallback.X_world_root.p;
+        else out.p = kd.X_world_segment[0].p;
         return true;
       }
       local.push_back(sensor.X_segment_sensor.p);
@@ -216,19 +221,23 @@ State InitialPostureFromSensors(const Model& model, std::span<const Sample> samp
   };
 
   Pose root = kd.X_world_segment[0];
-  if (fit_segment(0, nullptr, nullptr, root)) state.X_world_root = root;
-  X[0] = state.X_world_root;
+  if (fit_segment(0, nullptr, nullptr, root)) SetRootPose(model, root, state);
+  X[0] = RootPose(model, state);
+  // Each segment from its joint centre (where the fallback's joint transform puts it) and
+  // its own sensors; the joint's coordinates are then fitted to the relative pose.
   for (std::size_t j = 0; j < model.joints().size(); ++j) {
     const Joint& joint = model.joints()[j];
+    const int ji = static_cast<int>(j);
     const Pose X_world_jointP = X[joint.parent] * joint.X_parent_jointP;
+    const Vec3 centre_world = (X_world_jointP * JointTransform(model, state, ji)).p;
     Pose child;
-    if (fit_segment(joint.child, &joint.X_child_jointC.p, &X_world_jointP.p, child)) {
-      state.R_jointP_jointC[j] = Orthonormalize(X_world_jointP.R.transpose() * child.R * joint.X_child_jointC.R);
+    if (fit_segment(joint.child, &joint.X_child_jointC.p, &centre_world, child)) {
+      const Pose target = X_world_jointP.Inverse() * child * joint.X_child_jointC;
+      FitJointTransform(model, ji, {Orthonormalize(target.R), target.p}, state);
     }
-    Pose X_world_jointC = X_world_jointP;
-    X_world_jointC.R = X_world_jointP.R * state.R_jointP_jointC[j];
-    X[joint.child] = X_world_jointC * joint.X_child_jointC.Inverse();
+    X[joint.child] = X_world_jointP * JointTransform(model, state, ji) * joint.X_jointC_child;
   }
+  EnforceCouplers(model, state);
   return state;
 }
 
@@ -347,7 +356,7 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
     const auto t0 = std::chrono::steady_clock::now();
     fr.report = solver->Solve(targets, state, result.X_world_segment[f]);
     const double dt = f > 0 ? m.time_s[f] - m.time_s[f - 1] : 0.0;
-    const bool jumped = f > 0 && MaxJointTurn_rad(previous, state) > max_turn_per_frame * dt;
+    const bool jumped = f > 0 && MaxJointTurn_rad(model, previous, state) > max_turn_per_frame * dt;
     const bool bad = fr.report.termination == Termination::kFailed || !StateIsFinite(state) ||
                      fr.report.max_position_error_m > options.reinit_error_m || jumped;
     if (bad) {

@@ -1,6 +1,6 @@
 // Derivatives of world quantities with respect to the tangent vector dq of Integrate():
-// columns 0..2 root translation (world), 3..5 root rotation (root frame), then each
-// joint's DOF (its child joint frame).
+// one column per tangent entry (the root joint's first, then each joint's), from the motion
+// subspace (KinematicsData::col_w/col_v).
 #pragma once
 
 #include <Eigen/Core>
@@ -14,9 +14,9 @@ using Jacobian3 = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 
 // J_v (3×num_dof): d p_world / d dq for a point fixed on `segment` at world position
 // `p_world`. J_w (3×num_dof): the segment's world angular velocity per unit dq. Either
-// may be null. Columns of joints not on the segment's path are set to zero.
+// may be empty. Columns that do not move the segment are zero. Needs CalcMotionSubspace.
 // No allocation when the outputs are preallocated with num_dof columns.
-void CalcSegmentJacobians(const Model& model, const State& state, const KinematicsData& data, int segment,
-                          const Vec3& p_world, Eigen::Ref<Jacobian3> J_v, Eigen::Ref<Jacobian3> J_w);
+void CalcSegmentJacobians(const Model& model, const KinematicsData& data, int segment, const Vec3& p_world,
+                          Eigen::Ref<Jacobian3> J_v, Eigen::Ref<Jacobian3> J_w);
 
 }  // namespace kinefit

@@ -1,3 +1,5 @@
+#include <Eigen/Geometry>
+
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/jacobian.h"
 #include "kinefit/kinematics/state.h"
@@ -5,102 +7,336 @@
 
 namespace kinefit {
 
+namespace {
+
+// A transform axis's function arguments never exceed this (checked when the model is built).
+constexpr std::size_t kMaxArgs = 8;
+
+// s = f(q of the axis's coordinates); dfdq (when not null) per argument.
+double AxisValue(const Model& model, const State& state, const TransformAxis& t, double* dfdq) {
+  if (t.coordinates.empty()) return t.function.Evaluate(nullptr, nullptr);
+  std::array<double, kMaxArgs> x{};
+  const std::size_t n = t.coordinates.size();
+  for (std::size_t k = 0; k < n; ++k) x[k] = state.q[model.coordinates()[static_cast<std::size_t>(t.coordinates[k])].q_index];
+  return t.function.Evaluate(x.data(), dfdq);
+}
+
+Mat3 AxisAngle(const Vec3& axis, double angle) { return Eigen::AngleAxisd(angle, axis).toRotationMatrix(); }
+
+Vec3 FreeTranslation(const Model& model, const State& state, const Joint& joint) {
+  Vec3 p;
+  for (int k = 0; k < 3; ++k) p[k] = state.q[model.coordinates()[static_cast<std::size_t>(joint.coordinates[k])].q_index];
+  return p;
+}
+
+// The spatial transform: rotations in order (each about its axis as rotated by the ones
+// before), then translations along the parent joint frame's axes (Simbody FunctionBased).
+Pose SpatialTransform(const Model& model, const State& state, const Joint& joint) {
+  Pose X;
+  for (int i = 0; i < 3; ++i) {
+    const TransformAxis& t = joint.transform[static_cast<std::size_t>(i)];
+    const double s = AxisValue(model, state, t, nullptr);
+    if (s != 0.0) X.R = X.R * AxisAngle(t.axis, s);
+  }
+  for (int i = 3; i < 6; ++i) {
+    const TransformAxis& t = joint.transform[static_cast<std::size_t>(i)];
+    const double s = AxisValue(model, state, t, nullptr);
+    if (s != 0.0) X.p += s * t.axis;
+  }
+  return X;
+}
+
+// Motion subspace of one joint: for each of its tangent columns, the angular velocity and
+// the linear velocity of the child frame's origin, expressed in the frame whose rotation
+// is R_out_jointP (world for solvers, the parent joint frame for FitJointTransform).
+void JointColumns(const Model& model, const State& state, const Joint& joint, const Mat3& R_out_jointP,
+                  const Mat3& R_out_jointC, Vec3* w, Vec3* v) {
+  switch (joint.type) {
+    case JointType::kBall:
+      for (int k = 0; k < 3; ++k) {
+        w[k] = R_out_jointC.col(k);  // R ← R exp(δ): ω = R_out_jointC δ, about the joint centre
+        v[k].setZero();
+      }
+      return;
+    case JointType::kFree:
+      for (int k = 0; k < 3; ++k) {
+        w[k].setZero();
+        v[k] = R_out_jointP.col(k);
+        w[3 + k] = R_out_jointC.col(k);
+        v[3 + k].setZero();
+      }
+      return;
+    default: break;
+  }
+  const std::size_t nv = joint.velocity_coordinates.size();
+  for (std::size_t k = 0; k < nv; ++k) w[k].setZero(), v[k].setZero();
+  Mat3 R_partial = R_out_jointP;  // rotations before axis i
+  std::array<double, kMaxArgs> dfdq{};
+  for (int i = 0; i < 6; ++i) {
+    const TransformAxis& t = joint.transform[static_cast<std::size_t>(i)];
+    const double s = AxisValue(model, state, t, dfdq.data());
+    const Vec3 dir = (i < 3 ? R_partial : R_out_jointP) * t.axis;
+    for (std::size_t a = 0; a < t.coordinates.size(); ++a) {
+      for (std::size_t k = 0; k < nv; ++k) {
+        if (joint.velocity_coordinates[k] != t.coordinates[a]) continue;
+        (i < 3 ? w[k] : v[k]) += dfdq[a] * dir;
+      }
+    }
+    if (i < 3 && s != 0.0) R_partial = R_partial * AxisAngle(t.axis, s);
+  }
+}
+
+void IntegrateJoint(const Model& model, const Joint& joint, int j, const double* dq, State& state) {
+  switch (joint.type) {
+    case JointType::kBall: {
+      Mat3& R = JointRotation(state, j);
+      R = R * ExpSO3(Vec3(dq[0], dq[1], dq[2]));
+      return;
+    }
+    case JointType::kFree: {
+      for (int k = 0; k < 3; ++k) state.q[model.coordinates()[static_cast<std::size_t>(joint.coordinates[k])].q_index] += dq[k];
+      Mat3& R = JointRotation(state, j);
+      R = R * ExpSO3(Vec3(dq[3], dq[4], dq[5]));
+      return;
+    }
+    default:
+      for (std::size_t k = 0; k < joint.velocity_coordinates.size(); ++k) {
+        state.q[model.coordinates()[static_cast<std::size_t>(joint.velocity_coordinates[k])].q_index] += dq[k];
+      }
+  }
+}
+
+void DifferenceJoint(const Model& model, const Joint& joint, int j, const State& from, const State& to, double* dq) {
+  auto rot = [&](double* out) {
+    const Vec3 e = LogSO3(JointRotation(from, j).transpose() * JointRotation(to, j));
+    for (int k = 0; k < 3; ++k) out[k] = e[k];
+  };
+  switch (joint.type) {
+    case JointType::kBall: rot(dq); return;
+    case JointType::kFree: {
+      for (int k = 0; k < 3; ++k) {
+        const int qi = model.coordinates()[static_cast<std::size_t>(joint.coordinates[k])].q_index;
+        dq[k] = to.q[qi] - from.q[qi];
+      }
+      rot(dq + 3);
+      return;
+    }
+    default:
+      for (std::size_t k = 0; k < joint.velocity_coordinates.size(); ++k) {
+        const int qi = model.coordinates()[static_cast<std::size_t>(joint.velocity_coordinates[k])].q_index;
+        dq[k] = to.q[qi] - from.q[qi];
+      }
+  }
+}
+
+template <typename F>
+void ForEachJoint(const Model& model, F&& f) {
+  f(model.root_joint(), kRootJoint);
+  for (std::size_t j = 0; j < model.joints().size(); ++j) f(model.joints()[j], static_cast<int>(j));
+}
+
+}  // namespace
+
 State State::Reference(const Model& model) {
   State s;
+  s.q.resize(model.num_q());
+  for (const Coordinate& c : model.coordinates()) {
+    if (c.q_index >= 0) s.q[c.q_index] = c.default_value;
+  }
   s.R_jointP_jointC.assign(model.joints().size(), Mat3::Identity());
+  // Ball angles' defaults (OpenSim files give them) become the rotation.
+  ForEachJoint(model, [&](const Joint& joint, int j) {
+    if (!joint.has_rotation_matrix) return;
+    Vec3 a = Vec3::Zero();
+    const int first = joint.type == JointType::kFree ? 3 : 0;
+    for (int k = 0; k < 3; ++k) a[k] = model.coordinates()[static_cast<std::size_t>(joint.coordinates[first + k])].default_value;
+    JointRotation(s, j) = MatrixFromBryant123(a);
+  });
+  EnforceCouplers(model, s);
   return s;
 }
 
 void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& dq, State& state) {
-  state.X_world_root.p += dq.segment<3>(0);
-  state.X_world_root.R = state.X_world_root.R * ExpSO3(dq.segment<3>(3));
-  for (std::size_t j = 0; j < model.joints().size(); ++j) {
-    const Joint& joint = model.joints()[j];
-    switch (joint.type) {
-      case JointType::kBall:
-        state.R_jointP_jointC[j] = state.R_jointP_jointC[j] * ExpSO3(dq.segment<3>(joint.velocity_offset));
-        break;
-    }
+  ForEachJoint(model, [&](const Joint& joint, int j) { IntegrateJoint(model, joint, j, dq.data() + joint.velocity_offset, state); });
+  EnforceCouplers(model, state);
+}
+
+void Difference(const Model& model, const State& from, const State& to, Eigen::Ref<Eigen::VectorXd> dq) {
+  ForEachJoint(model, [&](const Joint& joint, int j) { DifferenceJoint(model, joint, j, from, to, dq.data() + joint.velocity_offset); });
+}
+
+void EnforceCouplers(const Model& model, State& state) {
+  for (const Coupler& k : model.couplers()) {
+    std::array<double, kMaxArgs> x{};
+    const std::size_t n = k.independent.size();
+    for (std::size_t i = 0; i < n; ++i) x[i] = state.q[model.coordinates()[static_cast<std::size_t>(k.independent[i])].q_index];
+    state.q[model.coordinates()[static_cast<std::size_t>(k.dependent)].q_index] =
+        k.function.Evaluate(x.data(), nullptr);
   }
 }
 
-Vec3 JointAngles(const State& state, int joint) { return Bryant123FromMatrix(state.R_jointP_jointC[joint]); }
+Vec3 JointAngles(const State& state, int joint) { return Bryant123FromMatrix(JointRotation(state, joint)); }
+
+double CoordinateValue(const Model& model, const State& state, int c) {
+  const Coordinate& coord = model.coordinates()[static_cast<std::size_t>(c)];
+  if (!coord.derived) return state.q[coord.q_index];
+  const int axis = model.joint(coord.joint).type == JointType::kFree ? coord.index_in_joint - 3 : coord.index_in_joint;
+  return JointAngles(state, coord.joint)[axis];
+}
 
 std::vector<std::string> CoordinateLabels(const Model& model) {
-  const std::string& root = model.segments()[model.root()].name;
-  std::vector<std::string> labels{root + "_tx", root + "_ty", root + "_tz", root + "_1", root + "_2", root + "_3"};
-  for (const Joint& j : model.joints()) {
-    for (const char* suffix : {"_1", "_2", "_3"}) labels.push_back(j.name + suffix);
-  }
+  std::vector<std::string> labels;
+  for (const Coordinate& c : model.coordinates()) labels.push_back(c.name);
   return labels;
 }
 
 Eigen::VectorXd CoordinateRow(const Model& model, const State& state) {
-  Eigen::VectorXd row(6 + 3 * static_cast<Eigen::Index>(model.joints().size()));
-  row.segment<3>(0) = state.X_world_root.p;
-  row.segment<3>(3) = Bryant123FromMatrix(state.X_world_root.R);
-  for (std::size_t j = 0; j < model.joints().size(); ++j) {
-    row.segment<3>(static_cast<Eigen::Index>(6 + 3 * j)) = Bryant123FromMatrix(state.R_jointP_jointC[j]);
+  const auto n = static_cast<Eigen::Index>(model.coordinates().size());
+  Eigen::VectorXd row(n);
+  // Derived angles come in threes per joint: convert each rotation once.
+  for (Eigen::Index c = 0; c < n;) {
+    const Coordinate& coord = model.coordinates()[static_cast<std::size_t>(c)];
+    if (!coord.derived) {
+      row[c++] = state.q[coord.q_index];
+      continue;
+    }
+    const Vec3 a = JointAngles(state, coord.joint);
+    for (int k = 0; k < 3; ++k) row[c++] = a[k];
   }
   return row;
 }
 
 State StateFromCoordinateRow(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& row) {
   State s = State::Reference(model);
-  s.X_world_root.p = row.segment<3>(0);
-  s.X_world_root.R = MatrixFromBryant123(row.segment<3>(3));
-  for (std::size_t j = 0; j < model.joints().size(); ++j) {
-    s.R_jointP_jointC[j] = MatrixFromBryant123(row.segment<3>(static_cast<Eigen::Index>(6 + 3 * j)));
+  const auto n = static_cast<Eigen::Index>(model.coordinates().size());
+  for (Eigen::Index c = 0; c < n;) {
+    const Coordinate& coord = model.coordinates()[static_cast<std::size_t>(c)];
+    if (!coord.derived) {
+      s.q[coord.q_index] = row[c++];
+      continue;
+    }
+    JointRotation(s, coord.joint) = MatrixFromBryant123(row.segment<3>(c));
+    c += 3;
   }
+  EnforceCouplers(model, s);
   return s;
 }
 
+Pose JointTransform(const Model& model, const State& state, int j) {
+  const Joint& joint = model.joint(j);
+  switch (joint.type) {
+    case JointType::kBall: return {JointRotation(state, j), Vec3::Zero()};
+    case JointType::kFree: return {JointRotation(state, j), FreeTranslation(model, state, joint)};
+    default: return SpatialTransform(model, state, joint);
+  }
+}
+
+Pose RootPose(const Model& model, const State& state) {
+  const Joint& r = model.root_joint();
+  return r.X_parent_jointP * JointTransform(model, state, kRootJoint) * r.X_jointC_child;
+}
+
+void SetRootPose(const Model& model, const Pose& X_world_root, State& state) {
+  const Joint& r = model.root_joint();
+  FitJointTransform(model, kRootJoint, r.X_parent_jointP.Inverse() * X_world_root * r.X_child_jointC, state);
+}
+
+void FitJointTransform(const Model& model, int j, const Pose& X_jointP_jointC, State& state) {
+  const Joint& joint = model.joint(j);
+  auto locked = [&](int c) { return model.coordinates()[static_cast<std::size_t>(c)].locked; };
+  if (joint.type == JointType::kBall || joint.type == JointType::kFree) {
+    JointRotation(state, j) = X_jointP_jointC.R;
+    if (joint.type == JointType::kFree) {
+      for (int k = 0; k < 3; ++k) {
+        const int c = joint.coordinates[k];
+        if (!locked(c)) state.q[model.coordinates()[static_cast<std::size_t>(c)].q_index] = X_jointP_jointC.p[k];
+      }
+    }
+    return;
+  }
+  const int nv = static_cast<int>(joint.velocity_coordinates.size());
+  if (nv == 0) return;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  std::array<Vec3, 6> w, v;
+  for (int it = 0; it < 30; ++it) {
+    const Pose X = SpatialTransform(model, state, joint);
+    Vec6 r;
+    r.head<3>() = LogSO3(X_jointP_jointC.R.transpose() * X.R);
+    r.tail<3>() = X.p - X_jointP_jointC.p;
+    JointColumns(model, state, joint, Mat3::Identity(), X.R, w.data(), v.data());
+    // d log(R_targetᵀ R) ≈ Jr⁻¹ Rᵀ ω (ω in the parent joint frame); translations in that frame.
+    const Mat3 M = RightJacobianInverseSO3(r.head<3>()) * X.R.transpose();
+    Mat6 H = Mat6::Zero();
+    Vec6 g = Vec6::Zero();
+    std::array<Vec6, 6> cols;
+    for (int k = 0; k < nv; ++k) {
+      cols[k].head<3>() = locked(joint.velocity_coordinates[k]) ? Vec3::Zero() : Vec3(M * w[k]);
+      cols[k].tail<3>() = locked(joint.velocity_coordinates[k]) ? Vec3::Zero() : v[k];
+    }
+    for (int a = 0; a < nv; ++a) {
+      g[a] = cols[a].dot(r);
+      for (int b = 0; b < nv; ++b) H(a, b) = cols[a].dot(cols[b]);
+      H(a, a) += 1e-9 + 1e-6 * H(a, a);
+    }
+    const Vec6 step = -H.topLeftCorner(nv, nv).ldlt().solve(g.head(nv));
+    if (!step.allFinite()) return;
+    Eigen::Matrix<double, 6, 1> dq = Eigen::Matrix<double, 6, 1>::Zero();
+    dq.head(nv) = step.head(nv);
+    IntegrateJoint(model, joint, j, dq.data(), state);
+    if (step.head(nv).cwiseAbs().maxCoeff() < 1e-12) break;
+  }
+}
+
 KinematicsData::KinematicsData(const Model& model)
-    : X_world_segment(model.segments().size()), X_world_jointC(model.joints().size()) {}
+    : X_world_segment(model.segments().size()),
+      X_world_jointC(model.joints().size()),
+      col_w(static_cast<std::size_t>(model.num_dof())),
+      col_v(static_cast<std::size_t>(model.num_dof())),
+      col_joint(static_cast<std::size_t>(model.num_dof())) {
+  ForEachJoint(model, [&](const Joint& joint, int j) {
+    for (int k = 0; k < joint.num_velocities; ++k) col_joint[static_cast<std::size_t>(joint.velocity_offset + k)] = j;
+  });
+}
 
 void CalcForwardKinematics(const Model& model, const State& state, KinematicsData& data) {
-  data.X_world_segment[0] = state.X_world_root;
+  const Joint& root = model.root_joint();
+  data.X_world_rootJointC = root.X_parent_jointP * JointTransform(model, state, kRootJoint);
+  data.X_world_segment[0] = data.X_world_rootJointC * root.X_jointC_child;
   // Segments are stored parents first and joint j's child is segment j+1.
   for (std::size_t j = 0; j < model.joints().size(); ++j) {
     const Joint& joint = model.joints()[j];
-    Pose X_world_jointC = data.X_world_segment[joint.parent] * joint.X_parent_jointP;
-    X_world_jointC.R = X_world_jointC.R * state.R_jointP_jointC[j];
+    const Pose X_world_jointP = data.X_world_segment[joint.parent] * joint.X_parent_jointP;
+    const Pose X_world_jointC = X_world_jointP * JointTransform(model, state, static_cast<int>(j));
     data.X_world_jointC[j] = X_world_jointC;
     data.X_world_segment[joint.child] = X_world_jointC * joint.X_jointC_child;
   }
 }
 
-void CalcSegmentJacobians(const Model& model, const State& state, const KinematicsData& data, int segment,
-                          const Vec3& p_world, Eigen::Ref<Jacobian3> J_v, Eigen::Ref<Jacobian3> J_w) {
-  (void)state;
+void CalcMotionSubspace(const Model& model, const State& state, KinematicsData& data) {
+  ForEachJoint(model, [&](const Joint& joint, int j) {
+    const Mat3 R_world_jointP = j == kRootJoint ? joint.X_parent_jointP.R
+                                                : Mat3(data.X_world_segment[joint.parent].R * joint.X_parent_jointP.R);
+    const auto o = static_cast<std::size_t>(joint.velocity_offset);
+    JointColumns(model, state, joint, R_world_jointP, JointFrame(data, j).R, &data.col_w[o], &data.col_v[o]);
+  });
+}
+
+void CalcSegmentJacobians(const Model& model, const KinematicsData& data, int segment, const Vec3& p_world,
+                          Eigen::Ref<Jacobian3> J_v, Eigen::Ref<Jacobian3> J_w) {
   const bool want_v = J_v.cols() > 0, want_w = J_w.cols() > 0;
   if (want_v) J_v.setZero();
   if (want_w) J_w.setZero();
-  const Pose& X_root = data.X_world_segment[0];
-  // Root translation moves every point by itself; root rotation R ← R exp(δ) turns the
-  // world by ω = R δ about the root origin.
-  if (want_v) J_v.block<3, 3>(0, 0).setIdentity();
-  const Mat3& R0 = X_root.R;
-  const Vec3 r0 = p_world - X_root.p;
-  for (int k = 0; k < 3; ++k) {
-    const Vec3 w = R0.col(k);
-    if (want_v) J_v.col(3 + k) = w.cross(r0);
-    if (want_w) J_w.col(3 + k) = w;
-  }
-  for (int j : model.JointPath(segment)) {
-    const Joint& joint = model.joints()[j];
-    const Pose& X_jc = data.X_world_jointC[j];
-    const Vec3 r = p_world - X_jc.p;
-    switch (joint.type) {
-      case JointType::kBall:
-        for (int k = 0; k < 3; ++k) {
-          const Vec3 w = X_jc.R.col(k);  // R ← R exp(δ) in the child joint frame: ω = R_world_jointC δ
-          if (want_v) J_v.col(joint.velocity_offset + k) = w.cross(r);
-          if (want_w) J_w.col(joint.velocity_offset + k) = w;
-        }
-        break;
+  auto columns = [&](const Joint& joint, int j) {
+    const Vec3 r = p_world - JointFrame(data, j).p;
+    for (int k = 0; k < joint.num_velocities; ++k) {
+      const auto c = static_cast<std::size_t>(joint.velocity_offset + k);
+      if (want_v) J_v.col(static_cast<Eigen::Index>(c)) = data.col_v[c] + data.col_w[c].cross(r);
+      if (want_w) J_w.col(static_cast<Eigen::Index>(c)) = data.col_w[c];
     }
-  }
+  };
+  columns(model.root_joint(), kRootJoint);
+  for (int j : model.JointPath(segment)) columns(model.joints()[static_cast<std::size_t>(j)], j);
 }
 
 }  // namespace kinefit

@@ -1,6 +1,7 @@
 #include "kinefit/kinematics/observability.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
@@ -13,15 +14,24 @@ namespace kinefit {
 namespace {
 
 // A fixed, generic posture: bent joints so that no accidental symmetry (straight knee,
-// sensors aligned with an axis) hides or fakes a rank deficiency.
+// sensors aligned with an axis) hides or fakes a rank deficiency. Scalar coordinates move
+// off their defaults by a small irregular amount, kept inside their ranges.
 State GenericPosture(const Model& model) {
   State s = State::Reference(model);
   for (std::size_t j = 0; j < s.R_jointP_jointC.size(); ++j) {
     const double k = static_cast<double>(j);
     s.R_jointP_jointC[j] = MatrixFromBryant123(Vec3(0.31 + 0.05 * k, -0.17 + 0.03 * k, 0.23 - 0.04 * k));
   }
-  s.X_world_root.R = MatrixFromBryant123(Vec3(0.1, -0.2, 0.3));
-  s.X_world_root.p = Vec3(0.1, 0.2, 0.9);
+  for (std::size_t c = 0; c < model.coordinates().size(); ++c) {
+    const Coordinate& coord = model.coordinates()[c];
+    if (coord.derived || coord.locked || coord.coupler >= 0) continue;
+    const double step = (coord.unit == CoordinateUnit::kMetre ? 0.01 : 0.2) * (1.0 + 0.13 * static_cast<double>(c % 7));
+    s.q[coord.q_index] = std::clamp(coord.default_value + step, coord.range_min, coord.range_max);
+  }
+  EnforceCouplers(model, s);
+  if (model.root_joint().type == JointType::kFree) {
+    SetRootPose(model, {MatrixFromBryant123(Vec3(0.1, -0.2, 0.3)), Vec3(0.1, 0.2, 0.9)}, s);
+  }
   return s;
 }
 
@@ -35,6 +45,7 @@ ObservabilityReport CheckObservability(const Model& model, const std::vector<boo
   const State state = GenericPosture(model);
   KinematicsData data(model);
   CalcForwardKinematics(model, state, data);
+  CalcMotionSubspace(model, state, data);
 
   std::vector<Eigen::RowVectorXd> rows;
   Jacobian3 Jv(3, n), Jw(3, n);
@@ -42,18 +53,32 @@ ObservabilityReport CheckObservability(const Model& model, const std::vector<boo
     if (!sensor_present.empty() && !sensor_present[s]) continue;
     const Sensor& sensor = model.sensors()[s];
     const Pose X = SensorPose(model, data, static_cast<int>(s));
-    CalcSegmentJacobians(model, state, data, sensor.segment, X.p, Jv, Jw);
+    CalcSegmentJacobians(model, data, sensor.segment, X.p, Jv, Jw);
     if (MeasuresPosition(sensor.kind)) for (int r = 0; r < 3; ++r) rows.push_back(Jv.row(r));
     // Rotations are scaled by a typical lever arm so that they weigh like positions.
     if (MeasuresOrientation(sensor.kind)) for (int r = 0; r < 3; ++r) rows.push_back(0.1 * Jw.row(r));
   }
-  for (const JointLock& lock : model.locks()) {
-    if (time_s < lock.t_begin_s || time_s > lock.t_end_s) continue;
-    const Joint& joint = model.joints()[lock.joint];
+  // A held coordinate is a constraint row on its tangent column (a ball angle: rotation
+  // about parent-frame axis k per unit of the joint's local tangent, row k of R).
+  auto hold = [&](int coordinate) {
+    const Coordinate& c = model.coordinates()[static_cast<std::size_t>(coordinate)];
+    const Joint& joint = model.joint(c.joint);
     Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(n);
-    // Rotation about parent-frame axis k, per unit of the joint's local tangent: row k of R.
-    row.segment<3>(joint.velocity_offset) = 0.1 * state.R_jointP_jointC[lock.joint].row(lock.axis);
+    if (c.derived) {
+      const int axis = joint.type == JointType::kFree ? c.index_in_joint - 3 : c.index_in_joint;
+      row.segment<3>(joint.velocity_offset + (joint.type == JointType::kFree ? 3 : 0)) = 0.1 * JointRotation(state, c.joint).row(axis);
+    } else {
+      for (int k = 0; k < joint.num_velocities; ++k) {
+        if (joint.velocity_coordinates[static_cast<std::size_t>(k)] == coordinate) row[joint.velocity_offset + k] = 0.1;
+      }
+    }
     rows.push_back(row);
+  };
+  for (const JointLock& lock : model.locks()) {
+    if (time_s >= lock.t_begin_s && time_s <= lock.t_end_s) hold(lock.coordinate);
+  }
+  for (std::size_t c = 0; c < model.coordinates().size(); ++c) {
+    if (model.coordinates()[c].locked || model.coordinates()[c].coupler >= 0) hold(static_cast<int>(c));
   }
 
   Eigen::MatrixXd J(static_cast<Eigen::Index>(rows.size()), n);
@@ -108,13 +133,37 @@ ObservabilityReport CheckObservability(const Model& model, const std::vector<boo
       report.segment_observable[segment] = false;
     }
   };
-  add(0, -1, P.block<3, 3>(0, 0), Mat3::Identity(), true);
-  add(0, -1, P.block<3, 3>(3, 3), state.X_world_root.R, false);
-  for (std::size_t j = 0; j < model.joints().size(); ++j) {
-    const Joint& joint = model.joints()[j];
-    const int o = joint.velocity_offset;
-    add(joint.child, static_cast<int>(j), P.block<3, 3>(o, o), state.R_jointP_jointC[j], false);
-  }
+  // Scalar coordinates: one column each.
+  auto add_scalar = [&](int segment, int joint, const Joint& jt, int k) {
+    const int col = jt.velocity_offset + k;
+    if (P(col, col) < kInvolved) return;
+    const Coordinate& c = model.coordinates()[static_cast<std::size_t>(jt.velocity_coordinates[static_cast<std::size_t>(k)])];
+    UnobservedDof u;
+    u.segment = segment;
+    u.joint = joint < 0 ? -1 : joint;
+    u.axis = c.index_in_joint;
+    u.message = fmt::format("{}: coordinate {} of joint {} is not observed; lock it (--lock {}) or add a sensor on {}",
+                            model.segments()[segment].name, c.name, jt.name, c.name, model.segments()[segment].name);
+    report.unobserved.push_back(u);
+    report.segment_observable[segment] = false;
+  };
+  auto add_joint = [&](const Joint& jt, int j) {
+    const int o = jt.velocity_offset;
+    const int report_joint = j == kRootJoint ? -1 : j;
+    if (jt.type == JointType::kBall) {
+      add(jt.child, report_joint, P.block<3, 3>(o, o), JointRotation(state, j), false);
+    } else if (jt.type == JointType::kFree && j == kRootJoint) {
+      add(jt.child, -1, P.block<3, 3>(o, o), Mat3::Identity(), true);
+      add(jt.child, -1, P.block<3, 3>(o + 3, o + 3), RootPose(model, state).R, false);
+    } else if (jt.type == JointType::kFree) {
+      add(jt.child, report_joint, P.block<3, 3>(o + 3, o + 3), JointRotation(state, j), false);
+      for (int k = 0; k < 3; ++k) add_scalar(jt.child, report_joint, jt, k);
+    } else {
+      for (int k = 0; k < jt.num_velocities; ++k) add_scalar(jt.child, report_joint, jt, k);
+    }
+  };
+  add_joint(model.root_joint(), kRootJoint);
+  for (std::size_t j = 0; j < model.joints().size(); ++j) add_joint(model.joints()[j], static_cast<int>(j));
   return report;
 }
 

@@ -5,5 +5,5 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -DDATA_DIR=${KINEFIT_DATA_DIR} -DOUT=${builtin_cc} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
   DEPENDS ${KINEFIT_DATA_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
   COMMENT "Embedding built-in models and sensor sets")
-kinefit_module(model SOURCES model.cc model_spec.cc model_file.cc ${builtin_cc}
+kinefit_module(model SOURCES function.cc model.cc model_spec.cc model_file.cc ${builtin_cc}
                DEPS kinefit_math kinefit_common yaml-cpp fmt::fmt)

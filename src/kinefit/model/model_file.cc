@@ -103,6 +103,151 @@ YAML::Node LoadYaml(std::string_view text, const std::string& file) {
 const std::string kSoft = "soft";
 const std::string kBall = "ball";
 
+constexpr double kRadPerDeg = M_PI / 180.0;
+constexpr double kDegPerRad = 180.0 / M_PI;
+
+std::vector<double> GetNumbers(const Ctx& ctx, const YAML::Node& n, const std::string& what) {
+  if (!n.IsSequence()) ctx.Fail(n, what + " must be a list of numbers");
+  std::vector<double> out;
+  for (const auto& x : n) out.push_back(GetNumber(ctx, x, what));
+  return out;
+}
+
+// A function in SI units (arguments and values in rad or m): {type: constant, value: v},
+// {type: linear, coefficients: [slope…, intercept]}, {type: polynomial, coefficients: [high…low]},
+// {type: natural_cubic_spline | piecewise_linear, x: […], y: […]},
+// {type: multiplier, scale: s, function: {…}}.
+Function ParseFunction(const Ctx& ctx, const YAML::Node& n, const std::string& what) {
+  CheckKeys(ctx, n, {"type", "value", "coefficients", "x", "y", "scale", "function"}, what);
+  const std::string type = GetString(ctx, n, "type", what);
+  try {
+    if (type == "constant") {
+      if (!n["value"]) ctx.Fail(n, what + ": a constant needs 'value'");
+      return Function::Constant(GetNumber(ctx, n["value"], what + " value"));
+    }
+    if (type == "linear" || type == "polynomial") {
+      if (!n["coefficients"]) ctx.Fail(n, what + ": needs 'coefficients'");
+      std::vector<double> c = GetNumbers(ctx, n["coefficients"], what + " coefficients");
+      if (type == "polynomial") return Function::Polynomial(c);
+      if (c.size() < 2) ctx.Fail(n, what + ": a linear function needs [slope…, intercept]");
+      const double b = c.back();
+      c.pop_back();
+      return Function::Linear(c, b);
+    }
+    if (type == "natural_cubic_spline" || type == "piecewise_linear") {
+      if (!n["x"] || !n["y"]) ctx.Fail(n, what + ": needs 'x' and 'y' knot lists");
+      auto x = GetNumbers(ctx, n["x"], what + " x"), y = GetNumbers(ctx, n["y"], what + " y");
+      return type == "piecewise_linear" ? Function::PiecewiseLinear(x, y) : Function::NaturalCubicSpline(x, y);
+    }
+    if (type == "multiplier") {
+      if (!n["scale"] || !n["function"]) ctx.Fail(n, what + ": a multiplier needs 'scale' and 'function'");
+      return Function::Multiplier(GetNumber(ctx, n["scale"], what + " scale"), ParseFunction(ctx, n["function"], what));
+    }
+  } catch (const InputError& e) {
+    if (std::string(e.what()).find(ctx.file) != std::string::npos) throw;
+    ctx.Fail(n, what + ": " + e.what());
+  }
+  ctx.Fail(n, what + ": unknown function type '" + type +
+                  "' (constant, linear, polynomial, natural_cubic_spline, piecewise_linear, multiplier)");
+}
+
+// Angles in degrees (`_deg` keys), translations in metres (`_m` keys), as elsewhere in files.
+CoordinateSpec ParseCoordinate(const Ctx& ctx, const YAML::Node& n, const std::string& joint) {
+  CheckKeys(ctx, n, {"name", "unit", "default_deg", "default_m", "range_deg", "range_m", "clamped", "locked"},
+            "coordinate of joint '" + joint + "'");
+  CoordinateSpec c;
+  c.name = GetString(ctx, n, "name", "coordinate of joint '" + joint + "'");
+  const std::string what = "coordinate '" + c.name + "'";
+  const std::string empty;
+  c.unit = GetString(ctx, n, "unit", what, &empty);
+  const bool deg = n["default_deg"] || n["range_deg"];
+  if (deg && (n["default_m"] || n["range_m"])) ctx.Fail(n, what + ": give _deg keys for an angle or _m keys for a translation, not both");
+  if (deg && c.unit.empty()) c.unit = "rad";
+  if ((n["default_m"] || n["range_m"]) && c.unit.empty()) c.unit = "m";
+  const double scale = deg ? kRadPerDeg : 1.0;
+  for (const char* key : {"default_deg", "default_m"}) {
+    if (n[key]) c.default_value = GetNumber(ctx, n[key], what + " " + key) * scale;
+  }
+  for (const char* key : {"range_deg", "range_m"}) {
+    if (!n[key]) continue;
+    const auto r = GetNumbers(ctx, n[key], what + " " + key);
+    if (r.size() != 2) ctx.Fail(n[key], what + ": " + key + " must be [lower, upper]");
+    c.range_min = r[0] * scale;
+    c.range_max = r[1] * scale;
+  }
+  for (const char* key : {"clamped", "locked"}) {
+    if (!n[key]) continue;
+    const std::string v = n[key].as<std::string>();
+    if (v != "true" && v != "false") ctx.Fail(n[key], what + ": " + key + " must be true or false");
+    (std::string(key) == "clamped" ? c.clamped : c.locked) = v == "true";
+  }
+  c.at = ctx.At(n);
+  return c;
+}
+
+TransformAxisSpec ParseTransformAxis(const Ctx& ctx, const YAML::Node& n, const std::string& what) {
+  CheckKeys(ctx, n, {"axis", "coordinates", "function"}, what);
+  TransformAxisSpec t;
+  if (!n["axis"]) ctx.Fail(n, what + ": missing 'axis'");
+  t.axis = GetVec3(ctx, n["axis"], what + " axis");
+  if (const YAML::Node c = n["coordinates"]) {
+    if (!c.IsSequence()) ctx.Fail(c, what + ": 'coordinates' must be a list of names");
+    for (const auto& x : c) t.coordinates.push_back(x.as<std::string>());
+  }
+  if (n["function"]) t.function = ParseFunction(ctx, n["function"], what + " function");
+  return t;
+}
+
+JointSpec ParseJoint(const Ctx& ctx, const YAML::Node& n) {
+  CheckKeys(ctx, n, {"name", "type", "parent", "child", "parent_frame", "child_frame", "coordinates", "axes", "transform"},
+            "joint");
+  JointSpec j;
+  j.name = GetString(ctx, n, "name", "joint");
+  j.type = GetString(ctx, n, "type", "joint '" + j.name + "'", &kBall);
+  j.parent = GetString(ctx, n, "parent", "joint '" + j.name + "'");
+  j.child = GetString(ctx, n, "child", "joint '" + j.name + "'");
+  for (const char* key : {"parent_frame", "child_frame"}) {
+    if (const YAML::Node f = n[key]) {
+      CheckKeys(ctx, f, {"position", "rotation", "bryant_deg"}, std::string("joint '") + j.name + "' " + key);
+      (std::string(key) == "parent_frame" ? j.X_parent_jointP : j.X_child_jointC) = GetPose(ctx, f, "joint '" + j.name + "' " + key);
+    }
+  }
+  if (const YAML::Node c = n["coordinates"]) {
+    if (!c.IsSequence()) ctx.Fail(c, "joint '" + j.name + "': 'coordinates' must be a list");
+    for (const auto& x : c) j.coordinates.push_back(ParseCoordinate(ctx, x, j.name));
+  }
+  if (const YAML::Node a = n["axes"]) {
+    if (!a.IsSequence()) ctx.Fail(a, "joint '" + j.name + "': 'axes' must be a list of [x, y, z]");
+    for (const auto& x : a) j.axes.push_back(GetVec3(ctx, x, "joint '" + j.name + "' axis"));
+  }
+  if (const YAML::Node t = n["transform"]) {
+    if (!t.IsSequence() || t.size() != 6) {
+      ctx.Fail(t, "joint '" + j.name + "': 'transform' must list 6 axes (rotation1..3, translation1..3)");
+    }
+    for (std::size_t i = 0; i < 6; ++i) {
+      j.transform.push_back(ParseTransformAxis(ctx, t[i], "joint '" + j.name + "' " + (i < 3 ? "rotation" : "translation") +
+                                                              std::to_string(i % 3 + 1)));
+    }
+  }
+  j.at = ctx.At(n);
+  return j;
+}
+
+CouplerSpec ParseCoupler(const Ctx& ctx, const YAML::Node& n) {
+  CheckKeys(ctx, n, {"name", "dependent", "independent", "function"}, "coupler");
+  CouplerSpec c;
+  c.name = GetString(ctx, n, "name", "coupler");
+  const std::string what = "coupler '" + c.name + "'";
+  c.dependent = GetString(ctx, n, "dependent", what);
+  const YAML::Node ind = n["independent"];
+  if (!ind) ctx.Fail(n, what + ": missing 'independent' (a list of coordinate names)");
+  if (ind.IsScalar()) c.independent.push_back(ind.as<std::string>());
+  else for (const auto& x : ind) c.independent.push_back(x.as<std::string>());
+  if (n["function"]) c.function = ParseFunction(ctx, n["function"], what + " function");
+  c.at = ctx.At(n);
+  return c;
+}
+
 std::string ResolveText(const std::string& name_or_path, const std::string& kind,
                         const std::vector<std::string>& builtins, std::string* display_name) {
   if (std::filesystem::is_regular_file(name_or_path)) {
@@ -141,13 +286,88 @@ std::string PoseYaml(const Pose& X) {
   return s;
 }
 
+
+std::string Nums(const std::vector<double>& v) {
+  std::vector<std::string> parts;
+  for (double x : v) parts.push_back(Num(x));
+  return "[" + Join(parts) + "]";
+}
+
+std::string FunctionYaml(const Function& f) {
+  switch (f.kind()) {
+    case FunctionKind::kConstant: return "{type: constant, value: " + Num(f.coefficients()[0]) + "}";
+    case FunctionKind::kLinear:
+    case FunctionKind::kPolynomial:
+      return "{type: " + std::string(ToString(f.kind())) + ", coefficients: " + Nums(f.coefficients()) + "}";
+    case FunctionKind::kNaturalCubicSpline:
+    case FunctionKind::kPiecewiseLinear:
+      return "{type: " + std::string(ToString(f.kind())) + ", x: " + Nums(f.x()) + ", y: " + Nums(f.y()) + "}";
+    case FunctionKind::kMultiplier:
+      return "{type: multiplier, scale: " + Num(f.scale()) + ", function: " + FunctionYaml(*f.inner()) + "}";
+  }
+  return "{}";
+}
+
+std::string CoordinateYaml(const CoordinateSpec& c, bool angle) {
+  std::string s = "{name: " + c.name;
+  if (!c.unit.empty()) s += ", unit: " + c.unit;
+  const double k = angle ? kDegPerRad : 1.0;
+  const std::string suffix = angle ? "_deg" : "_m";
+  if (c.default_value != 0.0) s += ", default" + suffix + ": " + Num(c.default_value * k);
+  if (c.range_min || c.range_max) {
+    const double lo = c.range_min.value_or(-std::numeric_limits<double>::infinity());
+    const double hi = c.range_max.value_or(std::numeric_limits<double>::infinity());
+    s += ", range" + suffix + ": [" + Num(lo * k) + ", " + Num(hi * k) + "]";
+  }
+  if (c.clamped) s += ", clamped: true";
+  if (c.locked) s += ", locked: true";
+  return s + "}";
+}
+
+// A joint as written in files; ball joints with default coordinates stay one line of keys.
+std::string JointYaml(const JointSpec& j) {
+  std::string out = "  - name: " + j.name + "\n    type: " + j.type + "\n    parent: " + j.parent + "\n    child: " + j.child + "\n";
+  out += "    parent_frame: {" + PoseYaml(j.X_parent_jointP) + "}\n";
+  out += "    child_frame: {" + PoseYaml(j.X_child_jointC) + "}\n";
+  bool defaults = true;
+  for (std::size_t k = 0; k < j.coordinates.size(); ++k) {
+    const CoordinateSpec& c = j.coordinates[k];
+    defaults = defaults && c.name == j.name + "_" + std::to_string(k + 1) && c.default_value == 0.0 && !c.range_min &&
+               !c.range_max && !c.clamped && !c.locked;
+  }
+  if (!defaults) {
+    out += "    coordinates:\n";
+    const auto type = ParseJointType(j.type);
+    for (std::size_t k = 0; k < j.coordinates.size(); ++k) {
+      bool angle = j.coordinates[k].unit != "m";
+      if (type == JointType::kPrismatic) angle = false;
+      if (type == JointType::kPlanar) angle = k == 0;
+      if (type == JointType::kFree) angle = k >= 3;
+      out += "      - " + CoordinateYaml(j.coordinates[k], angle) + "\n";
+    }
+  }
+  if (!j.axes.empty()) {
+    out += "    axes: [";
+    for (std::size_t k = 0; k < j.axes.size(); ++k) out += (k ? ", " : "") + Vec(j.axes[k]);
+    out += "]\n";
+  }
+  if (!j.transform.empty()) {
+    out += "    transform:\n";
+    for (const TransformAxisSpec& t : j.transform) {
+      out += "      - {axis: " + Vec(t.axis) + ", coordinates: [" + Join(t.coordinates) + "]";
+      if (t.function) out += ", function: " + FunctionYaml(*t.function);
+      out += "}\n";
+    }
+  }
+  return out;
+}
 }  // namespace
 
 ModelSpec ParseModelYaml(std::string_view text, const std::string& file) {
   const Ctx ctx{file};
   const YAML::Node root = LoadYaml(text, file);
   if (!root || root.IsNull()) throw InputError::InFile(file, "the model file is empty");
-  CheckKeys(ctx, root, {"kinefit_model", "name", "segments", "joints", "sensors", "locks"}, "model file");
+  CheckKeys(ctx, root, {"kinefit_model", "name", "segments", "joints", "couplers", "sensors", "locks"}, "model file");
   if (!root["kinefit_model"]) ctx.Fail(root, "not a kinefit model file: the first key must be 'kinefit_model: 1'");
   ModelSpec spec;
   spec.at = {file, 0};
@@ -169,34 +389,29 @@ ModelSpec ParseModelYaml(std::string_view text, const std::string& file) {
   }
   if (const YAML::Node joints = root["joints"]) {
     if (!joints.IsSequence()) ctx.Fail(joints, "'joints' must be a list");
-    for (const auto& n : joints) {
-      CheckKeys(ctx, n, {"name", "type", "parent", "child", "parent_frame", "child_frame"}, "joint");
-      JointSpec j;
-      j.name = GetString(ctx, n, "name", "joint");
-      j.type = GetString(ctx, n, "type", "joint '" + j.name + "'", &kBall);
-      j.parent = GetString(ctx, n, "parent", "joint '" + j.name + "'");
-      j.child = GetString(ctx, n, "child", "joint '" + j.name + "'");
-      for (const char* key : {"parent_frame", "child_frame"}) {
-        if (const YAML::Node f = n[key]) {
-          CheckKeys(ctx, f, {"position", "rotation", "bryant_deg"}, std::string("joint '") + j.name + "' " + key);
-          (std::string(key) == "parent_frame" ? j.X_parent_jointP : j.X_child_jointC) =
-              GetPose(ctx, f, "joint '" + j.name + "' " + key);
-        }
-      }
-      j.at = ctx.At(n);
-      spec.joints.push_back(j);
-    }
+    for (const auto& n : joints) spec.joints.push_back(ParseJoint(ctx, n));
+  }
+  if (const YAML::Node couplers = root["couplers"]) {
+    if (!couplers.IsSequence()) ctx.Fail(couplers, "'couplers' must be a list");
+    for (const auto& n : couplers) spec.couplers.push_back(ParseCoupler(ctx, n));
   }
   if (const YAML::Node sensors = root["sensors"]) spec.sensors = ParseSensorList(ctx, sensors);
   if (const YAML::Node locks = root["locks"]) {
     if (!locks.IsSequence()) ctx.Fail(locks, "'locks' must be a list");
     for (const auto& n : locks) {
-      CheckKeys(ctx, n, {"joint", "axis", "stiffness", "mode", "from_s", "to_s", "angle_deg"}, "lock");
+      CheckKeys(ctx, n, {"joint", "axis", "coordinate", "stiffness", "mode", "from_s", "to_s", "angle_deg", "value_m"}, "lock");
       LockSpec l;
-      l.joint = GetString(ctx, n, "joint", "lock");
-      if (!n["axis"]) ctx.Fail(n, "lock on joint '" + l.joint + "': missing 'axis' (1, 2 or 3)");
-      l.axis = static_cast<int>(GetNumber(ctx, n["axis"], "lock axis"));
-      if (l.axis != GetNumber(ctx, n["axis"], "lock axis")) ctx.Fail(n["axis"], "lock axis must be 1, 2 or 3");
+      const std::string empty;
+      l.coordinate = GetString(ctx, n, "coordinate", "lock", &empty);
+      if (l.coordinate.empty()) {
+        l.joint = GetString(ctx, n, "joint", "lock (give 'coordinate', or 'joint' and 'axis')");
+        if (!n["axis"]) ctx.Fail(n, "lock on joint '" + l.joint + "': missing 'axis' (1, 2 or 3)");
+        l.axis = static_cast<int>(GetNumber(ctx, n["axis"], "lock axis"));
+        if (l.axis != GetNumber(ctx, n["axis"], "lock axis")) ctx.Fail(n["axis"], "lock axis must be 1, 2 or 3");
+      } else if (n["joint"] || n["axis"]) {
+        ctx.Fail(n, "lock on coordinate '" + l.coordinate + "': give 'coordinate' or 'joint' and 'axis', not both");
+      }
+      if (n["value_m"]) l.angle_rad = GetNumber(ctx, n["value_m"], "lock value_m");
       if (n["stiffness"]) l.stiffness = GetNumber(ctx, n["stiffness"], "lock stiffness");
       l.mode = GetString(ctx, n, "mode", "lock", &kSoft);
       if (n["from_s"]) l.t_begin_s = GetNumber(ctx, n["from_s"], "lock from_s");
@@ -246,11 +461,15 @@ std::string ModelToYaml(const Model& model, std::string_view header_comment) {
     out += "  - {name: " + s.name + (s.length_m > 0.0 ? ", length: " + Num(s.length_m) : "") + "}\n";
   }
   out += "joints:\n";
-  for (const Joint& j : model.joints()) {
-    out += "  - name: " + j.name + "\n    type: " + std::string(ToString(j.type)) + "\n    parent: " +
-           model.segments()[j.parent].name + "\n    child: " + model.segments()[j.child].name + "\n";
-    out += "    parent_frame: {" + PoseYaml(j.X_parent_jointP) + "}\n";
-    out += "    child_frame: {" + PoseYaml(j.X_child_jointC) + "}\n";
+  const ModelSpec spec = ToSpec(model);
+  for (const JointSpec& j : spec.joints) out += JointYaml(j);
+  if (!spec.couplers.empty()) {
+    out += "couplers:\n";
+    for (const CouplerSpec& c : spec.couplers) {
+      std::vector<std::string> ind = c.independent;
+      out += "  - {name: " + c.name + ", dependent: " + c.dependent + ", independent: [" + Join(ind) +
+             "], function: " + FunctionYaml(c.function) + "}\n";
+    }
   }
   if (!model.sensors().empty()) {
     out += "sensors:\n";
@@ -262,8 +481,10 @@ std::string ModelToYaml(const Model& model, std::string_view header_comment) {
   if (!model.locks().empty()) {
     out += "locks:\n";
     for (const JointLock& l : model.locks()) {
-      out += "  - {joint: " + model.joints()[l.joint].name + ", axis: " + std::to_string(l.axis + 1) +
-             ", stiffness: " + Num(l.stiffness) + ", mode: " + (l.mode == LockMode::kHard ? "hard" : "soft");
+      const bool ball_axis = l.joint >= 0 && model.joints()[static_cast<std::size_t>(l.joint)].type == JointType::kBall;
+      out += ball_axis ? "  - {joint: " + model.joints()[static_cast<std::size_t>(l.joint)].name + ", axis: " + std::to_string(l.axis + 1)
+                       : "  - {coordinate: " + model.coordinates()[static_cast<std::size_t>(l.coordinate)].name;
+      out += ", stiffness: " + Num(l.stiffness) + ", mode: " + (l.mode == LockMode::kHard ? "hard" : "soft");
       if (std::isfinite(l.t_begin_s)) out += ", from_s: " + Num(l.t_begin_s);
       if (std::isfinite(l.t_end_s)) out += ", to_s: " + Num(l.t_end_s);
       if (l.angle_rad != 0.0) out += ", angle_deg: " + Num(l.angle_rad * 180.0 / M_PI);

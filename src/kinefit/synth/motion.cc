@@ -155,6 +155,12 @@ std::vector<std::string> BuiltinMotions() {
 
 std::vector<std::string> MotionLabels(const Model& model) { return CoordinateLabels(model); }
 
+std::vector<bool> MotionAngles(const Model& model) {
+  std::vector<bool> out;
+  for (const Coordinate& c : model.coordinates()) out.push_back(c.unit == CoordinateUnit::kRadian);
+  return out;
+}
+
 MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, double rate_hz) {
   const auto it = Builtins().find(name);
   if (it == Builtins().end()) {
@@ -164,6 +170,7 @@ MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, do
   if (!(rate_hz > 0.0 && rate_hz <= 10000.0)) throw InputError("rate must be in (0, 10000] Hz");
   MotionCurves c;
   c.labels = MotionLabels(model);
+  c.is_angle = MotionAngles(model);
   // Built-in motions use the lower-limb names with the model's root name for the pelvis.
   const std::string& root = model.segments()[model.root()].name;
   const auto n = static_cast<std::size_t>(std::floor(it->second.duration_s * rate_hz + 1e-9)) + 1;
@@ -176,7 +183,7 @@ MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, do
     it->second.fn(t, q);
     for (std::size_t k = 0; k < c.labels.size(); ++k) {
       std::string key = c.labels[k];
-      if (k < 6) key = "Pelvis" + key.substr(root.size());
+      if (k < 6 && model.IsBallModel()) key = "Pelvis" + key.substr(root.size());
       const auto v = q.find(key);
       c.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) = v == q.end() ? 0.0 : v->second;
     }
@@ -188,6 +195,7 @@ MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model) {
   const io::NumericTable t = io::ReadSto(path);
   MotionCurves c;
   c.labels = MotionLabels(model);
+  c.is_angle = MotionAngles(model);
   c.time_s = t.time_s;
   c.values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(t.time_s.size()), static_cast<Eigen::Index>(c.labels.size()));
   const double angle_scale = t.in_degrees || !t.HeaderValue("inDegrees") ? M_PI / 180.0 : 1.0;
@@ -199,7 +207,7 @@ MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model) {
                                                   "'" + (close.empty() ? "" : "; did you mean " + Join(close, " or ") + "?"));
     }
     const auto col = it - c.labels.begin();
-    const double scale = col < 3 ? 1.0 : angle_scale;
+    const double scale = c.is_angle[static_cast<std::size_t>(col)] ? angle_scale : 1.0;
     c.values.col(col) = t.values.col(static_cast<Eigen::Index>(k)) * scale;
   }
   return c;
@@ -212,6 +220,7 @@ MotionCurves LoadMotion(const std::string& name, const Model& model, double rate
   // Resample linearly at rate_hz over the file's time span.
   MotionCurves out;
   out.labels = in.labels;
+  out.is_angle = in.is_angle;
   const double t0 = in.time_s.front(), t1 = in.time_s.back();
   const auto n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz + 1e-9)) + 1;
   out.values.resize(static_cast<Eigen::Index>(n), in.values.cols());
@@ -240,7 +249,10 @@ io::NumericTable ToMotTable(const MotionCurves& c, const std::string& name) {
   t.labels = c.labels;
   t.time_s = c.time_s;
   t.values = c.values;
-  for (Eigen::Index k = 3; k < t.values.cols(); ++k) t.values.col(k) *= 180.0 / M_PI;
+  for (Eigen::Index k = 0; k < t.values.cols(); ++k) {
+    const bool angle = c.is_angle.empty() ? k >= 3 : c.is_angle[static_cast<std::size_t>(k)];
+    if (angle) t.values.col(k) *= 180.0 / M_PI;
+  }
   return t;
 }
 

@@ -17,6 +17,7 @@ struct MotionCurves {
   std::vector<std::string> labels;
   std::vector<double> time_s;
   Eigen::MatrixXd values;  // frames × labels; angles in radians
+  std::vector<bool> is_angle;  // per label: radians (degrees in files) or metres
 };
 
 std::vector<std::string> BuiltinMotions();  // sit-down, calib-hips, calib-knees, calib-ankles, calib-all
