@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "kinefit/model/function.h"
 #include "kinefit/model/model.h"
 
 namespace kinefit {
@@ -27,11 +28,45 @@ struct SegmentSpec {
   SourceRef at;
 };
 
+// A coordinate of a joint, in the type's order (docs/model-format.md): revolute and
+// prismatic 1, universal 2, gimbal 3, planar (rotation, translation 1, translation 2),
+// free (translations 1–3, then rotation angles 1–3), ball (its three Bryant angles,
+// derived), custom: every coordinate its axes name. Unset fields take defaults.
+struct CoordinateSpec {
+  std::string name;
+  std::string unit;                       // "rad" | "m" | "" (from the axes it drives)
+  double default_value = 0.0;
+  std::optional<double> range_min, range_max;
+  bool clamped = false;
+  bool locked = false;
+  SourceRef at;
+};
+
+// One of a custom joint's six axes (OpenSim's TransformAxis): rotation1..3, translation1..3.
+struct TransformAxisSpec {
+  Vec3 axis = Vec3::UnitX();
+  std::vector<std::string> coordinates;  // the function's arguments
+  std::optional<Function> function;      // default: identity of one coordinate, 0 without
+};
+
 struct JointSpec {
   std::string name;
   std::string type = "ball";
-  std::string parent, child;
+  std::string parent, child;  // parent "world" or "ground" (and no segment of that name): the root joint
   Pose X_parent_jointP, X_child_jointC;
+  std::vector<CoordinateSpec> coordinates;  // empty: default names "<joint>_1", "<joint>_2", …
+  std::vector<Vec3> axes;                   // revolute/prismatic 1, universal 2, gimbal 3; empty: defaults
+  std::vector<TransformAxisSpec> transform; // custom: exactly 6
+  SourceRef at;
+};
+
+// A dependent coordinate = function(independent coordinates) (OpenSim's
+// CoordinateCouplerConstraint).
+struct CouplerSpec {
+  std::string name;
+  std::string dependent;
+  std::vector<std::string> independent;
+  Function function = Function::Identity();
   SourceRef at;
 };
 
@@ -43,14 +78,17 @@ struct SensorSpec {
   SourceRef at;
 };
 
+// A lock on a coordinate: either `coordinate` by name, or `joint` and `axis` (1, 2, 3 as
+// in files: the joint's first, second, third coordinate; for a ball joint its Bryant axis).
 struct LockSpec {
   std::string joint;
-  int axis = 1;  // 1, 2, 3 as in files
+  int axis = 1;
+  std::string coordinate;
   double stiffness = 1e7;
   std::string mode = "soft";
   double t_begin_s = -std::numeric_limits<double>::infinity();
   double t_end_s = std::numeric_limits<double>::infinity();
-  double angle_rad = 0.0;
+  double angle_rad = 0.0;  // the value held: rad, or m for a translation
   SourceRef at;
 };
 
@@ -60,12 +98,15 @@ struct ModelSpec {
   std::vector<JointSpec> joints;
   std::vector<SensorSpec> sensors;
   std::vector<LockSpec> locks;
+  std::vector<CouplerSpec> couplers;
   SourceRef at;
 };
 
 // Validates and builds. Errors: unknown parent/child segment, cycle, a segment with two
-// parents, no root or several roots, duplicate names, sensor on an unknown segment,
-// non-orthonormal rotation, zero or negative length, unknown joint type, sensor kind,
+// parents, no root or several roots, duplicate names (segments, joints, sensors,
+// coordinates), sensor on an unknown segment, non-orthonormal rotation, zero or negative
+// length, unknown joint type, wrong number of coordinates or axes for a type, zero axis,
+// unknown coordinate in a transform axis, coupler or lock, a coupler cycle, sensor kind,
 // lock axis or lock mode.
 Model BuildModel(const ModelSpec& spec);
 
