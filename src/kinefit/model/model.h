@@ -29,6 +29,13 @@ enum class JointType { kWeld, kRevolute, kPrismatic, kUniversal, kGimbal, kBall,
 std::string_view ToString(JointType t);
 std::optional<JointType> ParseJointType(std::string_view name);
 
+struct Segment {
+  std::string name;
+  int parent_joint = -1;          // the joint to the parent segment; -1 for the root
+  std::vector<int> child_joints;  // joints to the children, in model order
+  double length_m = 0.0;          // see SegmentSpec::length_m
+};
+
 // One of a spatial transform's six axes: rotations 0..2, translations 3..5.
 struct TransformAxis {
   Vec3 axis = Vec3::UnitX();      // unit; in the parent joint frame (rotations: rotated by the earlier ones)
@@ -143,6 +150,7 @@ class Model {
 
  private:
   friend class ModelBuilderAccess;
+  friend class JointBuilder;
   std::string name_;
   std::vector<Segment> segments_;
   std::vector<Joint> joints_;
