@@ -39,7 +39,10 @@ Function Build(const XmlFile& xml, const pugi::xml_node& f) {
     pugi::xml_node inner = FunctionElement(f, {"scale"});
     if (!inner) xml.Fail(f, "<MultiplierFunction> holds no function; expected one inside <function>");
     const double scale = xml.NumberOf(f, "scale").value_or(1.0);
-    return Function::Multiplier(scale, ReadFunction(xml, inner));
+    Function inner_function = ReadFunction(xml, inner);
+    // A scaled constant (the Scale tool writes them on fixed axes) is a constant.
+    if (inner_function.IsConstant()) return Function::Constant(scale * inner_function.coefficients()[0]);
+    return Function::Multiplier(scale, std::move(inner_function));
   }
   xml.Fail(f, "function type <" + std::string(kind) + "> is not supported; kinefit reads " + kSupported +
                   " (refit it as a SimmSpline through its values)");

@@ -73,7 +73,8 @@ std::string XmlFile::Text(const pugi::xml_node& node) {
 
 std::vector<double> XmlFile::Numbers(const pugi::xml_node& node, int count) const {
   std::vector<double> values;
-  for (std::string_view token : SplitAny(Text(node), " \t\r\n")) {
+  const std::string text = Text(node);
+  for (std::string_view token : SplitAny(text, " \t\r\n")) {
     const auto v = ParseDouble(token);
     if (!v || !std::isfinite(*v)) {
       Fail(node, "<" + std::string(node.name()) + ">: '" + std::string(token) + "' is not a finite number");
@@ -119,7 +120,8 @@ std::optional<Vec3> XmlFile::Vector3Of(const pugi::xml_node& parent, const char*
 
 std::vector<std::string> Words(const pugi::xml_node& node) {
   std::vector<std::string> out;
-  for (std::string_view w : SplitAny(XmlFile::Text(node), " \t\r\n")) out.emplace_back(w);
+  const std::string text = XmlFile::Text(node);
+  for (std::string_view w : SplitAny(text, " \t\r\n")) out.emplace_back(w);
   return out;
 }
 
