@@ -38,7 +38,9 @@ std::filesystem::path PathField(const xml_node& n, const std::filesystem::path& 
   const std::string text = XmlFile::Text(n);
   if (text.empty() || text == "Unassigned") return {};
   const std::filesystem::path p(text);
-  return p.is_absolute() ? p : (dir / p).lexically_normal();
+  auto resolved = (p.is_absolute() ? p : dir / p).lexically_normal();
+  if (resolved.filename().empty() && resolved.has_parent_path()) resolved = resolved.parent_path();  // "./"
+  return resolved;
 }
 
 std::filesystem::path FolderOf(const std::string& path) {
@@ -138,6 +140,9 @@ IkSetup ParseIkSetup(std::string text, const std::string& path) {
   };
   IgnoreToolFields(f);
   ForEachField(xml, tool, f);
+  for (xml_node n : tool.children()) {
+    if (n.type() == pugi::node_element) s.lines[n.name()] = xml.Line(n);
+  }
   if (!(s.accuracy > 0)) xml.Fail(tool.child("accuracy"), "<accuracy> must be positive");
   return s;
 }

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,8 @@ struct IkSetup {
   bool report_errors = true;
   bool report_marker_locations = false;
   std::filesystem::path results_directory;  // default: the setup's folder
+  // The line of each field given (model_file → 12), for "file not found" messages.
+  std::map<std::string, int, std::less<>> lines;
 };
 
 // Reads an InverseKinematicsTool setup. Throws InputError("FILE:LINE: ...").
