@@ -160,3 +160,40 @@ TEST(IkSetup, UnknownFieldsAndBadValuesNameElementAndLine) {
 
 }  // namespace
 }  // namespace kinefit::opensim
+
+namespace kinefit::opensim {
+namespace {
+
+TEST(IkSetup, ImuIkSetupWithOrientationWeights) {
+  const ImuIkSetup s = ParseImuIkSetup(R"(<OpenSimDocument Version="40000">
+<IMUInverseKinematicsTool name="imu">
+<model_file>model.osim</model_file>
+<orientations_file>walk.sto</orientations_file>
+<sensor_to_opensim_rotations>0 0 1.5</sensor_to_opensim_rotations>
+<OrientationWeightSet><objects>
+<OrientationWeight name="pelvis_imu"><weight>2</weight></OrientationWeight>
+<OrientationWeight name="torso_imu"/>
+</objects><groups/></OrientationWeightSet>
+</IMUInverseKinematicsTool>
+</OpenSimDocument>
+)",
+                                       "/lab/imu/setup.xml");
+  EXPECT_EQ(s.name, "imu");
+  EXPECT_EQ(s.model_file, std::filesystem::path("/lab/imu/model.osim"));
+  EXPECT_EQ(s.sensor_to_opensim_rotations, Vec3(0, 0, 1.5));
+  ASSERT_EQ(s.orientation_weights.size(), 2u);
+  EXPECT_EQ(s.orientation_weights[0].name, "pelvis_imu");
+  EXPECT_EQ(s.orientation_weights[0].weight, 2.0);
+  EXPECT_EQ(s.orientation_weights[1].weight, 1.0);
+  EXPECT_EQ(s.orientation_weights[1].line, 8);
+  EXPECT_TRUE(kinefit::testing::ThrowsInputError(
+      [] {
+        ParseImuPlacerSetup("<OpenSimDocument>\n<IMUPlacer>\n<base_heading_axis>w</base_heading_axis>\n</IMUPlacer>"
+                            "</OpenSimDocument>",
+                            "p.xml");
+      },
+      {"p.xml:3:", "base_heading_axis", "-z"}));
+}
+
+}  // namespace
+}  // namespace kinefit::opensim

@@ -230,7 +230,11 @@ TEST(OsimModel, CouplersMarkersAndGravity) {
       "<fixed>true</fixed></Marker>\n"
       "<Marker name=\"m2\"><socket_parent_frame>/jointset/pin/b_offset</socket_parent_frame>"
       "<location>0 0 1</location></Marker>\n"
-      "<Marker name=\"m3\"><socket_parent_frame>/ground</socket_parent_frame><location>0 0 1</location></Marker>\n";
+      "<Marker name=\"m3\"><socket_parent_frame>/ground</socket_parent_frame><location>0 0 1</location></Marker>\n"
+      // A relative path that does not resolve from the marker: OpenSim falls back to the
+      // one component of that name.
+      "<Marker name=\"m4\"><socket_parent_frame>../bodyset/c</socket_parent_frame><location>0 0 2</location>"
+      "</Marker>\n";
   const std::string pin = Joint("PinJoint", "pin", "/bodyset/a", "b_offset",
                                 "<coordinates>" + Coordinate("q") + "</coordinates><frames>"
                                 "<PhysicalOffsetFrame name=\"b_offset\"><socket_parent>/bodyset/b</socket_parent>"
@@ -244,11 +248,13 @@ TEST(OsimModel, CouplersMarkersAndGravity) {
   EXPECT_EQ(c.dependent, "p");
   EXPECT_EQ(c.independent, std::vector<std::string>{"q"});
   EXPECT_DOUBLE_EQ(c.function.Evaluate(1.0), 2 * 0.5);  // scale_factor · f
-  ASSERT_EQ(m.spec.sensors.size(), 2u);
+  ASSERT_EQ(m.spec.sensors.size(), 3u);
+  EXPECT_EQ(m.spec.sensors[2].segment, "c");
+  EXPECT_EQ(m.spec.sensors[2].X_segment_sensor.p, Vec3(0, 0, 2));
   EXPECT_EQ(m.spec.sensors[0].kind, "position");
   EXPECT_EQ(m.spec.sensors[0].segment, "b");
   EXPECT_EQ(m.spec.sensors[0].X_segment_sensor.p, Vec3(1, 2, 3));
-  EXPECT_EQ(m.marker_fixed, (std::vector<bool>{true, false}));
+  EXPECT_EQ(m.marker_fixed, (std::vector<bool>{true, false, false}));
   // On the offset frame: (0, 1, 0) + Rx(90°)·(0, 0, 1) = (0, 0, 0).
   EXPECT_EQ(m.spec.sensors[1].segment, "b");
   EXPECT_LT((m.spec.sensors[1].X_segment_sensor.p - Vec3(0, 0, 0)).norm(), 1e-15);

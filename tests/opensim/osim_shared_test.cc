@@ -214,6 +214,12 @@ void ExpectJointsEquivalent(const JointSpec& a, const JointSpec& b) {
   }
 }
 
+void ExpectMarkersAgree(const SensorSpec& a, const SensorSpec& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.segment, b.segment) << a.name;
+  ExpectPoseNear(a.X_segment_sensor, b.X_segment_sensor, 1e-12, a.name);
+}
+
 TEST(OsimShared, Leg6Dof9MuscGivesTheSameSpecInFormats40000And20303) {
   const auto new_path = SharedData("opensim/models/leg6dof9musc.osim");
   const auto old_path = SharedData("opensim/models/leg6dof9musc_v20303.osim");
@@ -225,12 +231,7 @@ TEST(OsimShared, Leg6Dof9MuscGivesTheSameSpecInFormats40000And20303) {
   ASSERT_EQ(a.spec.joints.size(), b.spec.joints.size());
   for (std::size_t i = 0; i < a.spec.joints.size(); ++i) ExpectJointsEquivalent(a.spec.joints[i], b.spec.joints[i]);
   ASSERT_EQ(a.spec.sensors.size(), b.spec.sensors.size());
-  for (std::size_t i = 0; i < a.spec.sensors.size(); ++i) {
-    EXPECT_EQ(a.spec.sensors[i].name, b.spec.sensors[i].name);
-    EXPECT_EQ(a.spec.sensors[i].segment, b.spec.sensors[i].segment);
-    ExpectPoseNear(a.spec.sensors[i].X_segment_sensor, b.spec.sensors[i].X_segment_sensor, 1e-12,
-                   a.spec.sensors[i].name);
-  }
+  for (std::size_t i = 0; i < a.spec.sensors.size(); ++i) ExpectMarkersAgree(a.spec.sensors[i], b.spec.sensors[i]);
   ASSERT_EQ(a.spec.couplers.size(), 1u);
   ASSERT_EQ(b.spec.couplers.size(), 1u);
   EXPECT_EQ(a.spec.couplers[0].dependent, "knee_angle_pat_r");
@@ -268,11 +269,7 @@ TEST(OsimShared, Arm26GivesTheSameSpecInFormats40000And30000) {
   ExpectJointsEquivalent(FindJoint(a.spec, "r_elbow"), FindJoint(b.spec, "r_elbow"));
   // Markers on bodies agree; the one on ground in the old file is left out with a warning.
   ASSERT_EQ(b.spec.sensors.size(), 2u);
-  for (std::size_t i = 0; i < 2; ++i) {
-    EXPECT_EQ(a.spec.sensors[i + 1].name, b.spec.sensors[i].name);
-    ExpectPoseNear(a.spec.sensors[i + 1].X_segment_sensor, b.spec.sensors[i].X_segment_sensor, 1e-12,
-                   b.spec.sensors[i].name);
-  }
+  for (std::size_t i = 0; i < 2; ++i) ExpectMarkersAgree(a.spec.sensors[i + 1], b.spec.sensors[i]);
   EXPECT_TRUE(std::any_of(b.warnings.begin(), b.warnings.end(), [](const std::string& w) {
     return w.find("r_acromion") != std::string::npos && w.find("ground") != std::string::npos;
   }));

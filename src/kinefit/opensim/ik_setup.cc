@@ -71,44 +71,92 @@ void IgnoreToolFields(Fields& f) {
   for (const char* name : {"input_directory", "defaults"}) f[name] = [](const xml_node&) {};
 }
 
-void ReadIkTasks(const XmlFile& xml, const xml_node& set, IkSetup& setup) {
+CoordinateValueType ReadValueType(const XmlFile& xml, const xml_node& n) {
+  const std::string v = XmlFile::Text(n);
+  if (v == "default_value") return CoordinateValueType::kDefaultValue;
+  if (v == "manual_value") return CoordinateValueType::kManualValue;
+  if (v == "from_file") return CoordinateValueType::kFromFile;
+  xml.Fail(n, "<value_type> '" + v + "': expected default_value, manual_value or from_file");
+}
+
+IkMarkerTask ReadMarkerTask(const XmlFile& xml, const xml_node& t) {
+  IkMarkerTask task{t.attribute("name").value(), true, 1.0, xml.Line(t)};
+  ForEachField(xml, t, {{"apply", [&](auto& n) { task.apply = xml.Bool(n); }},
+                        {"weight", [&](auto& n) { task.weight = xml.Number(n); }}});
+  return task;
+}
+
+IkCoordinateTask ReadCoordinateTask(const XmlFile& xml, const xml_node& t) {
+  IkCoordinateTask task;
+  task.name = t.attribute("name").value();
+  task.line = xml.Line(t);
+  ForEachField(xml, t,
+               {{"apply", [&](auto& n) { task.apply = xml.Bool(n); }},
+                {"weight", [&](auto& n) { task.weight = xml.Number(n); }},
+                {"value", [&](auto& n) { task.value = xml.Number(n); }},
+                {"value_type", [&](auto& n) { task.value_type = ReadValueType(xml, n); }}});
+  return task;
+}
+
+void ReadIkTask(const XmlFile& xml, const xml_node& t, IkSetup& setup) {
+  const std::string_view tag = t.name();
+  if (std::string_view(t.attribute("name").value()).empty()) {
+    xml.Fail(t, "<" + std::string(tag) + "> has no name; expected the marker or coordinate it weighs");
+  }
+  if (tag == "IKMarkerTask") {
+    setup.marker_tasks.push_back(ReadMarkerTask(xml, t));
+  } else if (tag == "IKCoordinateTask") {
+    setup.coordinate_tasks.push_back(ReadCoordinateTask(xml, t));
+  } else {
+    xml.Fail(t, "<" + std::string(tag) + "> is not an IK task; expected IKMarkerTask or IKCoordinateTask");
+  }
+}
+
+// A set's <objects> (each read by `read`) and its <groups> (unused).
+void ForEachObject(const XmlFile& xml, const xml_node& set, const std::function<void(const xml_node&)>& read) {
   ForEachField(xml, set, {{"objects", [&](const xml_node& objects) {
-                             for (xml_node t : objects.children()) {
-                               if (t.type() != pugi::node_element) continue;
-                               const std::string_view tag = t.name();
-                               if (tag == "IKMarkerTask") {
-                                 IkMarkerTask task{t.attribute("name").value(), true, 1.0, xml.Line(t)};
-                                 ForEachField(xml, t, {{"apply", [&](auto& n) { task.apply = xml.Bool(n); }},
-                                                       {"weight", [&](auto& n) { task.weight = xml.Number(n); }}});
-                                 setup.marker_tasks.push_back(task);
-                               } else if (tag == "IKCoordinateTask") {
-                                 IkCoordinateTask task;
-                                 task.name = t.attribute("name").value();
-                                 task.line = xml.Line(t);
-                                 ForEachField(
-                                     xml, t,
-                                     {{"apply", [&](auto& n) { task.apply = xml.Bool(n); }},
-                                      {"weight", [&](auto& n) { task.weight = xml.Number(n); }},
-                                      {"value", [&](auto& n) { task.value = xml.Number(n); }},
-                                      {"value_type", [&](const xml_node& n) {
-                                         const std::string v = XmlFile::Text(n);
-                                         if (v == "default_value") task.value_type = CoordinateValueType::kDefaultValue;
-                                         else if (v == "manual_value") task.value_type = CoordinateValueType::kManualValue;
-                                         else if (v == "from_file") task.value_type = CoordinateValueType::kFromFile;
-                                         else xml.Fail(n, "<value_type> '" + v +
-                                                              "': expected default_value, manual_value or from_file");
-                                       }}});
-                                 setup.coordinate_tasks.push_back(task);
-                               } else {
-                                 xml.Fail(t, "<" + std::string(tag) +
-                                                 "> is not an IK task; expected IKMarkerTask or IKCoordinateTask");
-                               }
-                               if (std::string_view(t.attribute("name").value()).empty()) {
-                                 xml.Fail(t, "<" + std::string(tag) + "> has no name; expected the marker or coordinate");
-                               }
+                             for (xml_node n : objects.children()) {
+                               if (n.type() == pugi::node_element) read(n);
                              }
                            }},
                           {"groups", [](const xml_node&) {}}});
+}
+
+OrientationWeight ReadOrientationWeight(const XmlFile& xml, const xml_node& w) {
+  if (std::string_view(w.name()) != "OrientationWeight") {
+    xml.Fail(w, "<" + std::string(w.name()) + "> is not an orientation weight; expected OrientationWeight");
+  }
+  OrientationWeight ow{w.attribute("name").value(), 1.0, xml.Line(w)};
+  ForEachField(xml, w, {{"weight", [&](auto& n) { ow.weight = xml.Number(n); }}});
+  return ow;
+}
+
+// The fields of InverseKinematicsToolBase, read into `s`; records every field's line.
+Fields ToolFields(const XmlFile& xml, const xml_node& tool, const std::filesystem::path& dir, IkToolSetup& s) {
+  s.file = xml.file();
+  s.name = tool.attribute("name").value();
+  s.results_directory = dir;
+  for (xml_node n : tool.children()) {
+    if (n.type() == pugi::node_element) s.lines[n.name()] = xml.Line(n);
+  }
+  Fields f = {
+      {"model_file", [&, dir](auto& n) { s.model_file = PathField(n, dir); }},
+      {"output_motion_file", [&, dir](auto& n) { s.output_motion_file = PathField(n, dir); }},
+      {"results_directory", [&, dir](auto& n) { if (auto p = PathField(n, dir); !p.empty()) s.results_directory = p; }},
+      {"time_range", [&](auto& n) { ReadTimeRange(xml, n, s.t_begin_s, s.t_end_s); }},
+      {"accuracy", [&](const xml_node& n) {
+         s.accuracy = xml.Number(n);
+         if (!(s.accuracy > 0)) xml.Fail(n, "<accuracy> must be positive, e.g. 1e-5");
+       }},
+      {"constraint_weight", [&](const xml_node& n) {
+         const std::string t = XmlFile::Text(n);  // OpenSim writes Inf for "exact"
+         s.constraint_weight = (t == "Inf" || t == "inf" || t == "Infinity") ? std::numeric_limits<double>::infinity()
+                                                                              : xml.Number(n);
+       }},
+      {"report_errors", [&](auto& n) { s.report_errors = xml.Bool(n); }},
+  };
+  IgnoreToolFields(f);
+  return f;
 }
 
 }  // namespace
@@ -118,32 +166,12 @@ IkSetup ParseIkSetup(std::string text, const std::string& path) {
   const xml_node tool = Tool(xml, "InverseKinematicsTool");
   const auto dir = FolderOf(path);
   IkSetup s;
-  s.file = path;
-  s.name = tool.attribute("name").value();
-  s.results_directory = dir;
-  Fields f = {
-      {"model_file", [&](auto& n) { s.model_file = PathField(n, dir); }},
-      {"marker_file", [&](auto& n) { s.marker_file = PathField(n, dir); }},
-      {"coordinate_file", [&](auto& n) { s.coordinate_file = PathField(n, dir); }},
-      {"output_motion_file", [&](auto& n) { s.output_motion_file = PathField(n, dir); }},
-      {"results_directory", [&](auto& n) { if (auto p = PathField(n, dir); !p.empty()) s.results_directory = p; }},
-      {"time_range", [&](auto& n) { ReadTimeRange(xml, n, s.t_begin_s, s.t_end_s); }},
-      {"accuracy", [&](auto& n) { s.accuracy = xml.Number(n); }},
-      {"constraint_weight", [&](const xml_node& n) {
-         const std::string t = XmlFile::Text(n);  // OpenSim writes Inf for "exact"
-         s.constraint_weight = (t == "Inf" || t == "inf" || t == "Infinity") ? std::numeric_limits<double>::infinity()
-                                                                              : xml.Number(n);
-       }},
-      {"report_errors", [&](auto& n) { s.report_errors = xml.Bool(n); }},
-      {"report_marker_locations", [&](auto& n) { s.report_marker_locations = xml.Bool(n); }},
-      {"IKTaskSet", [&](auto& n) { ReadIkTasks(xml, n, s); }},
-  };
-  IgnoreToolFields(f);
+  Fields f = ToolFields(xml, tool, dir, s);
+  f["marker_file"] = [&](auto& n) { s.marker_file = PathField(n, dir); };
+  f["coordinate_file"] = [&](auto& n) { s.coordinate_file = PathField(n, dir); };
+  f["report_marker_locations"] = [&](auto& n) { s.report_marker_locations = xml.Bool(n); };
+  f["IKTaskSet"] = [&](auto& n) { ForEachObject(xml, n, [&](const xml_node& t) { ReadIkTask(xml, t, s); }); };
   ForEachField(xml, tool, f);
-  for (xml_node n : tool.children()) {
-    if (n.type() == pugi::node_element) s.lines[n.name()] = xml.Line(n);
-  }
-  if (!(s.accuracy > 0)) xml.Fail(tool.child("accuracy"), "<accuracy> must be positive");
   return s;
 }
 
@@ -154,31 +182,12 @@ ImuIkSetup ParseImuIkSetup(std::string text, const std::string& path) {
   const xml_node tool = Tool(xml, "IMUInverseKinematicsTool");
   const auto dir = FolderOf(path);
   ImuIkSetup s;
-  s.file = path;
-  s.name = tool.attribute("name").value();
-  s.results_directory = dir;
-  Fields f = {
-      {"model_file", [&](auto& n) { s.model_file = PathField(n, dir); }},
-      {"orientations_file", [&](auto& n) { s.orientations_file = PathField(n, dir); }},
-      {"output_motion_file", [&](auto& n) { s.output_motion_file = PathField(n, dir); }},
-      {"results_directory", [&](auto& n) { if (auto p = PathField(n, dir); !p.empty()) s.results_directory = p; }},
-      {"time_range", [&](auto& n) { ReadTimeRange(xml, n, s.t_begin_s, s.t_end_s); }},
-      {"sensor_to_opensim_rotations", [&](auto& n) { s.sensor_to_opensim_rotations = xml.Vector3(n); }},
-      {"accuracy", [&](auto& n) { s.accuracy = xml.Number(n); }},
-      {"constraint_weight", [&](auto& n) { s.constraint_weight = xml.Number(n); }},
-      {"report_errors", [&](auto& n) { s.report_errors = xml.Bool(n); }},
-      {"OrientationWeightSet", [&](const xml_node& set) {
-         ForEachField(xml, set, {{"objects", [&](const xml_node& objects) {
-                                    for (xml_node w : objects.children("OrientationWeight")) {
-                                      OrientationWeight ow{w.attribute("name").value(), 1.0, xml.Line(w)};
-                                      ForEachField(xml, w, {{"weight", [&](auto& n) { ow.weight = xml.Number(n); }}});
-                                      s.orientation_weights.push_back(ow);
-                                    }
-                                  }},
-                                 {"groups", [](const xml_node&) {}}});
-       }},
+  Fields f = ToolFields(xml, tool, dir, s);
+  f["orientations_file"] = [&](auto& n) { s.orientations_file = PathField(n, dir); };
+  f["sensor_to_opensim_rotations"] = [&](auto& n) { s.sensor_to_opensim_rotations = xml.Vector3(n); };
+  f["OrientationWeightSet"] = [&](const xml_node& set) {
+    ForEachObject(xml, set, [&](const xml_node& w) { s.orientation_weights.push_back(ReadOrientationWeight(xml, w)); });
   };
-  IgnoreToolFields(f);
   ForEachField(xml, tool, f);
   return s;
 }

@@ -34,22 +34,27 @@ struct IkCoordinateTask {
   int line = 0;
 };
 
-struct IkSetup {
+// What OpenSim's IK tools share (InverseKinematicsToolBase).
+struct IkToolSetup {
   std::string file;
   std::string name;  // the tool's name attribute: prefix of the error files
-  std::filesystem::path model_file, marker_file, coordinate_file;  // empty: not given
+  std::filesystem::path model_file;  // empty: not given
   double t_begin_s = -std::numeric_limits<double>::infinity();
   double t_end_s = std::numeric_limits<double>::infinity();
-  std::vector<IkMarkerTask> marker_tasks;
-  std::vector<IkCoordinateTask> coordinate_tasks;
   double accuracy = 1e-5;
   double constraint_weight = std::numeric_limits<double>::infinity();  // OpenSim: infinite = exact
   std::filesystem::path output_motion_file;
   bool report_errors = true;
-  bool report_marker_locations = false;
   std::filesystem::path results_directory;  // default: the setup's folder
   // The line of each field given (model_file → 12), for "file not found" messages.
   std::map<std::string, int, std::less<>> lines;
+};
+
+struct IkSetup : IkToolSetup {
+  std::filesystem::path marker_file, coordinate_file;  // empty: not given
+  std::vector<IkMarkerTask> marker_tasks;
+  std::vector<IkCoordinateTask> coordinate_tasks;
+  bool report_marker_locations = false;
 };
 
 // Reads an InverseKinematicsTool setup. Throws InputError("FILE:LINE: ...").
@@ -63,18 +68,11 @@ struct OrientationWeight {
   int line = 0;
 };
 
-struct ImuIkSetup {
-  std::string file;
-  std::string name;
-  std::filesystem::path model_file, orientations_file, output_motion_file, results_directory;
-  double t_begin_s = -std::numeric_limits<double>::infinity();
-  double t_end_s = std::numeric_limits<double>::infinity();
+struct ImuIkSetup : IkToolSetup {
+  std::filesystem::path orientations_file;
   // Space-fixed X-Y-Z Euler angles (rad) from the IMUs' world to OpenSim's ground.
   Vec3 sensor_to_opensim_rotations = Vec3::Zero();
   std::vector<OrientationWeight> orientation_weights;
-  double accuracy = 1e-6;
-  double constraint_weight = std::numeric_limits<double>::infinity();
-  bool report_errors = true;
 };
 
 struct ImuPlacerSetup {

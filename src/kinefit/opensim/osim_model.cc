@@ -250,10 +250,27 @@ class Reader {
     const std::string name = XmlFile::Text(socket);
     if (name.empty()) xml_.Fail(socket, "<" + std::string(socket.name()) + "> is empty; expected a frame name");
     const std::string path = Resolve(owner_path, name, socket);
-    if (frames_.count(path) || name.find('/') != std::string::npos) return ResolveFrame(path, socket);
+    if (frames_.count(path)) return ResolveFrame(path, socket);
     if (name == ground_name_ || name == kGround) return {kGround, Pose::Identity()};
     if (frames_.count("/bodyset/" + name)) return {name, Pose::Identity()};
+    // Like OpenSim for legacy paths: the one frame in the model with that name.
+    if (const auto segments = SplitPath(name); !name.starts_with("/") && !segments.empty()) {
+      if (const std::string unique = UniqueFrameNamed(segments.back()); !unique.empty()) {
+        return ResolveFrame(unique, socket);
+      }
+    }
     return ResolveFrame(path, socket);
+  }
+
+  std::string UniqueFrameNamed(const std::string& name) const {
+    std::string found;
+    for (const auto& [path, unused] : frames_) {
+      if (path.size() > name.size() && path.ends_with("/" + name)) {
+        if (!found.empty()) return {};  // ambiguous
+        found = path;
+      }
+    }
+    return found;
   }
 
   // --- Bodies ---------------------------------------------------------------------
