@@ -335,6 +335,28 @@ TEST(OsimModel, OlderLayoutGivesTheSameSpecAsFormat4) {
   EXPECT_EQ(m.spec.sensors[0].X_segment_sensor.p, Vec3(1, 2, 3));
 }
 
+// Format versions 30501–30515 named a joint's frames through <connectors>, and placed them
+// with location_in_parent / location_in_child.
+TEST(OsimModel, ConnectorLayoutOfEarly4xFiles) {
+  const std::string joints = Joint("FreeJoint", "root", "/ground", "/bodyset/a") +
+                             R"(<PinJoint name="pin">
+<connectors>
+<Connector_PhysicalFrame_ name="parent_frame"><connectee_name>a</connectee_name></Connector_PhysicalFrame_>
+<Connector_PhysicalFrame_ name="child_frame"><connectee_name>b</connectee_name></Connector_PhysicalFrame_>
+</connectors>
+<location_in_parent>0 0.5 0</location_in_parent><orientation_in_parent>0 0 0</orientation_in_parent>
+<location_in_child>0.1 0 0</location_in_child><orientation_in_child>0 0.4 0</orientation_in_child>
+</PinJoint>
+)" + Joint("WeldJoint", "weld", "/bodyset/b", "/bodyset/c");
+  const OsimModel m = ParseOsim(Osim4(joints), "c.osim");
+  const JointSpec& pin = JointNamed(m, "pin");
+  EXPECT_EQ(pin.parent, "a");
+  EXPECT_EQ(pin.child, "b");
+  EXPECT_EQ(pin.X_parent_jointP.p, Vec3(0, 0.5, 0));
+  EXPECT_EQ(pin.X_child_jointC.p, Vec3(0.1, 0, 0));
+  EXPECT_LT((pin.X_child_jointC.R - Xyz(0, 0.4, 0)).norm(), 1e-15);
+}
+
 int LineOf(const std::string& text, const std::string& needle) {
   const auto at = text.find(needle);
   return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));

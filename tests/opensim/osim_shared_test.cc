@@ -220,12 +220,14 @@ void ExpectMarkersAgree(const SensorSpec& a, const SensorSpec& b) {
   ExpectPoseNear(a.X_segment_sensor, b.X_segment_sensor, 1e-12, a.name);
 }
 
+// The same model in format 4.x (first) and an older one (second).
+std::pair<OsimModel, OsimModel> ReadPair(const char* new_file, const char* old_file) {
+  return {ReadOsim(SharedData(new_file).string()), ReadOsim(SharedData(old_file).string())};
+}
+
 TEST(OsimShared, Leg6Dof9MuscGivesTheSameSpecInFormats40000And20303) {
-  const auto new_path = SharedData("opensim/models/leg6dof9musc.osim");
-  const auto old_path = SharedData("opensim/models/leg6dof9musc_v20303.osim");
-  KINEFIT_REQUIRE_SHARED(new_path);
-  const OsimModel a = ReadOsim(new_path.string());
-  const OsimModel b = ReadOsim(old_path.string());
+  KINEFIT_REQUIRE_SHARED(SharedData("opensim/models/leg6dof9musc.osim"));
+  const auto [a, b] = ReadPair("opensim/models/leg6dof9musc.osim", "opensim/models/leg6dof9musc_v20303.osim");
   EXPECT_EQ(a.version, 40000);
   EXPECT_EQ(b.version, 20303);
   ASSERT_EQ(a.spec.joints.size(), b.spec.joints.size());
@@ -248,11 +250,8 @@ TEST(OsimShared, Leg6Dof9MuscGivesTheSameSpecInFormats40000And20303) {
 // arm26.osim (4.x) adds a body "base" welded 0.8 m above ground where arm26_v30000.osim
 // hangs the shoulder from ground directly; past that weld the two are the same model.
 TEST(OsimShared, Arm26GivesTheSameSpecInFormats40000And30000) {
-  const auto new_path = SharedData("opensim/models/arm26.osim");
-  const auto old_path = SharedData("opensim/models/arm26_v30000.osim");
-  KINEFIT_REQUIRE_SHARED(new_path);
-  const OsimModel a = ReadOsim(new_path.string());
-  const OsimModel b = ReadOsim(old_path.string());
+  KINEFIT_REQUIRE_SHARED(SharedData("opensim/models/arm26.osim"));
+  const auto [a, b] = ReadPair("opensim/models/arm26.osim", "opensim/models/arm26_v30000.osim");
   EXPECT_EQ(b.version, 30000);
   const JointSpec& weld = FindJoint(a.spec, "offset");
   EXPECT_EQ(weld.type, "weld");
