@@ -1,0 +1,115 @@
+// End to end against OpenSim itself: the gait2354 subject read by kinefit, posed at the
+// coordinates of OpenSim's own IK result (subject01_walk1_ik.mot), puts its markers where
+// OpenSim put them — at OpenSim's reported distances from the measured ones (MANIFEST:
+// per-frame marker RMS 19.8–25.7 mm, mean 21.9 mm). A wrong frame, rotation order,
+// spline, scale factor, unit or column order moves the markers by centimetres.
+//
+// The forward kinematics here is a test oracle written from docs/opensim.md (custom,
+// revolute and weld joints, which this model uses); it stands in until the general-joint
+// core (issue 11) builds on this branch, and should then be replaced by it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "kinefit/io/sto.h"
+#include "kinefit/io/trc.h"
+#include "kinefit/opensim/ik_setup.h"
+#include "kinefit/opensim/osim_model.h"
+#include "test_util.h"
+
+namespace kinefit::opensim {
+namespace {
+
+using kinefit::testing::SharedData;
+using Values = std::map<std::string, double>;
+
+double AxisValue(const TransformAxisSpec& a, const Values& q) {
+  std::vector<double> args;
+  for (const auto& c : a.coordinates) args.push_back(q.at(c));
+  if (a.function) return a.function->Evaluate(args, nullptr);
+  return args.size() == 1 ? args[0] : 0.0;  // identity of its coordinate; none: 0
+}
+
+// X_jointP_jointC(q): rotations about the axes in order (body-fixed), then translations
+// along the axes of the parent joint frame.
+Pose JointTransform(const JointSpec& j, const Values& q) {
+  Pose X;
+  if (j.type == "custom") {
+    for (int i = 0; i < 3; ++i) {
+      X.R = X.R * Eigen::AngleAxisd(AxisValue(j.transform[i], q), j.transform[i].axis).toRotationMatrix();
+    }
+    for (int i = 3; i < 6; ++i) X.p += AxisValue(j.transform[i], q) * j.transform[i].axis;
+  } else if (j.type == "revolute") {
+    X.R = Eigen::AngleAxisd(q.at(j.coordinates[0].name), j.axes[0]).toRotationMatrix();
+  } else if (j.type != "weld") {
+    ADD_FAILURE() << "the oracle has no " << j.type << " joint";
+  }
+  return X;
+}
+
+std::map<std::string, Pose> BodyPoses(const ModelSpec& spec, const Values& q) {
+  std::map<std::string, Pose> X_world;
+  X_world["ground"] = Pose::Identity();
+  for (std::size_t placed = 0; placed < spec.joints.size();) {
+    const std::size_t before = placed;
+    for (const auto& j : spec.joints) {
+      if (X_world.count(j.child) || !X_world.count(j.parent)) continue;
+      X_world[j.child] = X_world[j.parent] * j.X_parent_jointP * JointTransform(j, q) * j.X_child_jointC.Inverse();
+      ++placed;
+    }
+    if (placed == before) {
+      ADD_FAILURE() << "joints do not form a tree from ground";
+      break;
+    }
+  }
+  return X_world;
+}
+
+TEST(OsimKinematics, Gait2354MarkersAtOpenSimsSolutionAreAtOpenSimsDistances) {
+  const auto dir = SharedData("gait/opensim-gait2354");
+  KINEFIT_REQUIRE_SHARED(dir);
+  const OsimModel model = ReadOsim((dir / "subject01_simbody.osim").string());
+  const io::NumericTable mot = io::ReadSto(dir / "subject01_walk1_ik.mot");
+  const io::MarkerTable trc = io::ReadTrc(dir / "subject01_walk1.trc");
+  const IkSetup setup = ReadIkSetup((dir / "subject01_Setup_IK.xml").string());
+  ASSERT_TRUE(mot.in_degrees);
+
+  // The markers OpenSim's solver uses: weighted tasks on model markers with data.
+  std::vector<std::pair<const SensorSpec*, int>> markers;
+  for (const auto& task : setup.marker_tasks) {
+    if (!task.apply || task.weight <= 0) continue;
+    for (const auto& s : model.spec.sensors) {
+      if (s.name == task.name && trc.MarkerIndex(s.name) >= 0) markers.emplace_back(&s, trc.MarkerIndex(s.name));
+    }
+  }
+  ASSERT_EQ(markers.size(), 31u);
+
+  double sum_rms = 0;
+  for (std::size_t r = 0; r < mot.time_s.size(); ++r) {
+    Values q;
+    for (std::size_t c = 0; c < mot.labels.size(); ++c) {
+      const double v = mot.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+      const bool rotational = model.FindCoordinate(mot.labels[c])->motion == MotionType::kRotational;
+      q[mot.labels[c]] = rotational ? v * std::numbers::pi / 180 : v;
+    }
+    const auto X = BodyPoses(model.spec, q);
+    const auto frame = static_cast<Eigen::Index>(std::lround(mot.time_s[r] * trc.data_rate_hz));
+    ASSERT_NEAR(trc.time_s[static_cast<std::size_t>(frame)], mot.time_s[r], 1e-3);  // TRC times have 3 decimals
+    double sum_sq = 0;
+    for (const auto& [sensor, column] : markers) {
+      const Vec3 model_point = X.at(sensor->segment) * sensor->X_segment_sensor.p;
+      const Vec3 measured = trc.xyz_m.row(frame).segment<3>(3 * column).transpose();
+      sum_sq += (model_point - measured).squaredNorm();
+    }
+    const double rms = std::sqrt(sum_sq / static_cast<double>(markers.size()));
+    EXPECT_GT(rms, 0.0195) << "t = " << mot.time_s[r];
+    EXPECT_LT(rms, 0.0260) << "t = " << mot.time_s[r];
+    sum_rms += rms;
+  }
+  EXPECT_NEAR(sum_rms / static_cast<double>(mot.time_s.size()), 0.0219, 0.0002);  // kinefit: 21.94 mm
+}
+
+}  // namespace
+}  // namespace kinefit::opensim
