@@ -111,5 +111,55 @@ TEST(OsimKinematics, Gait2354MarkersAtOpenSimsSolutionAreAtOpenSimsDistances) {
   EXPECT_NEAR(sum_rms / static_cast<double>(mot.time_s.size()), 0.0219, 0.0002);  // kinefit: 21.94 mm
 }
 
+// Every marker of `model` in ground at coordinates `q` (couplers applied first).
+std::map<std::string, Vec3> MarkersInGround(const OsimModel& model, Values q) {
+  for (const auto& c : model.spec.couplers) {
+    std::vector<double> args;
+    for (const auto& name : c.independent) args.push_back(q.at(name));
+    q[c.dependent] = c.function.Evaluate(args, nullptr);
+  }
+  const auto X = BodyPoses(model.spec, q);
+  std::map<std::string, Vec3> out;
+  for (const auto& s : model.spec.sensors) out[s.name] = X.at(s.segment) * s.X_segment_sensor.p;
+  return out;
+}
+
+// Random postures within each coordinate's range (±1 where it has none).
+std::vector<Values> Postures(const OsimModel& model, int n) {
+  std::vector<Values> out(static_cast<std::size_t>(n));
+  unsigned state = 12345;
+  auto uniform = [&] { return (state = state * 1664525u + 1013904223u) / 4294967296.0; };
+  for (auto& q : out) {
+    for (const auto& j : model.spec.joints) {
+      for (const auto& c : j.coordinates) {
+        const double lo = c.range_min.value_or(-1), hi = c.range_max.value_or(1);
+        q[c.name] = lo + (hi - lo) * uniform();
+      }
+    }
+  }
+  return out;
+}
+
+// MANIFEST: the two versions of a model "must give the same kinematics (same marker
+// positions at the same coordinates)".
+TEST(OsimKinematics, BothFormatVersionsPutTheMarkersInTheSamePlaces) {
+  KINEFIT_REQUIRE_SHARED(SharedData("opensim/models"));
+  const OsimModel leg_new = ReadOsim(SharedData("opensim/models/leg6dof9musc.osim").string());
+  const OsimModel leg_old = ReadOsim(SharedData("opensim/models/leg6dof9musc_v20303.osim").string());
+  const OsimModel arm_new = ReadOsim(SharedData("opensim/models/arm26.osim").string());
+  const OsimModel arm_old = ReadOsim(SharedData("opensim/models/arm26_v30000.osim").string());
+  for (const Values& q : Postures(leg_new, 20)) {
+    const auto a = MarkersInGround(leg_new, q), b = MarkersInGround(leg_old, q);
+    ASSERT_EQ(a.size(), 12u);
+    for (const auto& [name, p] : a) EXPECT_LT((p - b.at(name)).norm(), 1e-12) << name;
+  }
+  // arm26.osim stands on a base welded 0.8 m above ground; the old file has none.
+  for (const Values& q : Postures(arm_new, 20)) {
+    const auto a = MarkersInGround(arm_new, q), b = MarkersInGround(arm_old, q);
+    ASSERT_EQ(b.size(), 2u);
+    for (const auto& [name, p] : b) EXPECT_LT((a.at(name) - Vec3(0, 0.8, 0) - p).norm(), 1e-12) << name;
+  }
+}
+
 }  // namespace
 }  // namespace kinefit::opensim
