@@ -8,6 +8,7 @@
 #include <map>
 #include <numbers>
 
+#include "kinefit/common/files.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/opensim/osim_model.h"
 #include "test_util.h"
@@ -301,6 +302,37 @@ TEST(OsimShared, RajagopalPinJointFramesComposeTheOffsetFrames) {
   EXPECT_EQ(model.spec.couplers[0].dependent, "knee_angle_r_beta");
   EXPECT_EQ(model.spec.couplers[0].independent, std::vector<std::string>{"knee_angle_r"});
   EXPECT_TRUE(model.spec.couplers[0].function.IsIdentity());
+}
+
+}  // namespace
+}  // namespace kinefit::opensim
+
+namespace kinefit::opensim {
+namespace {
+
+// Damaged files (cut short anywhere, or with a number garbled) fail with an InputError
+// that locates the damage, never with another exception or a crash.
+TEST(OsimShared, DamagedFilesFailWithLocatedInputErrors) {
+  const auto path = kinefit::testing::SharedData("opensim/models/leg6dof9musc.osim");
+  KINEFIT_REQUIRE_SHARED(path);
+  const std::string text = ReadFile(path);
+  for (std::size_t cut = 1; cut < text.size(); cut += text.size() / 97) {
+    EXPECT_TRUE(kinefit::testing::ThrowsInputError([&] { ParseOsim(text.substr(0, cut), "cut.osim"); },
+                                                   {"cut.osim:"}))
+        << "cut at byte " << cut;
+  }
+  int located = 0;
+  for (std::size_t at = text.find("<location>"); at != std::string::npos; at = text.find("<location>", at + 1)) {
+    std::string garbled = text;
+    garbled[at + 10] = '#';
+    try {
+      ParseOsim(garbled, "g.osim");  // a <location> of a part kinefit ignores
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("g.osim:"), std::string::npos) << e.what();
+      ++located;
+    }
+  }
+  EXPECT_EQ(located, 12);  // the 12 markers' locations; the muscles' path points are not read
 }
 
 }  // namespace
