@@ -3,6 +3,7 @@
 // name the element and line.
 #include <gtest/gtest.h>
 
+#include "kinefit/common/files.h"
 #include "kinefit/opensim/ik_setup.h"
 #include "test_util.h"
 
@@ -135,6 +136,27 @@ TEST(IkSetup, HandWrittenSetupWithEveryField) {
   EXPECT_EQ(s.coordinate_tasks[0].weight, 5.0);
   EXPECT_EQ(s.coordinate_tasks[1].value_type, CoordinateValueType::kFromFile);
   EXPECT_EQ(s.coordinate_tasks[1].weight, 1.0);
+}
+
+// OpenSim reads an object property from its own file when it has a file attribute.
+TEST(IkSetup, TaskSetInItsOwnFile) {
+  const auto dir = kinefit::testing::ScratchDir();
+  WriteFileAtomic(dir / "tasks.xml", "<OpenSimDocument Version=\"30000\">\n<IKTaskSet name=\"t\"><objects>\n"
+                                     "<IKMarkerTask name=\"RASI\"><weight>7</weight></IKMarkerTask>\n"
+                                     "<IKMarkerTask name=\"LASI\"><wieght>7</wieght></IKMarkerTask>\n"
+                                     "</objects></IKTaskSet>\n</OpenSimDocument>\n");
+  WriteFileAtomic(dir / "good.xml", "<OpenSimDocument Version=\"30000\">\n<IKTaskSet><objects>\n"
+                                    "<IKMarkerTask name=\"RASI\"><weight>7</weight></IKMarkerTask>\n"
+                                    "</objects></IKTaskSet>\n</OpenSimDocument>\n");
+  const IkSetup s = ParseIkSetup(IkDoc("<IKTaskSet file=\"good.xml\"/>\n"), (dir / "setup.xml").string());
+  ASSERT_EQ(s.marker_tasks.size(), 1u);
+  EXPECT_EQ(s.marker_tasks[0].name, "RASI");
+  EXPECT_EQ(s.marker_tasks[0].weight, 7.0);
+  // Errors in the task file name that file and line.
+  EXPECT_TRUE(ThrowsInputError([&] { ParseIkSetup(IkDoc("<IKTaskSet file=\"tasks.xml\"/>\n"), (dir / "setup.xml").string()); },
+                               {"tasks.xml:4:", "<wieght>"}));
+  EXPECT_TRUE(ThrowsInputError([&] { ParseIkSetup(IkDoc("<IKTaskSet file=\"none.xml\"/>\n"), (dir / "setup.xml").string()); },
+                               {"setup.xml:4:", "none.xml does not exist"}));
 }
 
 TEST(IkSetup, UnknownFieldsAndBadValuesNameElementAndLine) {

@@ -112,11 +112,29 @@ void ReadIkTask(const XmlFile& xml, const xml_node& t, IkSetup& setup) {
   }
 }
 
-// A set's <objects> (each read by `read`) and its <groups> (unused).
-void ForEachObject(const XmlFile& xml, const xml_node& set, const std::function<void(const xml_node&)>& read) {
+using ObjectReader = std::function<void(const XmlFile&, const xml_node&)>;
+
+// A set's <objects> (each read by `read`) and its <groups> (unused). OpenSim also lets a
+// set live in a file of its own, <IKTaskSet file="tasks.xml"/> (relative to the setup).
+void ForEachObject(const XmlFile& xml, const xml_node& set, const std::filesystem::path& dir,
+                   const ObjectReader& read) {
+  if (const auto file = set.attribute("file"); file && *file.value()) {
+    const std::filesystem::path p = std::filesystem::path(file.value()).is_absolute() ? file.value() : dir / file.value();
+    if (!std::filesystem::exists(p)) {
+      xml.Fail(set, "<" + std::string(set.name()) + " file=\"" + file.value() + "\">: " + p.string() +
+                        " does not exist; give the path relative to the setup's folder");
+    }
+    const XmlFile external(ReadFile(p), p.string());
+    if (std::string_view(external.object().name()) != set.name()) {
+      external.Fail(external.object(), "expected <" + std::string(set.name()) + ">, found <" +
+                                           external.object().name() + ">");
+    }
+    ForEachObject(external, external.object(), dir, read);
+    return;
+  }
   ForEachField(xml, set, {{"objects", [&](const xml_node& objects) {
                              for (xml_node n : objects.children()) {
-                               if (n.type() == pugi::node_element) read(n);
+                               if (n.type() == pugi::node_element) read(xml, n);
                              }
                            }},
                           {"groups", [](const xml_node&) {}}});
@@ -170,7 +188,9 @@ IkSetup ParseIkSetup(std::string text, const std::string& path) {
   f["marker_file"] = [&](auto& n) { s.marker_file = PathField(n, dir); };
   f["coordinate_file"] = [&](auto& n) { s.coordinate_file = PathField(n, dir); };
   f["report_marker_locations"] = [&](auto& n) { s.report_marker_locations = xml.Bool(n); };
-  f["IKTaskSet"] = [&](auto& n) { ForEachObject(xml, n, [&](const xml_node& t) { ReadIkTask(xml, t, s); }); };
+  f["IKTaskSet"] = [&](auto& n) {
+    ForEachObject(xml, n, dir, [&](const XmlFile& in, const xml_node& t) { ReadIkTask(in, t, s); });
+  };
   ForEachField(xml, tool, f);
   return s;
 }
@@ -186,7 +206,9 @@ ImuIkSetup ParseImuIkSetup(std::string text, const std::string& path) {
   f["orientations_file"] = [&](auto& n) { s.orientations_file = PathField(n, dir); };
   f["sensor_to_opensim_rotations"] = [&](auto& n) { s.sensor_to_opensim_rotations = xml.Vector3(n); };
   f["OrientationWeightSet"] = [&](const xml_node& set) {
-    ForEachObject(xml, set, [&](const xml_node& w) { s.orientation_weights.push_back(ReadOrientationWeight(xml, w)); });
+    ForEachObject(xml, set, dir, [&](const XmlFile& in, const xml_node& w) {
+      s.orientation_weights.push_back(ReadOrientationWeight(in, w));
+    });
   };
   ForEachField(xml, tool, f);
   return s;

@@ -442,7 +442,12 @@ class Reader {
   void ReadCustomJoint(const xml_node& j, JointSpec& joint) {
     joint.type = "custom";
     xml_node st = j.child("SpatialTransform");
-    if (!st) xml_.Fail(j, "CustomJoint '" + joint.name + "' has no <SpatialTransform>; expected six TransformAxis");
+    if (!st) {
+      xml_.Fail(j, "CustomJoint '" + joint.name + "' has no <SpatialTransform>; expected six TransformAxis" +
+                       (j.child("TransformAxisSet") ? " (a TransformAxisSet is format < 10901: re-save the model "
+                                                      "with OpenSim 4)"
+                                                    : ""));
+    }
     joint.transform = ReadTransformAxes(st);
     // OpenSim orders a custom joint's coordinates by first appearance in its axes.
     std::vector<std::string> names;
@@ -523,7 +528,7 @@ class Reader {
       if (n_args != 0 && n_args != axis.coordinates.size()) {
         xml_.Fail(f, "TransformAxis '" + std::string(a.attribute("name").value()) + "' names " +
                          std::to_string(axis.coordinates.size()) + " coordinate(s) but its <" + f.name() + "> takes " +
-                         std::to_string(n_args));
+                         std::to_string(n_args) + "; list its arguments in <coordinates> (or make it a Constant)");
       }
     } else if (axis.coordinates.size() > 1) {
       xml_.Fail(a, "TransformAxis names several coordinates but no function; expected a function of them");
