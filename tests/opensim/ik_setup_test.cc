@@ -113,7 +113,7 @@ TEST(IkSetup, HandWrittenSetupWithEveryField) {
 <IKTaskSet><objects>
 <IKMarkerTask name="A"><apply>false</apply><weight>2</weight></IKMarkerTask>
 <IKCoordinateTask name="q"><apply>true</apply><weight>5</weight><value_type>manual_value</value_type><value>0.3</value></IKCoordinateTask>
-<IKCoordinateTask name="r"><value_type>from_file</value_type></IKCoordinateTask>
+<IKCoordinateTask name="r"><apply>false</apply><value_type>from_file</value_type></IKCoordinateTask>
 </objects><groups/></IKTaskSet>
 )"),
                                  "/data/setups/s.xml");
@@ -168,6 +168,9 @@ TEST(IkSetup, UnknownFieldsAndBadValuesNameElementAndLine) {
   EXPECT_TRUE(ThrowsInputError(
       [] { ParseIkSetup(IkDoc("<IKTaskSet><objects>\n<IKCoordinateTask name=\"q\"><value_type>fixed</value_type></IKCoordinateTask>\n</objects></IKTaskSet>\n"), "s.xml"); },
       {"s.xml:5:", "'fixed'", "manual_value"}));
+  EXPECT_TRUE(ThrowsInputError(
+      [] { ParseIkSetup(IkDoc("<IKTaskSet><objects>\n<IKCoordinateTask name=\"q\"><value_type>from_file</value_type></IKCoordinateTask>\n</objects></IKTaskSet>\n"), "s.xml"); },
+      {"s.xml:5:", "'q'", "from_file", "<coordinate_file>"}));
   EXPECT_TRUE(ThrowsInputError([] { ParseIkSetup(IkDoc("<time_range>2 1</time_range>\n"), "s.xml"); },
                                {"s.xml:4:", "time_range"}));
   EXPECT_TRUE(ThrowsInputError([] { ParseIkSetup(IkDoc("<accuracy>fast</accuracy>\n"), "s.xml"); },

@@ -188,10 +188,23 @@ IkSetup ParseIkSetup(std::string text, const std::string& path) {
   f["marker_file"] = [&](auto& n) { s.marker_file = PathField(n, dir); };
   f["coordinate_file"] = [&](auto& n) { s.coordinate_file = PathField(n, dir); };
   f["report_marker_locations"] = [&](auto& n) { s.report_marker_locations = xml.Bool(n); };
+  std::string task_file = path;  // where the tasks are written (the setup or its task file)
   f["IKTaskSet"] = [&](auto& n) {
-    ForEachObject(xml, n, dir, [&](const XmlFile& in, const xml_node& t) { ReadIkTask(in, t, s); });
+    ForEachObject(xml, n, dir, [&](const XmlFile& in, const xml_node& t) {
+      task_file = in.file();
+      ReadIkTask(in, t, s);
+    });
   };
   ForEachField(xml, tool, f);
+  for (const auto& t : s.coordinate_tasks) {
+    // OpenSim fails on such a task when it runs; say so while reading.
+    if (t.apply && t.value_type == CoordinateValueType::kFromFile && s.coordinate_file.empty()) {
+      throw InputError::AtLine(task_file, t.line,
+                               "IKCoordinateTask '" + t.name +
+                                   "' takes its value from_file but the setup gives no <coordinate_file>; give one "
+                                   "or use default_value / manual_value");
+    }
+  }
   return s;
 }
 
