@@ -22,7 +22,8 @@ std::string Osim4(const std::string& joints, const std::string& constraints = ""
          "<gravity>" + gravity + "</gravity>\n"
          "<Ground name=\"ground\"/>\n"
          "<BodySet name=\"bodyset\"><objects>\n"
-         "<Body name=\"a\"/>\n<Body name=\"b\"/>\n<Body name=\"c\"/>\n"
+         "<Body name=\"a\"/>\n<Body name=\"b\"/>\n<Body name=\"c\"><components><PhysicalOffsetFrame name=\"c_imu\">"
+         "<socket_parent>..</socket_parent><translation>0 0 0.5</translation></PhysicalOffsetFrame></components></Body>\n"
          "</objects></BodySet>\n"
          "<JointSet name=\"jointset\"><objects>\n" + joints + "</objects></JointSet>\n"
          "<ConstraintSet name=\"constraintset\"><objects>\n" + constraints + "</objects></ConstraintSet>\n"
@@ -258,6 +259,14 @@ TEST(OsimModel, CouplersMarkersAndGravity) {
   // On the offset frame: (0, 1, 0) + Rx(90°)·(0, 0, 1) = (0, 0, 0).
   EXPECT_EQ(m.spec.sensors[1].segment, "b");
   EXPECT_LT((m.spec.sensors[1].X_segment_sensor.p - Vec3(0, 0, 0)).norm(), 1e-15);
+  // Every offset frame, resolved to its body; ".." in a socket is the frame's owner.
+  ASSERT_EQ(m.frames.size(), 2u);
+  EXPECT_EQ(m.frames[0].path, "/bodyset/c/c_imu");  // file order: bodies before joints
+  EXPECT_EQ(m.FindFrame("c_imu")->body, "c");
+  EXPECT_EQ(m.FindFrame("c_imu")->X_body_frame.p, Vec3(0, 0, 0.5));
+  EXPECT_EQ(m.frames[1].path, "/jointset/pin/b_offset");
+  EXPECT_EQ(m.FindFrame("b_offset")->body, "b");
+  EXPECT_EQ(m.FindFrame("b_offset")->X_body_frame.p, Vec3(0, 1, 0));
   // One line for the muscles, one for the disabled constraint, one for the ground marker.
   ASSERT_EQ(m.warnings.size(), 3u);
   EXPECT_NE(m.warnings[0].find("ForceSet (1)"), std::string::npos);

@@ -20,25 +20,25 @@ using kinefit::testing::SharedData;
 
 struct Counts {
   const char* file;
-  std::size_t segments, joints, coordinates, markers, couplers;
+  std::size_t segments, joints, coordinates, markers, couplers, offset_frames;
   std::map<std::string, int> joint_types;
 };
 
-// Bodies without ground, joints, <Coordinate> elements, <Marker> elements and
-// CoordinateCouplerConstraints, as grep counts them in each file.
+// Bodies without ground, joints, <Coordinate> elements, <Marker> elements,
+// CoordinateCouplerConstraints and PhysicalOffsetFrames, as grep counts them in each file.
 const Counts kModels[] = {
-    {"opensim/models/Rajagopal2016.osim", 22, 22, 39, 66, 2, {{"custom", 10}, {"revolute", 10}, {"universal", 2}}},
-    {"opensim/models/arm26.osim", 3, 3, 2, 3, 0, {{"custom", 2}, {"weld", 1}}},
+    {"opensim/models/Rajagopal2016.osim", 22, 22, 39, 66, 2, 44, {{"custom", 10}, {"revolute", 10}, {"universal", 2}}},
+    {"opensim/models/arm26.osim", 3, 3, 2, 3, 0, 6, {{"custom", 2}, {"weld", 1}}},
     // Its r_acromion is fixed to ground: kinefit leaves it out with a warning.
-    {"opensim/models/arm26_v30000.osim", 2, 2, 2, 2, 0, {{"custom", 2}}},
-    {"opensim/models/double_pendulum.osim", 2, 2, 2, 0, 0, {{"revolute", 2}}},
-    {"opensim/models/gait2354_simbody.osim", 12, 12, 23, 0, 0, {{"custom", 12}}},
-    {"opensim/models/leg6dof9musc.osim", 7, 7, 7, 12, 1, {{"custom", 5}, {"weld", 2}}},
-    {"opensim/models/leg6dof9musc_v20303.osim", 7, 7, 7, 12, 1, {{"custom", 5}, {"weld", 2}}},
-    {"opensim/gait2392/subject01_simbody.osim", 12, 12, 23, 39, 0, {{"custom", 12}}},
-    {"gait/opensim-gait2354/subject01_simbody.osim", 12, 12, 23, 39, 0, {{"custom", 12}}},
-    {"gait/opensim-gait2354/subject01_scaledOnly.osim", 12, 12, 23, 39, 0, {{"custom", 12}}},
-    {"imu/opensense/Rajagopal2015_opensense.osim", 22, 22, 39, 0, 2, {{"custom", 10}, {"revolute", 10}, {"universal", 2}}},
+    {"opensim/models/arm26_v30000.osim", 2, 2, 2, 2, 0, 0, {{"custom", 2}}},
+    {"opensim/models/double_pendulum.osim", 2, 2, 2, 0, 0, 5, {{"revolute", 2}}},
+    {"opensim/models/gait2354_simbody.osim", 12, 12, 23, 0, 0, 24, {{"custom", 12}}},
+    {"opensim/models/leg6dof9musc.osim", 7, 7, 7, 12, 1, 14, {{"custom", 5}, {"weld", 2}}},
+    {"opensim/models/leg6dof9musc_v20303.osim", 7, 7, 7, 12, 1, 0, {{"custom", 5}, {"weld", 2}}},
+    {"opensim/gait2392/subject01_simbody.osim", 12, 12, 23, 39, 0, 24, {{"custom", 12}}},
+    {"gait/opensim-gait2354/subject01_simbody.osim", 12, 12, 23, 39, 0, 24, {{"custom", 12}}},
+    {"gait/opensim-gait2354/subject01_scaledOnly.osim", 12, 12, 23, 39, 0, 24, {{"custom", 12}}},
+    {"imu/opensense/Rajagopal2015_opensense.osim", 22, 22, 39, 0, 2, 44, {{"custom", 10}, {"revolute", 10}, {"universal", 2}}},
 };
 
 std::size_t CoordinateCount(const ModelSpec& spec) {
@@ -60,6 +60,7 @@ TEST(OsimShared, EveryModelLoadsWithTheCountsOfItsFile) {
     EXPECT_EQ(model.spec.sensors.size(), m.markers);
     EXPECT_EQ(model.marker_fixed.size(), m.markers);
     EXPECT_EQ(model.spec.couplers.size(), m.couplers);
+    EXPECT_EQ(model.frames.size(), m.offset_frames);
     std::map<std::string, int> types;
     for (const auto& j : model.spec.joints) ++types[j.type];
     EXPECT_EQ(types, m.joint_types);

@@ -32,6 +32,13 @@ const OsimCoordinate* OsimModel::FindCoordinate(std::string_view name) const {
   return nullptr;
 }
 
+const OsimFrame* OsimModel::FindFrame(std::string_view name) const {
+  for (const auto& f : frames) {
+    if (f.name == name) return &f;
+  }
+  return nullptr;
+}
+
 namespace {
 
 using internal::XmlFile;
@@ -134,6 +141,7 @@ class Reader {
     ReadJoints();
     ReadConstraints();
     ReadMarkers();
+    ResolveOffsetFrames();
     SummariseIgnored();
     return std::move(out_);
   }
@@ -207,14 +215,14 @@ class Reader {
     std::string parent = XmlFile::Text(socket);
     if (parent.empty()) socket = ConnecteeName(f, {"parent"}), parent = XmlFile::Text(socket);
     if (parent.empty()) xml_.Fail(f, "PhysicalOffsetFrame '" + path + "' names no parent; expected <socket_parent>");
-    const std::string owner = path.substr(0, path.rfind('/'));
     FrameNode node;
-    node.parent_path = Resolve(owner.empty() ? "/" : owner, parent, socket);
+    node.parent_path = Resolve(path, parent, socket);  // relative to the frame: ".." is its owner
     node.parent_socket = socket;
     node.X_parent_frame = PoseFrom(xml_.Vector3Of(f, "translation").value_or(Vec3::Zero()),
                                    xml_.Vector3Of(f, "orientation").value_or(Vec3::Zero()));
     node.at = f;
     frames_[path] = node;
+    offset_frames_.push_back(f);
   }
 
   // Format versions 30501–30515 name frames through <connectors>.
@@ -536,6 +544,14 @@ class Reader {
     return axis;
   }
 
+  void ResolveOffsetFrames() {
+    for (const xml_node f : offset_frames_) {
+      const std::string path = PathOf(f);
+      const FrameRef ref = ResolveFrame(path, f);
+      out_.frames.push_back({f.attribute("name").value(), path, ref.body, ref.X_body_frame, xml_.Line(f)});
+    }
+  }
+
   // --- Constraints and markers ----------------------------------------------------
 
   bool Enabled(const xml_node& n) const {
@@ -624,6 +640,7 @@ class Reader {
   OsimModel out_;
   std::map<std::string, FrameNode> frames_;
   std::vector<xml_node> bodies_;
+  std::vector<xml_node> offset_frames_;
   std::string ground_name_ = kGround;
 };
 

@@ -31,6 +31,17 @@ struct OsimCoordinate {
   MotionType motion = MotionType::kRotational;
 };
 
+// A PhysicalOffsetFrame of the model, resolved to the body it is fixed to: joint frames,
+// and the frames OpenSense's IMU placer adds (pelvis_imu, ...; issue 19 attaches
+// orientation sensors to them by name).
+struct OsimFrame {
+  std::string name;
+  std::string path;  // component path, e.g. /bodyset/pelvis/pelvis_imu
+  std::string body;  // "ground" for frames on ground
+  Pose X_body_frame;
+  int line = 0;
+};
+
 struct OsimModel {
   ModelSpec spec;
   std::string file;
@@ -44,11 +55,14 @@ struct OsimModel {
   std::vector<OsimCoordinate> coordinates;
   // Per spec.sensors entry: the marker's <fixed> flag (used by marker placement).
   std::vector<bool> marker_fixed;
+  // Every PhysicalOffsetFrame, in file order.
+  std::vector<OsimFrame> frames;
   // What the reader skipped: one line for the non-kinematic parts, one per disabled
   // constraint or marker it could not attach.
   std::vector<std::string> warnings;
 
   const OsimCoordinate* FindCoordinate(std::string_view name) const;
+  const OsimFrame* FindFrame(std::string_view name) const;  // by name; the first of that name
 };
 
 // Reads a .osim file. Throws InputError("FILE:LINE: ...") for malformed XML, an
