@@ -179,7 +179,7 @@ bool Function::IsIdentity() const {
          coefficients_[1] == 0.0;
 }
 
-double Function::Evaluate(std::span<const double> x, double* dfdx) const {
+double Function::Evaluate(const double* x, double* dfdx) const {
   if (kind_ == FunctionKind::kConstant) return coefficients_[0];
   if (kind_ == FunctionKind::kLinear) {
     const std::size_t n = coefficients_.size() - 1;

@@ -11,7 +11,6 @@
 #pragma once
 
 #include <memory>
-#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -39,10 +38,11 @@ class Function {
   bool IsConstant() const { return kind_ == FunctionKind::kConstant; }
   bool IsIdentity() const;    // linear, one argument, slope 1, intercept 0
 
-  // f(x) and, when `dfdx` is not null, ∂f/∂xᵢ into dfdx[0..num_arguments()).
-  double Evaluate(std::span<const double> x, double* dfdx) const;
+  // f(x[0..num_arguments())) and, when `dfdx` is not null, ∂f/∂xᵢ into dfdx[0..num_arguments()).
+  // (Pointer and count rather than std::span: the Simbody baseline in bench/ is C++17.)
+  double Evaluate(const double* x, double* dfdx) const;
   // One-argument shorthand.
-  double Evaluate(double x, double* dfdx = nullptr) const { return Evaluate(std::span<const double>(&x, 1), dfdx); }
+  double Evaluate(double x, double* dfdx = nullptr) const { return Evaluate(&x, dfdx); }
 
   // The parameters as written in files (for round trips and `model show`).
   const std::vector<double>& coefficients() const { return coefficients_; }  // constant: {v}; linear: slopes…, intercept
