@@ -62,6 +62,23 @@ TEST(IkOutputs, MotionFileMatchesOpenSimsOwnFile) {
   EXPECT_LT((ours.values - theirs.values).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+TEST(IkOutputs, MotionsReadBackToSiUnits) {
+  const std::vector<double> t = {0.0};
+  Eigen::MatrixXd q(1, 3);
+  q << 0.3, 0.6, 0.25;
+  const io::NumericTable table = io::ParseSto(io::FormatSto(IkMotionTable(t, kCoordinates, q)), "m.mot");
+  const Eigen::MatrixXd back = MotionToSi(table, kCoordinates, "m.mot");
+  EXPECT_LT((back - q).cwiseAbs().maxCoeff(), 1e-12);
+  // Columns are found by name, in any order; a missing one is named.
+  std::vector<OsimCoordinate> reordered = {kCoordinates[2], kCoordinates[0]};
+  const Eigen::MatrixXd two = MotionToSi(table, reordered, "m.mot");
+  EXPECT_DOUBLE_EQ(two(0, 0), 0.25);
+  EXPECT_NEAR(two(0, 1), 0.3, 1e-12);
+  reordered.push_back({"hip_flexion_r", "hip_r", MotionType::kRotational});
+  EXPECT_TRUE(kinefit::testing::ThrowsInputError([&] { MotionToSi(table, reordered, "m.mot"); },
+                                                 {"m.mot:", "hip_flexion_r"}));
+}
+
 TEST(IkOutputs, MarkerErrorsAreTotalRmsAndMax) {
   const std::vector<double> t = {0.0, 0.1};
   Eigen::MatrixXd sq(2, 2);

@@ -15,6 +15,7 @@
 
 #include "kinefit/io/sto.h"
 #include "kinefit/io/trc.h"
+#include "kinefit/opensim/ik_outputs.h"
 #include "kinefit/opensim/ik_setup.h"
 #include "kinefit/opensim/osim_model.h"
 #include "test_util.h"
@@ -75,6 +76,7 @@ TEST(OsimKinematics, Gait2354MarkersAtOpenSimsSolutionAreAtOpenSimsDistances) {
   const io::MarkerTable trc = io::ReadTrc(dir / "subject01_walk1.trc");
   const IkSetup setup = ReadIkSetup((dir / "subject01_Setup_IK.xml").string());
   ASSERT_TRUE(mot.in_degrees);
+  const Eigen::MatrixXd q_si = MotionToSi(mot, model.coordinates, "subject01_walk1_ik.mot");
 
   // The markers OpenSim's solver uses: weighted tasks on model markers with data.
   std::vector<std::pair<const SensorSpec*, int>> markers;
@@ -89,10 +91,8 @@ TEST(OsimKinematics, Gait2354MarkersAtOpenSimsSolutionAreAtOpenSimsDistances) {
   double sum_rms = 0;
   for (std::size_t r = 0; r < mot.time_s.size(); ++r) {
     Values q;
-    for (std::size_t c = 0; c < mot.labels.size(); ++c) {
-      const double v = mot.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
-      const bool rotational = model.FindCoordinate(mot.labels[c])->motion == MotionType::kRotational;
-      q[mot.labels[c]] = rotational ? v * std::numbers::pi / 180 : v;
+    for (std::size_t c = 0; c < model.coordinates.size(); ++c) {
+      q[model.coordinates[c].name] = q_si(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
     }
     const auto X = BodyPoses(model.spec, q);
     const auto frame = static_cast<Eigen::Index>(std::lround(mot.time_s[r] * trc.data_rate_hz));

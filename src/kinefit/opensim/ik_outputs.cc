@@ -3,6 +3,7 @@
 #include <numbers>
 
 #include "kinefit/common/error.h"
+#include "kinefit/common/text.h"
 
 namespace kinefit::opensim {
 
@@ -68,6 +69,26 @@ io::NumericTable IkMarkerLocationsTable(std::span<const double> time_s, const st
   }
   t.values = locations_m;
   return t;
+}
+
+Eigen::MatrixXd MotionToSi(const io::NumericTable& motion, const std::vector<OsimCoordinate>& coordinates,
+                           const std::string& file) {
+  Eigen::MatrixXd q(motion.values.rows(), static_cast<Eigen::Index>(coordinates.size()));
+  std::vector<std::string> missing;
+  for (std::size_t c = 0; c < coordinates.size(); ++c) {
+    const int column = motion.Column(coordinates[c].name);
+    if (column < 0) {
+      missing.push_back(coordinates[c].name);
+      continue;
+    }
+    const double scale = motion.in_degrees && coordinates[c].motion == MotionType::kRotational ? 1 / kDegPerRad : 1.0;
+    q.col(static_cast<Eigen::Index>(c)) = scale * motion.values.col(column);
+  }
+  if (!missing.empty()) {
+    throw InputError::InFile(file, "no column for coordinate(s) " + Join(missing) +
+                                       "; expected one column per coordinate of the model");
+  }
+  return q;
 }
 
 std::string IkMarkerErrorsFileName(const std::string& tool_name) { return tool_name + "_ik_marker_errors.sto"; }

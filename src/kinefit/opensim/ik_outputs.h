@@ -31,6 +31,13 @@ io::NumericTable IkMarkerErrorsTable(std::span<const double> time_s, const Eigen
 io::NumericTable IkMarkerLocationsTable(std::span<const double> time_s, const std::vector<std::string>& markers,
                                         const Eigen::MatrixXd& locations_m);
 
+// The inverse of IkMotionTable, for reading OpenSim's motions (.mot/.sto of coordinates):
+// one column per `coordinates` entry in SI units, rotational columns converted from
+// degrees when the table says inDegrees=yes (as SimbodyEngine::convertDegreesToRadians).
+// A coordinate the table lacks is an InputError naming it and `file`.
+Eigen::MatrixXd MotionToSi(const io::NumericTable& motion, const std::vector<OsimCoordinate>& coordinates,
+                           const std::string& file);
+
 // File names as OpenSim forms them from the tool's name.
 std::string IkMarkerErrorsFileName(const std::string& tool_name);     // NAME_ik_marker_errors.sto
 std::string IkMarkerLocationsFileName(const std::string& tool_name);  // NAME_ik_model_marker_locations.sto
