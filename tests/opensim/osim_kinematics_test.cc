@@ -11,7 +11,6 @@
 
 #include <cmath>
 #include <map>
-#include <numbers>
 
 #include "kinefit/io/sto.h"
 #include "kinefit/io/trc.h"
@@ -29,7 +28,7 @@ using Values = std::map<std::string, double>;
 double AxisValue(const TransformAxisSpec& a, const Values& q) {
   std::vector<double> args;
   for (const auto& c : a.coordinates) args.push_back(q.at(c));
-  if (a.function) return a.function->Evaluate(args, nullptr);
+  if (a.function) return a.function->Evaluate(args.data(), nullptr);
   return args.size() == 1 ? args[0] : 0.0;  // identity of its coordinate; none: 0
 }
 
@@ -116,7 +115,7 @@ std::map<std::string, Vec3> MarkersInGround(const OsimModel& model, Values q) {
   for (const auto& c : model.spec.couplers) {
     std::vector<double> args;
     for (const auto& name : c.independent) args.push_back(q.at(name));
-    q[c.dependent] = c.function.Evaluate(args, nullptr);
+    q[c.dependent] = c.function.Evaluate(args.data(), nullptr);
   }
   const auto X = BodyPoses(model.spec, q);
   std::map<std::string, Vec3> out;

@@ -29,6 +29,7 @@ std::string Osim4(const std::string& joints, const std::string& constraints = ""
          "<ConstraintSet name=\"constraintset\"><objects>\n" + constraints + "</objects></ConstraintSet>\n"
          "<MarkerSet name=\"markerset\"><objects>\n" + markers + "</objects></MarkerSet>\n"
          "<ForceSet name=\"forceset\"><objects><Thelen2003Muscle name=\"m1\"/></objects></ForceSet>\n"
+         "<ProbeSet name=\"probeset\"><objects/></ProbeSet>\n"
          "</Model>\n</OpenSimDocument>\n";
 }
 
@@ -201,7 +202,7 @@ TEST(OsimModel, CustomJointReadsEveryFunctionKind) {
   const double x = 0.5;
   EXPECT_DOUBLE_EQ(j.transform[0].function->Evaluate(x), 0.5);
   EXPECT_DOUBLE_EQ(j.transform[1].function->Evaluate(x), 2 * x * x + 1);  // highest power first
-  EXPECT_DOUBLE_EQ(j.transform[2].function->Evaluate(std::span<const double>{}, nullptr), 0.3);
+  EXPECT_DOUBLE_EQ(j.transform[2].function->Evaluate(nullptr, nullptr), 0.3);
   EXPECT_DOUBLE_EQ(j.transform[3].function->Evaluate(0.25), -0.25);
   EXPECT_DOUBLE_EQ(j.transform[4].function->Evaluate(0.25), 0.5);
   EXPECT_EQ(j.transform[5].function->kind(), FunctionKind::kMultiplier);

@@ -544,11 +544,17 @@ class Reader {
     return axis;
   }
 
+  // Frames no joint or marker uses (those inside forces, say) must not stop the model
+  // from loading: one that does not resolve is left out with a warning.
   void ResolveOffsetFrames() {
     for (const xml_node f : offset_frames_) {
       const std::string path = PathOf(f);
-      const FrameRef ref = ResolveFrame(path, f);
-      out_.frames.push_back({f.attribute("name").value(), path, ref.body, ref.X_body_frame, xml_.Line(f)});
+      try {
+        const FrameRef ref = ResolveFrame(path, f);
+        out_.frames.push_back({f.attribute("name").value(), path, ref.body, ref.X_body_frame, xml_.Line(f)});
+      } catch (const InputError& e) {
+        out_.warnings.push_back(std::string(e.what()) + " (frame " + path + " not listed)");
+      }
     }
   }
 
