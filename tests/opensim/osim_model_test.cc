@@ -400,6 +400,18 @@ TEST(OsimModel, UnsupportedJointConstraintAndFunctionNameTheElementAndLine) {
                                {"s.osim:" + std::to_string(LineOf(bad_spline, "<SimmSpline")) + ":", "SimmSpline"}));
 }
 
+TEST(OsimModel, CouplerArgumentsMustMatchItsFunction) {
+  const std::string two = Osim4(
+      Chain(Joint("PinJoint", "pin", "/bodyset/a", "/bodyset/b")),
+      "<CoordinateCouplerConstraint name=\"c2\"><coupled_coordinates_function><LinearFunction><coefficients>1 0"
+      "</coefficients></LinearFunction></coupled_coordinates_function>"
+      "<independent_coordinate_names>q r</independent_coordinate_names>"
+      "<dependent_coordinate_name>p</dependent_coordinate_name></CoordinateCouplerConstraint>\n");
+  EXPECT_TRUE(ThrowsInputError([&] { ParseOsim(two, "c.osim"); },
+                               {"c.osim:" + std::to_string(LineOf(two, "<LinearFunction")) + ":", "'c2'",
+                                "2 independent", "takes 1"}));
+}
+
 TEST(OsimModel, MalformedInputsGiveFileAndLine) {
   EXPECT_TRUE(ThrowsInputError(
       [] { ParseOsim("<OpenSimDocument Version=\"40000\">\n<Model>\n<BodySet>\n</Model>\n", "bad.osim"); },

@@ -590,6 +590,11 @@ class Reader {
       xml_node f = internal::FunctionElement(c.child("coupled_coordinates_function"), {});
       if (!f) xml_.Fail(c, "CoordinateCouplerConstraint '" + name + "' has no <coupled_coordinates_function>");
       coupler.function = internal::ReadFunction(xml_, f);
+      if (const auto n = static_cast<std::size_t>(coupler.function.num_arguments());
+          n != 0 && n != coupler.independent.size()) {
+        xml_.Fail(f, "CoordinateCouplerConstraint '" + name + "' names " + std::to_string(coupler.independent.size()) +
+                         " independent coordinate(s) but its <" + f.name() + "> takes " + std::to_string(n));
+      }
       // The dependent coordinate is scale_factor · f(independent).
       if (const double scale = xml_.NumberOf(c, "scale_factor").value_or(1.0); scale != 1.0) {
         coupler.function = Function::Multiplier(scale, coupler.function);
