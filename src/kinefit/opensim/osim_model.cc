@@ -81,6 +81,11 @@ const JointKind* FindJointKind(std::string_view tag) {
 
 bool IsElement(const xml_node& n) { return n.type() == pugi::node_element; }
 
+// kinefit's unit of a coordinate; coupled ones are left to BuildModel (from their axes).
+std::string UnitOf(MotionType m) {
+  return m == MotionType::kRotational ? "rad" : m == MotionType::kTranslational ? "m" : "";
+}
+
 // The element children of a set (<XSet><objects>...</objects></XSet>), or of a list
 // property written without <objects>.
 std::vector<xml_node> Objects(const xml_node& set) {
@@ -400,7 +405,7 @@ class Reader {
   CoordinateSpec ReadCoordinate(const xml_node& c, MotionType motion) const {
     CoordinateSpec spec;
     spec.name = c.attribute("name").value();
-    spec.unit = motion == MotionType::kRotational ? "rad" : motion == MotionType::kTranslational ? "m" : "";
+    spec.unit = UnitOf(motion);
     spec.default_value = xml_.NumberOf(c, "default_value").value_or(0.0);
     if (xml_node r = c.child("range"); r && !XmlFile::Text(r).empty()) {
       const auto range = xml_.Numbers(r, 2);
@@ -418,7 +423,7 @@ class Reader {
   static CoordinateSpec DefaultCoordinate(const JointSpec& joint, int index, MotionType motion) {
     CoordinateSpec spec;
     spec.name = joint.name + "_coord_" + std::to_string(index);
-    spec.unit = motion == MotionType::kRotational ? "rad" : motion == MotionType::kTranslational ? "m" : "";
+    spec.unit = UnitOf(motion);
     spec.at = joint.at;
     return spec;
   }
