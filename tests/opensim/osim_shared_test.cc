@@ -57,6 +57,8 @@ TEST(OsimShared, EveryModelLoadsWithTheCountsOfItsFile) {
     EXPECT_EQ(model.spec.joints.size(), m.joints);
     EXPECT_EQ(CoordinateCount(model.spec), m.coordinates);
     EXPECT_EQ(model.coordinates.size(), m.coordinates);
+    // Every coordinate an axis or joint needs is one the file defines (none made up).
+    for (const auto& c : model.coordinates) EXPECT_EQ(c.name.find("_coord_"), std::string::npos) << c.name;
     EXPECT_EQ(model.spec.sensors.size(), m.markers);
     EXPECT_EQ(model.marker_fixed.size(), m.markers);
     EXPECT_EQ(model.spec.couplers.size(), m.couplers);
