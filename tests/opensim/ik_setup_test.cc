@@ -107,7 +107,7 @@ TEST(IkSetup, HandWrittenSetupWithEveryField) {
 <accuracy>1e-6</accuracy>
 <constraint_weight>Inf</constraint_weight>
 <report_errors>false</report_errors>
-<report_marker_locations>true</report_marker_locations>
+<report_marker_locations>True</report_marker_locations>
 <results_directory>out</results_directory>
 <output_motion_file>r.mot</output_motion_file>
 <IKTaskSet><objects>

@@ -1,6 +1,7 @@
 #include "kinefit/opensim/xml.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "kinefit/common/error.h"
@@ -94,7 +95,9 @@ Vec3 XmlFile::Vector3(const pugi::xml_node& node) const {
 }
 
 bool XmlFile::Bool(const pugi::xml_node& node) const {
-  const std::string t = Text(node);
+  std::string t = Text(node);
+  // OpenSim (SimTK::String::tryConvertToBool) ignores case.
+  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
   if (t == "true" || t == "1") return true;
   if (t == "false" || t == "0") return false;
   Fail(node, "<" + std::string(node.name()) + ">: '" + t + "' is not a flag; expected true or false");
