@@ -23,7 +23,8 @@ std::vector<std::size_t> LineStarts(std::string_view text) {
 
 XmlFile::XmlFile(std::string text, std::string file) : text_(std::move(text)), file_(std::move(file)) {
   line_starts_ = LineStarts(text_);
-  const pugi::xml_parse_result result = doc_.load_buffer(text_.data(), text_.size(), pugi::parse_default);
+  // In place: the text is ours and outlives the document (a 1 MB model is not copied again).
+  const pugi::xml_parse_result result = doc_.load_buffer_inplace(text_.data(), text_.size(), pugi::parse_default);
   if (!result) {
     const auto offset = static_cast<std::size_t>(std::max<std::ptrdiff_t>(result.offset, 0));
     const auto line = std::upper_bound(line_starts_.begin(), line_starts_.end(), offset) - line_starts_.begin();
