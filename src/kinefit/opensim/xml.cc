@@ -21,10 +21,11 @@ std::vector<std::size_t> LineStarts(std::string_view text) {
 
 }  // namespace
 
-XmlFile::XmlFile(std::string text, std::string file) : text_(std::move(text)), file_(std::move(file)) {
+XmlFile::XmlFile(std::string text, std::string file, unsigned parse_options)
+    : text_(std::move(text)), file_(std::move(file)) {
   line_starts_ = LineStarts(text_);
   // In place: the text is ours and outlives the document (a 1 MB model is not copied again).
-  const pugi::xml_parse_result result = doc_.load_buffer_inplace(text_.data(), text_.size(), pugi::parse_default);
+  const pugi::xml_parse_result result = doc_.load_buffer_inplace(text_.data(), text_.size(), parse_options);
   if (!result) {
     const auto offset = static_cast<std::size_t>(std::max<std::ptrdiff_t>(result.offset, 0));
     const auto line = std::upper_bound(line_starts_.begin(), line_starts_.end(), offset) - line_starts_.begin();

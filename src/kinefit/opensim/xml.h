@@ -16,8 +16,9 @@ namespace kinefit::opensim::internal {
 
 class XmlFile {
  public:
-  // Parses `text`; malformed XML throws InputError("FILE:LINE: ...").
-  XmlFile(std::string text, std::string file);
+  // Parses `text`; malformed XML throws InputError("FILE:LINE: ..."). Readers drop
+  // comments; a writer that edits the document keeps them (pugi::parse_comments).
+  XmlFile(std::string text, std::string file, unsigned parse_options = pugi::parse_default);
   XmlFile(const XmlFile&) = delete;
   XmlFile& operator=(const XmlFile&) = delete;
 
