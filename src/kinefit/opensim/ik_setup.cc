@@ -14,7 +14,8 @@ namespace {
 
 using internal::XmlFile;
 using pugi::xml_node;
-using Fields = std::map<std::string, std::function<void(const xml_node&)>, std::less<>>;
+using Handler = std::function<void(const xml_node&)>;
+using Fields = std::map<std::string, Handler, std::less<>>;
 
 // Calls the handler of each element child; any other element is an error.
 void ForEachField(const XmlFile& xml, const xml_node& parent, const Fields& fields) {
@@ -64,11 +65,6 @@ xml_node Tool(const XmlFile& xml, std::string_view tag) {
                        std::string(tag) + ">");
   }
   return tool;
-}
-
-// Fields every OpenSim Tool has that do not change IK.
-void IgnoreToolFields(Fields& f) {
-  for (const char* name : {"input_directory", "defaults"}) f[name] = [](const xml_node&) {};
 }
 
 CoordinateValueType ReadValueType(const XmlFile& xml, const xml_node& n) {
@@ -149,55 +145,66 @@ OrientationWeight ReadOrientationWeight(const XmlFile& xml, const xml_node& w) {
   return ow;
 }
 
-// The fields of InverseKinematicsToolBase, read into `s`; records every field's line.
-Fields ToolFields(const XmlFile& xml, const xml_node& tool, const std::filesystem::path& dir, IkToolSetup& s) {
-  s.file = xml.file();
-  s.name = tool.attribute("name").value();
-  s.results_directory = dir;
-  for (xml_node n : tool.children()) {
-    if (n.type() == pugi::node_element) s.lines[n.name()] = xml.Line(n);
+// A setup file: its document, its tool element (checked to be `tag`) and its folder, with
+// handlers that store a field into a setup.
+struct SetupDocument {
+  SetupDocument(std::string text, const std::string& path, std::string_view tag)
+      : xml(std::move(text), path), tool(Tool(xml, tag)), dir(FolderOf(path)) {}
+
+  Handler Path(std::filesystem::path& to) const {
+    return [&to, this](const xml_node& n) { to = PathField(n, dir); };
   }
-  Fields f = {
-      {"model_file", [&, dir](auto& n) { s.model_file = PathField(n, dir); }},
-      {"output_motion_file", [&, dir](auto& n) { s.output_motion_file = PathField(n, dir); }},
-      {"results_directory", [&, dir](auto& n) { if (auto p = PathField(n, dir); !p.empty()) s.results_directory = p; }},
-      {"time_range", [&](auto& n) { ReadTimeRange(xml, n, s.t_begin_s, s.t_end_s); }},
-      {"accuracy", [&](const xml_node& n) {
+  Handler Flag(bool& to) const {
+    return [&to, this](const xml_node& n) { to = xml.Bool(n); };
+  }
+  Handler Vector(Vec3& to) const {
+    return [&to, this](const xml_node& n) { to = xml.Vector3(n); };
+  }
+  Handler Word(std::string& to) const {
+    return [&to](const xml_node& n) { to = XmlFile::Text(n); };
+  }
+  // Every field of `fields` and the fields every OpenSim Tool has that do not change IK.
+  void Read(Fields fields) const {
+    for (const char* name : {"input_directory", "defaults"}) fields[name] = [](const xml_node&) {};
+    ForEachField(xml, tool, fields);
+  }
+
+  XmlFile xml;
+  xml_node tool;
+  std::filesystem::path dir;
+};
+
+// The fields of InverseKinematicsToolBase, read into `s`; records every field's line.
+Fields ToolFields(const SetupDocument& d, IkToolSetup& s) {
+  s.file = d.xml.file();
+  s.name = d.tool.attribute("name").value();
+  s.results_directory = d.dir;
+  for (xml_node n : d.tool.children()) {
+    if (n.type() == pugi::node_element) s.lines[n.name()] = d.xml.Line(n);
+  }
+  const XmlFile& xml = d.xml;
+  return {
+      {"model_file", d.Path(s.model_file)},
+      {"output_motion_file", d.Path(s.output_motion_file)},
+      {"results_directory", [&d, &s](auto& n) { if (auto p = PathField(n, d.dir); !p.empty()) s.results_directory = p; }},
+      {"time_range", [&xml, &s](auto& n) { ReadTimeRange(xml, n, s.t_begin_s, s.t_end_s); }},
+      {"accuracy", [&xml, &s](const xml_node& n) {
          s.accuracy = xml.Number(n);
          if (!(s.accuracy > 0)) xml.Fail(n, "<accuracy> must be positive, e.g. 1e-5");
        }},
-      {"constraint_weight", [&](const xml_node& n) {
+      {"constraint_weight", [&xml, &s](const xml_node& n) {
          const std::string t = XmlFile::Text(n);  // OpenSim writes Inf for "exact"
          s.constraint_weight = (t == "Inf" || t == "inf" || t == "Infinity") ? std::numeric_limits<double>::infinity()
                                                                               : xml.Number(n);
        }},
-      {"report_errors", [&](auto& n) { s.report_errors = xml.Bool(n); }},
+      {"report_errors", d.Flag(s.report_errors)},
   };
-  IgnoreToolFields(f);
-  return f;
 }
 
-}  // namespace
-
-IkSetup ParseIkSetup(std::string text, const std::string& path) {
-  const XmlFile xml(std::move(text), path);
-  const xml_node tool = Tool(xml, "InverseKinematicsTool");
-  const auto dir = FolderOf(path);
-  IkSetup s;
-  Fields f = ToolFields(xml, tool, dir, s);
-  f["marker_file"] = [&](auto& n) { s.marker_file = PathField(n, dir); };
-  f["coordinate_file"] = [&](auto& n) { s.coordinate_file = PathField(n, dir); };
-  f["report_marker_locations"] = [&](auto& n) { s.report_marker_locations = xml.Bool(n); };
-  std::string task_file = path;  // where the tasks are written (the setup or its task file)
-  f["IKTaskSet"] = [&](auto& n) {
-    ForEachObject(xml, n, dir, [&](const XmlFile& in, const xml_node& t) {
-      task_file = in.file();
-      ReadIkTask(in, t, s);
-    });
-  };
-  ForEachField(xml, tool, f);
+// OpenSim fails on an applied from_file task without a coordinate file when it runs;
+// say so while reading.
+void CheckFromFileTasks(const IkSetup& s, const std::string& task_file) {
   for (const auto& t : s.coordinate_tasks) {
-    // OpenSim fails on such a task when it runs; say so while reading.
     if (t.apply && t.value_type == CoordinateValueType::kFromFile && s.coordinate_file.empty()) {
       throw InputError::AtLine(task_file, t.line,
                                "IKCoordinateTask '" + t.name +
@@ -205,53 +212,67 @@ IkSetup ParseIkSetup(std::string text, const std::string& path) {
                                    "or use default_value / manual_value");
     }
   }
+}
+
+}  // namespace
+
+IkSetup ParseIkSetup(std::string text, const std::string& path) {
+  const SetupDocument d(std::move(text), path, "InverseKinematicsTool");
+  IkSetup s;
+  Fields f = ToolFields(d, s);
+  f["marker_file"] = d.Path(s.marker_file);
+  f["coordinate_file"] = d.Path(s.coordinate_file);
+  f["report_marker_locations"] = d.Flag(s.report_marker_locations);
+  std::string task_file = path;  // where the tasks are written (the setup or its task file)
+  f["IKTaskSet"] = [&](auto& n) {
+    ForEachObject(d.xml, n, d.dir, [&](const XmlFile& in, const xml_node& t) {
+      task_file = in.file();
+      ReadIkTask(in, t, s);
+    });
+  };
+  d.Read(std::move(f));
+  CheckFromFileTasks(s, task_file);
   return s;
 }
 
 IkSetup ReadIkSetup(const std::string& path) { return ParseIkSetup(ReadFile(path), path); }
 
 ImuIkSetup ParseImuIkSetup(std::string text, const std::string& path) {
-  const XmlFile xml(std::move(text), path);
-  const xml_node tool = Tool(xml, "IMUInverseKinematicsTool");
-  const auto dir = FolderOf(path);
+  const SetupDocument d(std::move(text), path, "IMUInverseKinematicsTool");
   ImuIkSetup s;
-  Fields f = ToolFields(xml, tool, dir, s);
-  f["orientations_file"] = [&](auto& n) { s.orientations_file = PathField(n, dir); };
-  f["sensor_to_opensim_rotations"] = [&](auto& n) { s.sensor_to_opensim_rotations = xml.Vector3(n); };
+  Fields f = ToolFields(d, s);
+  f["orientations_file"] = d.Path(s.orientations_file);
+  f["sensor_to_opensim_rotations"] = d.Vector(s.sensor_to_opensim_rotations);
   f["OrientationWeightSet"] = [&](const xml_node& set) {
-    ForEachObject(xml, set, dir, [&](const XmlFile& in, const xml_node& w) {
+    ForEachObject(d.xml, set, d.dir, [&](const XmlFile& in, const xml_node& w) {
       s.orientation_weights.push_back(ReadOrientationWeight(in, w));
     });
   };
-  ForEachField(xml, tool, f);
+  d.Read(std::move(f));
   return s;
 }
 
 ImuIkSetup ReadImuIkSetup(const std::string& path) { return ParseImuIkSetup(ReadFile(path), path); }
 
 ImuPlacerSetup ParseImuPlacerSetup(std::string text, const std::string& path) {
-  const XmlFile xml(std::move(text), path);
-  const xml_node tool = Tool(xml, "IMUPlacer");
-  const auto dir = FolderOf(path);
+  const SetupDocument d(std::move(text), path, "IMUPlacer");
   ImuPlacerSetup s;
   s.file = path;
-  s.name = tool.attribute("name").value();
-  Fields f = {
-      {"model_file", [&](auto& n) { s.model_file = PathField(n, dir); }},
-      {"orientation_file_for_calibration", [&](auto& n) { s.orientation_file_for_calibration = PathField(n, dir); }},
-      {"output_model_file", [&](auto& n) { s.output_model_file = PathField(n, dir); }},
-      {"sensor_to_opensim_rotations", [&](auto& n) { s.sensor_to_opensim_rotations = xml.Vector3(n); }},
-      {"base_imu_label", [&](auto& n) { s.base_imu_label = XmlFile::Text(n); }},
+  s.name = d.tool.attribute("name").value();
+  d.Read({
+      {"model_file", d.Path(s.model_file)},
+      {"orientation_file_for_calibration", d.Path(s.orientation_file_for_calibration)},
+      {"output_model_file", d.Path(s.output_model_file)},
+      {"sensor_to_opensim_rotations", d.Vector(s.sensor_to_opensim_rotations)},
+      {"base_imu_label", d.Word(s.base_imu_label)},
       {"base_heading_axis", [&](const xml_node& n) {
          s.base_heading_axis = XmlFile::Text(n);
          static const std::vector<std::string> kAxes = {"", "x", "-x", "y", "-y", "z", "-z"};
          if (std::find(kAxes.begin(), kAxes.end(), s.base_heading_axis) == kAxes.end()) {
-           xml.Fail(n, "<base_heading_axis> '" + s.base_heading_axis + "': expected x, -x, y, -y, z, -z or empty");
+           d.xml.Fail(n, "<base_heading_axis> '" + s.base_heading_axis + "': expected x, -x, y, -y, z, -z or empty");
          }
        }},
-  };
-  IgnoreToolFields(f);
-  ForEachField(xml, tool, f);
+  });
   return s;
 }
 
