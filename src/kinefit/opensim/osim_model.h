@@ -57,8 +57,9 @@ struct OsimModel {
   std::vector<bool> marker_fixed;
   // Every PhysicalOffsetFrame, in file order.
   std::vector<OsimFrame> frames;
-  // What the reader skipped: one line for the non-kinematic parts, one per disabled
-  // constraint or marker it could not attach.
+  // What the reader skipped: one line for the non-kinematic parts, one per constraint
+  // that is not enforced, marker on ground, coordinate that drives no axis, and unused
+  // frame that does not resolve.
   std::vector<std::string> warnings;
 
   const OsimCoordinate* FindCoordinate(std::string_view name) const;
