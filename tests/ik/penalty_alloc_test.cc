@@ -1,59 +1,12 @@
 // PenaltySolver::Solve must not allocate (FrameSolver's contract; issue 4): every
-// buffer is sized in the constructor. Eigen allocates through malloc, not operator new,
-// so this test counts calls to malloc itself, by defining it in the executable (glibc
-// resolves the program's malloc first; libstdc++'s operator new calls it too) and
-// forwarding to glibc's __libc_malloc. AddressSanitizer owns malloc, so under it the
-// test is compiled out and skips.
+// buffer is sized in the constructor. Allocations are counted by malloc_counter.h.
 #include <gtest/gtest.h>
-
-#include <atomic>
-#include <cstddef>
 
 #include "kinefit/ik/penalty_solver.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
 
-#if defined(__SANITIZE_ADDRESS__) || !defined(__GLIBC__)
-#define KINEFIT_COUNT_MALLOC 0
-#else
-#define KINEFIT_COUNT_MALLOC 1
-#endif
-
-#if KINEFIT_COUNT_MALLOC
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  *out = __libc_memalign(alignment, size);
-  return *out ? 0 : 12;  // ENOMEM
-}
-void* aligned_alloc(std::size_t alignment, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(alignment, size);
-}
-}
-#endif
+#include "malloc_counter.h"
 
 namespace kinefit {
 namespace {
