@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "kinefit/common/files.h"
+#include "kinefit/io/sto.h"
 
 namespace {
 
@@ -163,3 +164,22 @@ TEST(Cli, RunCalibratesThenTracksEveryTrial) {
 
 }  // namespace
 
+
+// Issue 11's golden output: joint_angles.mot of a noisy trial with a dropout and a knee
+// lock, written by kinefit before the general-joint core (ball joints only), must come out
+// the same from the general core: the refactor changes nothing it should not. The file
+// keeps 12 significant digits, so 1e-8° is a few units in its last place.
+TEST(Cli, GeneralCoreReproducesTheBallJointGoldenOutput) {
+  const auto dir = Temp("golden");
+  ASSERT_EQ(RunKinefit("synth --model lower-limb --sensors v1-markers --motion sit-down --rate 50 --noise-mm 1 "
+                       "--dropout LThigh1:3.0-3.5 --seed 7 -o " + (dir / "synth").string()).exit_code, 0);
+  const Result r = RunKinefit("ik --model lower-limb --sensors v1-markers --data " + (dir / "synth").string() +
+                              " --lock LKnee:3 --no-report -o " + (dir / "ik").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const kinefit::io::NumericTable mine = kinefit::io::ReadSto(dir / "ik" / "joint_angles.mot");
+  const kinefit::io::NumericTable gold =
+      kinefit::io::ReadSto(std::filesystem::path(KINEFIT_SOURCE_DIR) / "tests/data/golden/sit-down-v1-noisy-lock.mot");
+  ASSERT_EQ(mine.labels, gold.labels);
+  ASSERT_EQ(mine.values.rows(), gold.values.rows());
+  EXPECT_LT((mine.values - gold.values).cwiseAbs().maxCoeff(), 1e-8);
+}
