@@ -171,6 +171,35 @@ TEST(ThesisV1, FootMarkerMissingIsRefusedThenRunsWithTheSuggestedLock) {
   EXPECT_LT(JointMaxError(f, "LHip"), 1.0);
 }
 
+// A lock switched on for an interval determines the foot only then: the under-determined
+// flags follow the lock's time window (the pre-pass caches by sensor pattern and lock
+// state, not by sensor pattern alone).
+TEST(ThesisV1, TimeWindowedLockFlagsOnlyTheFramesOutsideIt) {
+  SynthOptions s;
+  s.without = {"LFoot2"};
+  const Model base = LoadModel("lower-limb", "v1-markers");
+  const std::vector<bool> present{true, true, true, true, true, true, true, true, true, true, true, true, false, true, true};
+  const ObservabilityReport obs = CheckObservability(base, present);
+  ASSERT_EQ(obs.unobserved.size(), 1u);
+  LockSpec lock;
+  lock.joint = "LAnkle";
+  lock.axis = obs.unobserved[0].axis + 1;
+  lock.t_begin_s = 1.0;
+  lock.t_end_s = 2.0;
+  const Model windowed = WithLocks(base, {lock});
+  TrackingOptions allow;
+  allow.allow_underdetermined = true;
+  const ScenarioRun r = TrackScenario(windowed, s, allow);
+  int inside = 0, outside = 0;
+  for (const FrameResult& fr : r.result.frames) {
+    const bool in = fr.time_s >= 1.0 && fr.time_s <= 2.0;
+    EXPECT_EQ(fr.underdetermined, !in) << fr.time_s;
+    (in ? inside : outside) += 1;
+  }
+  EXPECT_EQ(inside, 51);  // 50 Hz, both ends included
+  EXPECT_EQ(r.result.underdetermined_frames, outside);
+}
+
 TEST(ThesisV1, MisplacedFootMarkerDoesNotFlipTheFoot) {
   // Thesis IV: LFoot2 3 cm off on the foot; the thesis lost the foot at 50 Hz.
   SynthOptions s;

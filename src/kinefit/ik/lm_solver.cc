@@ -562,6 +562,7 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
   double nu = 2.0;
   report.termination = Termination::kMaxIterations;
   report.smallest_damping = mu;
+  bool gradient_stale = false;  // g_ is from before the accepted step
   int it = 0;
   for (; it < options_.max_iterations; ++it) {
     if (!std::isfinite(cost)) {
@@ -614,6 +615,7 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
         H_.swap(Ht_);
         g_.swap(gt_);
       }
+      gradient_stale = last;
       const double rho = predicted > 0.0 ? actual / predicted : 1.0;
       mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
       nu = 2.0;
@@ -649,7 +651,9 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
   }
   report.iterations = it;
   report.cost = cost;
-  report.final_f_norm = g_.norm();
+  // After a cost-only last step g_ belongs to the point before it: report the gradient of
+  // the quadratic model at the solution instead, g + Hδ (exact for a quadratic cost).
+  report.final_f_norm = gradient_stale ? (g_ + Hdelta_).norm() : g_.norm();
 
   // Final kinematics and unweighted errors.
   CalcForwardKinematics(model_, state, kd_);

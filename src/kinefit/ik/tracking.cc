@@ -282,23 +282,23 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
     result.warnings.push_back(msg);
   }
   // Frames whose sensor pattern leaves a segment undetermined (dropouts), found before
-  // the loop so the loop does no analysis of its own.
+  // the loop so the loop does no analysis of its own. The answer depends on which sensors
+  // are present and which locks are on at that time, so both make the cache key.
   std::vector<bool> underdetermined(nf, false);
   {
     std::map<std::vector<bool>, bool> cache;
-    std::vector<bool> present(ns);
+    std::vector<bool> key(ns + model.locks().size());
     for (std::size_t f = 0; f < nf; ++f) {
-      bool all = true;
-      for (std::size_t s = 0; s < ns; ++s) {
-        present[s] = m.at(f, s).valid();
-        all = all && (present[s] == ever[s]);
+      const double t = m.time_s[f];
+      for (std::size_t s = 0; s < ns; ++s) key[s] = m.at(f, s).valid();
+      for (std::size_t l = 0; l < model.locks().size(); ++l) {
+        key[ns + l] = t >= model.locks()[l].t_begin_s && t <= model.locks()[l].t_end_s;
       }
-      if (all) {
-        underdetermined[f] = !obs.AllObservable();
-        continue;
+      auto it = cache.find(key);
+      if (it == cache.end()) {
+        const std::vector<bool> present(key.begin(), key.begin() + static_cast<std::ptrdiff_t>(ns));
+        it = cache.emplace(key, !CheckObservability(model, present, t).AllObservable()).first;
       }
-      auto it = cache.find(present);
-      if (it == cache.end()) it = cache.emplace(present, !CheckObservability(model, present, m.time_s[f]).AllObservable()).first;
       underdetermined[f] = it->second;
     }
   }
