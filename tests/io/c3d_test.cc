@@ -462,20 +462,40 @@ TEST(C3dReader, UnknownProcessorIsAssumedIntel) {
   EXPECT_DOUBLE_EQ(f.points_m(0, 2), 3e-3);
 }
 
-TEST(C3dReader, DataStartPastTheEndHoldsNoFrames) {
+TEST(C3dReader, DataStartPastTheEndIsNamed) {
   C3dBuilder b;
   b.Standard({"A"}, 3);
   b.data_start = 40;
   b.Int(1, "DATA_START", {40});
-  const C3dFile f = ParseC3d(b.Build().substr(0, 1536), "nodata.c3d");
-  EXPECT_EQ(f.num_frames(), 0);
-  EXPECT_TRUE(ContainsWarning(f, "the data hold 0"));
+  EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(b.Build().substr(0, 1536), "nodata.c3d"); },
+                               {"nodata.c3d: byte 16:", "block 40", "byte 19968", "1536 bytes"}));
   C3dBuilder c;
   c.Standard({"A"}, 1);
   c.data_start = 0;
   std::string bytes = c.Build();
   bytes[16] = bytes[17] = 0;
   EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(bytes, "start0.c3d"); }, {"start0.c3d: byte 16:", "got 0"}));
+}
+
+TEST(C3dReader, InvalidRateIsNamed) {
+  for (double rate : {-50.0, kNaN}) {
+    C3dBuilder b;
+    b.rate = rate;
+    b.Standard({"A"}, 2);
+    b.params.erase(b.params.begin() + 3);  // POINT:RATE
+    b.data.assign(8, 1.0);
+    EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(b.Build(), "rate.c3d"); },
+                                 {"rate.c3d: byte 20:", "positive frame rate", std::isnan(rate) ? "nan" : "-50"}));
+  }
+  // With a valid POINT:RATE the header's value is replaced, and the warning names it.
+  C3dBuilder b;
+  b.rate = -50;
+  b.Standard({"A"}, 2);
+  b.params[3].numbers = {120};
+  b.data.assign(8, 1.0);
+  const C3dFile f = ParseC3d(b.Build(), "rate.c3d");
+  EXPECT_EQ(f.point_rate_hz, 120);
+  EXPECT_TRUE(ContainsWarning(f, "frame rate is -50; using POINT:RATE = 120")) << ::testing::PrintToString(f.warnings);
 }
 
 TEST(C3dReader, AbsurdHeaderCountsStayBounded) {
@@ -505,8 +525,6 @@ TEST(C3dBadInput, ParameterPointer) {
   b.Standard({"A"}, 1);
   b.data.assign(4, 0.0);
   std::string bytes = b.Build();
-  bytes[0] = 0;
-  EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(bytes, "p0.c3d"); }, {"p0.c3d: byte 0:", "got 0"}));
   bytes[0] = static_cast<char>(200);
   EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(bytes, "p200.c3d"); },
                                {"p200.c3d: byte 0:", "past the end", "block 200"}));
@@ -524,16 +542,6 @@ TEST(C3dBadInput, OffsetThatLoopsBack) {
     EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(bytes, "loop.c3d"); },
                                  {"loop.c3d: byte " + std::to_string(word) + ":", "points back", "later byte"}));
   }
-}
-
-TEST(C3dBadInput, EmptyParameterChain) {
-  C3dBuilder b;
-  b.Standard({"A"}, 1);
-  b.data.assign(4, 0.0);
-  std::string bytes = b.Build();
-  bytes[516] = 0;  // the first entry's name length: the chain ends at once
-  EXPECT_TRUE(ThrowsInputError([&] { ParseC3d(bytes, "noparams.c3d"); },
-                               {"noparams.c3d: byte 516:", "expected a POINT group", "got 0 groups"}));
 }
 
 TEST(C3dBadInput, CorruptEntries) {

@@ -169,7 +169,7 @@ TEST(Trc, UnnamedMarkersFromTheCoordinateLine) {
   const std::string text = Header("100\t100\t1\t2\tm\t100\t1\t1", "Frame#\tTime\tA", "\t\tX1\tY1\tZ1\tX2\tY2\tZ2") +
                            "1\t0\t1\t2\t3\t4\t5\t6\n";
   const MarkerTable t = ParseTrc(text, "unnamed.trc");
-  EXPECT_EQ(t.marker_names, (std::vector<std::string>{"A", "Marker2"}));
+  EXPECT_EQ(t.marker_names, (std::vector<std::string>{"A", "Unlabeled1"}));
   EXPECT_DOUBLE_EQ(t.xyz_m(0, 5), 6.0);
 }
 
@@ -184,9 +184,28 @@ TEST(Trc, NonNumericCellQuotesItWithLineAndMarker) {
                                {"inf.trc:6:", "'inf'", "'A'"}));
 }
 
-TEST(Trc, TooManyColumnsIsAnError) {
-  EXPECT_TRUE(ThrowsInputError([] { ParseTrc(kTwoMarkers + "1\t0\t1\t2\t3\t4\t5\t6\t7\n", "long.trc"); },
-                               {"long.trc:6:", "at most 8", "got 9"}));
+TEST(Trc, ColumnsBeyondTheNamesAreUnlabeledMarkers) {
+  // A ninth cell: a third marker with only X (so missing); a longer row names a fourth.
+  const MarkerTable t = ParseTrc(kTwoMarkers + "1\t0\t1\t2\t3\t4\t5\t6\t7\n2\t0.01\t1\t2\t3\t4\t5\t6\t7\t8\t9\t10\t11\t12\n",
+                                 "long.trc");
+  EXPECT_EQ(t.marker_names, (std::vector<std::string>{"A", "B", "Unlabeled1", "Unlabeled2"}));
+  ASSERT_EQ(t.xyz_m.cols(), 12);
+  EXPECT_TRUE(Missing(t, 0, 6));
+  EXPECT_TRUE(Missing(t, 0, 9));
+  EXPECT_DOUBLE_EQ(t.xyz_m(1, 11), 12e-3);
+  EXPECT_TRUE(ContainsWarning(t, "naming the other 2 markers Unlabeled<N>"));
+}
+
+TEST(Trc, NumMarkersZeroReadsEveryColumn) {
+  // Exporters that write NumMarkers 0 and no names (seen in Motion Analysis exports).
+  const std::string text = Header("100\t100\t2\t0\tmm\t100\t1\t2", "Frame#\tTime", "") +
+                           "1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t7\t8\t9\n";
+  const MarkerTable t = ParseTrc(text, "zero.trc");
+  EXPECT_EQ(t.marker_names, (std::vector<std::string>{"Unlabeled1", "Unlabeled2"}));
+  EXPECT_DOUBLE_EQ(t.xyz_m(0, 5), 6e-3);
+  EXPECT_DOUBLE_EQ(t.xyz_m(1, 0), 7e-3);
+  EXPECT_TRUE(Missing(t, 1, 3));
+  EXPECT_TRUE(ContainsWarning(t, "NumMarkers=0"));
 }
 
 TEST(Trc, UnknownUnits) {

@@ -1,5 +1,6 @@
 #include "kinefit/common/files.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -43,7 +44,33 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view content
   }
 }
 
+namespace {
+
+// Opening a FIFO or a device for reading blocks (or never ends): refuse anything that is
+// not a regular file before opening it.
+void CheckRegularFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) {
+    throw InputError::InFile(path.string(), std::string("cannot open: ") +
+                                                (ec ? ec.message() : std::string("no such file or directory")));
+  }
+  if (std::filesystem::is_directory(status)) {
+    throw InputError::InFile(path.string(), "is a directory, expected a file");
+  }
+  if (!std::filesystem::is_regular_file(status)) {
+    throw InputError::InFile(path.string(), "is not a regular file (a FIFO, socket or device?); expected a file on disk");
+  }
+}
+
+}  // namespace
+
 std::string ReadFile(const std::filesystem::path& path, std::size_t max_bytes) {
+  return ReadFileHead(path, max_bytes, max_bytes);
+}
+
+std::string ReadFileHead(const std::filesystem::path& path, std::size_t head_bytes, std::size_t max_bytes) {
+  CheckRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw InputError::InFile(path.string(), std::string("cannot open: ") + std::strerror(errno));
@@ -55,9 +82,10 @@ std::string ReadFile(const std::filesystem::path& path, std::size_t max_bytes) {
     throw InputError::InFile(path.string(), "file is " + std::to_string(size) + " bytes, more than the limit of " +
                                                 std::to_string(max_bytes));
   }
-  std::string data(static_cast<std::size_t>(size), '\0');
+  const std::size_t n = std::min(static_cast<std::size_t>(size), head_bytes);
+  std::string data(n, '\0');
   in.seekg(0, std::ios::beg);
-  in.read(data.data(), size);
+  in.read(data.data(), static_cast<std::streamsize>(n));
   if (!in) throw InputError::InFile(path.string(), "read failed");
   return data;
 }

@@ -124,6 +124,10 @@ class Reader {
   void ReadHeaderPointer();
   void ReadParameters();
   void Decode();
+  std::optional<int64_t> DeclaredHeaderFrames(unsigned first, unsigned last) const;
+  unsigned ChooseAnalogValues(unsigned header_values, unsigned samples_per_frame, std::size_t point_bytes,
+                              std::size_t word, std::size_t data_begin, std::optional<int64_t> frames);
+  void ReadEvents();
 
   void Warn(std::string message) { out_.warnings.push_back(std::move(message)); }
   const C3dParameter* P(std::string_view group, std::string_view name) const { return out_.Find(group, name); }
@@ -158,6 +162,7 @@ class Reader {
   std::optional<Bytes> b_;
   std::size_t param_start_ = 0;
   std::size_t param_blocks_ = 0;
+  bool header_only_ = false;  // no parameter section: counts, rate, frames from the header
   // Byte offset of each parameter's data, for error messages ("GROUP:NAME", uppercase).
   std::map<std::string, std::size_t> data_offsets_;
 
@@ -191,8 +196,15 @@ void Reader::ReadHeaderPointer() {
   if (key != 0x50) {
     throw InputError::AtByte(file_, 1, "not a C3D file: expected the key byte 0x50, got " + Hex(key));
   }
-  if (param_block == 0) {
-    throw InputError::AtByte(file_, 0, "expected the parameter section's block number (>= 1), got 0");
+  if (param_block <= 1) {
+    // Block 1 is the header itself: such files (PhaseSpace) have no parameter section.
+    // BTK and ezc3d read their points from the header.
+    Warn(fmt::format("byte 0: the parameter section's block number is {}, so the file has no parameters; "
+                     "reading points, rate and frames from the header (Intel byte order assumed)",
+                     param_block));
+    header_only_ = true;
+    b_.emplace(bytes_, out_.processor, file_);
+    return;
   }
   param_start_ = (param_block - 1) * kBlock;
   if (param_start_ + 4 > size) {
@@ -216,8 +228,13 @@ void Reader::ReadHeaderPointer() {
 }
 
 void Reader::ReadParameters() {
+  if (header_only_) return;
   const Bytes& b = *b_;
-  std::size_t section_end = param_start_ + param_blocks_ * kBlock;
+  const std::size_t declared_end = param_start_ + param_blocks_ * kBlock;
+  std::size_t section_end = declared_end;
+  // Some writers' parameters run past the declared block count, up to the data (BTK and
+  // ezc3d read on): allow up to the data start, and say so if they do.
+  const std::size_t data_begin = b.U16(16) == 0 ? 0 : (std::size_t{b.U16(16)} - 1) * kBlock;
   if (param_blocks_ == 0) {
     Warn("the parameter section declares 0 blocks; reading parameters up to the end of the file");
     section_end = b.size();
@@ -225,7 +242,10 @@ void Reader::ReadParameters() {
     Warn(fmt::format("the parameter section declares {} blocks (up to byte {}) but the file has {} bytes",
                      param_blocks_, section_end, b.size()));
     section_end = b.size();
+  } else if (data_begin > section_end) {
+    section_end = std::min(data_begin, b.size());
   }
+  std::size_t read_end = 0;  // the end of the last entry read
 
   std::vector<RawGroup> groups;
   std::vector<RawParameter> params;
@@ -269,6 +289,7 @@ void Reader::ReadParameters() {
         }
       }
       groups.push_back({-group_id, name, TrimC3dString(b.Text(body + 1, dl)), name_length < 0});
+      read_end = body + 1 + dl;
     } else {
       b.Need(body, 2, section_end, fmt::format("parameter '{}': type and dimensions", name));
       const int type = b.I8(body);
@@ -311,6 +332,7 @@ void Reader::ReadParameters() {
       b.Need(desc + 1, dl, section_end, fmt::format("parameter '{}': description", name));
       p.description = TrimC3dString(b.Text(desc + 1, dl));
       params.push_back(std::move(raw));
+      read_end = desc + 1 + dl;
     }
     if (offset == 0) break;  // the last entry
     const int64_t next = static_cast<int64_t>(offset_pos) + offset;
@@ -332,13 +354,21 @@ void Reader::ReadParameters() {
     pos = static_cast<std::size_t>(next);
   }
 
+  if (param_blocks_ > 0 && read_end > declared_end) {
+    Warn(fmt::format("the parameter section declares {} blocks (up to byte {}) but its parameters run to byte {}; "
+                     "read them up to the data start (byte {})",
+                     param_blocks_, declared_end, read_end, section_end));
+  }
   bool has_point_group = false;
   for (const auto& g : groups) has_point_group = has_point_group || EqualsIgnoreCase(g.name, "POINT");
-  if (!has_point_group) {
-    throw InputError::AtByte(file_, static_cast<int64_t>(param_start_ + 4),
-                             fmt::format("corrupt parameter section: expected a POINT group, got {} groups and {} "
-                                         "parameters before the chain ended at byte {}",
-                                         groups.size(), params.size(), pos));
+  if (groups.empty() && params.empty()) {
+    Warn(fmt::format("byte {}: the parameter section is empty; reading points, rate and frames from the header",
+                     param_start_ + 4));
+    header_only_ = true;
+  } else if (!has_point_group) {
+    // Analog-only recordings: the header still gives the (zero) point count.
+    Warn(fmt::format("no POINT group ({} groups, {} parameters); point count, rate and frames from the header",
+                     groups.size(), params.size()));
   }
   std::map<int, std::string> group_names;
   for (const auto& g : groups) group_names[g.id] = g.name;
@@ -365,6 +395,50 @@ void Reader::ReadParameters() {
     out_.parameters.push_back(std::move(raw.p));
   }
   if (duplicates > 5) Warn(fmt::format("{} parameters appear more than once in all", duplicates));
+}
+
+// The frame count the header or POINT:FRAMES declares, before any check against the data.
+std::optional<int64_t> Reader::DeclaredHeaderFrames(unsigned first, unsigned last) const {
+  if ((first != 0 || last != 0) && last + 1 >= first) return static_cast<int64_t>(last) + 1 - first;
+  if (const auto frames = Scalar("POINT", "FRAMES"); frames && *frames >= 0) return static_cast<int64_t>(*frames);
+  return std::nullopt;
+}
+
+// Header word 4 (analog values per frame) against ANALOG:USED × samples per frame: when
+// they disagree, the layout that fills the data section (less than one block over) is
+// the file's, whichever of the two stale writers got right.
+unsigned Reader::ChooseAnalogValues(unsigned header_values, unsigned samples_per_frame, std::size_t point_bytes,
+                                    std::size_t word, std::size_t data_begin, std::optional<int64_t> frames) {
+  const std::optional<double> used = Scalar("ANALOG", "USED");
+  if (!used || *used < 0 || *used > 65535 || samples_per_frame == 0) return header_values;
+  const auto param_values = static_cast<uint64_t>(AsUnsigned16(*used)) * samples_per_frame;
+  if (param_values == header_values || param_values > 65535) return header_values;
+  const std::size_t size = b_->size();
+  auto over = [&](uint64_t values) -> std::optional<int64_t> {
+    if (!frames || *frames > std::numeric_limits<int32_t>::max() || data_begin >= size) return std::nullopt;
+    // At most 2^31 frames of 1.3 MB: below 2^62, no overflow.
+    const int64_t need = *frames * static_cast<int64_t>(point_bytes + values * word);
+    const int64_t rest = static_cast<int64_t>(size - data_begin) - need;
+    return rest >= 0 && rest < static_cast<int64_t>(kBlock) ? std::optional<int64_t>(rest) : std::nullopt;
+  };
+  const std::optional<int64_t> header_over = over(header_values), param_over = over(param_values);
+  const std::string both = fmt::format("the header says {} analog values per frame, ANALOG:USED × samples per frame "
+                                       "= {} × {} = {}",
+                                       header_values, AsUnsigned16(*used), samples_per_frame, param_values);
+  if (param_over && !header_over) {
+    Warn(fmt::format("{}; the file size fits {} frames of the parameters' layout ({} bytes over) and not the "
+                     "header's: reading {} values per frame",
+                     both, *frames, *param_over, param_values));
+    return static_cast<unsigned>(param_values);
+  }
+  if (header_over && !param_over) {
+    Warn(fmt::format("{}; the file size fits {} frames of the header's layout ({} bytes over) and not the "
+                     "parameters': reading {} values per frame",
+                     both, *frames, *header_over, header_values));
+  } else {
+    Warn(fmt::format("{}; the file size does not tell which is right; following the header", both));
+  }
+  return header_values;
 }
 
 void Reader::Decode() {
@@ -414,6 +488,7 @@ void Reader::Decode() {
   double rate = header_rate;
   if (!std::isfinite(rate) || rate <= 0) {
     if (param_rate && *param_rate > 0) {
+      Warn(fmt::format("byte 20: the header's frame rate is {}; using POINT:RATE = {} Hz", header_rate, *param_rate));
       rate = *param_rate;
     } else {
       Warn(fmt::format("no valid frame rate (header {}, POINT:RATE {}); point_rate_hz = 0", header_rate,
@@ -425,25 +500,41 @@ void Reader::Decode() {
   }
   out_.point_rate_hz = rate;
 
+  // Data start.
+  std::size_t data_start = header_data_start;
+  if (const auto param_start = Scalar("POINT", "DATA_START")) {
+    const double v = AsUnsigned16(*param_start);
+    const std::size_t p = v >= 0 && v <= 65535 ? static_cast<std::size_t>(v) : 0;
+    if (data_start == 0 && p > 0) {
+      data_start = p;
+    } else if (p != data_start) {
+      Warn(fmt::format("POINT:DATA_START = {} but the header says block {}; following the header", p, data_start));
+    }
+  }
+  const std::size_t data_begin = data_start == 0 ? size : (data_start - 1) * kBlock;
+  const std::size_t word = out_.float_data ? 4 : 2;
+
   // Analog layout.
+  const unsigned analog_values = ChooseAnalogValues(header_analog_values, samples_per_frame, n_points * 4 * word,
+                                                    word, data_begin, DeclaredHeaderFrames(header_first, header_last));
   std::size_t n_channels = 0;
-  if (header_analog_values > 0) {
+  if (analog_values > 0) {
     if (samples_per_frame == 0) {
       const std::optional<double> used = Scalar("ANALOG", "USED");
-      if (used && *used > 0 && *used <= 65535 && header_analog_values % static_cast<unsigned>(*used) == 0) {
-        samples_per_frame = header_analog_values / static_cast<unsigned>(*used);
+      if (used && *used > 0 && *used <= 65535 && analog_values % static_cast<unsigned>(*used) == 0) {
+        samples_per_frame = analog_values / static_cast<unsigned>(*used);
         Warn(fmt::format("header has 0 analog samples per frame; {} from ANALOG:USED", samples_per_frame));
       } else {
         Warn(fmt::format("header has {} analog values per frame but 0 samples per frame; analog data skipped",
-                         header_analog_values));
+                         analog_values));
       }
     }
     if (samples_per_frame > 0) {
-      n_channels = header_analog_values / samples_per_frame;
-      if (header_analog_values % samples_per_frame != 0) {
+      n_channels = analog_values / samples_per_frame;
+      if (analog_values % samples_per_frame != 0) {
         Warn(fmt::format("{} analog values per frame is not a multiple of {} samples per frame; reading {} "
                          "channels",
-                         header_analog_values, samples_per_frame, n_channels));
+                         analog_values, samples_per_frame, n_channels));
       }
     }
     if (const auto used = Scalar("ANALOG", "USED"); used && AsUnsigned16(*used) != n_channels) {
@@ -463,24 +554,22 @@ void Reader::Decode() {
     }
   }
 
-  // Data start.
-  std::size_t data_start = header_data_start;
-  if (const auto param_start = Scalar("POINT", "DATA_START")) {
-    const double v = AsUnsigned16(*param_start);
-    const std::size_t p = v >= 0 && v <= 65535 ? static_cast<std::size_t>(v) : 0;
-    if (data_start == 0 && p > 0) {
-      data_start = p;
-    } else if (p != data_start) {
-      Warn(fmt::format("POINT:DATA_START = {} but the header says block {}; following the header", p, data_start));
-    }
-  }
-  const std::size_t word = out_.float_data ? 4 : 2;
-  const std::size_t values_per_frame = 4 * n_points + header_analog_values;
+  const std::size_t values_per_frame = 4 * n_points + analog_values;
   const std::size_t frame_bytes = values_per_frame * word;
   if (data_start == 0 && frame_bytes > 0) {
     throw InputError::AtByte(file_, 16, "expected the data section's block number (>= 1), got 0");
   }
-  const std::size_t data_begin = data_start == 0 ? size : (data_start - 1) * kBlock;
+  if (frame_bytes > 0 && data_begin > size && DeclaredHeaderFrames(header_first, header_last).value_or(1) > 0) {
+    throw InputError::AtByte(file_, 16,
+                             fmt::format("the data section starts at block {} (byte {}), past the end of the file "
+                                         "({} bytes): expected a block within the file",
+                                         data_start, data_begin, size));
+  }
+  if (frame_bytes > 0 && !(rate > 0)) {
+    throw InputError::AtByte(file_, 20,
+                             fmt::format("expected a positive frame rate, got {} in the header and POINT:RATE {}",
+                                         header_rate, param_rate ? fmt::format("{}", *param_rate) : "absent"));
+  }
   if (data_begin < param_start_ + 4 && frame_bytes > 0) {
     Warn(fmt::format("the data section (block {}) starts before the parameter section's end", data_start));
   }
@@ -681,9 +770,12 @@ void Reader::Decode() {
       int residual_word = 0;
       if (out_.float_data) {
         for (int c = 0; c < 3; ++c) xyz[c] = b.F32(at + 4 * c);
+        // The residual word is a 16-bit pattern stored as a float: 65535.0 is -1 (invalid),
+        // as BTK reads it (DEC writers store never-measured points that way).
         const double w = b.F32(at + 12);
-        valid = w >= 0 && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2]);
-        if (valid) residual_word = w >= 32767.0 ? 32767 : static_cast<int>(w);
+        const double signed_w = w >= 32768.0 && w < 65536.0 ? w - 65536.0 : w;
+        valid = signed_w >= 0 && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2]);
+        if (valid) residual_word = signed_w >= 32767.0 ? 32767 : static_cast<int>(signed_w);
       } else {
         for (int c = 0; c < 3; ++c) xyz[c] = b.I16(at + 2 * c) * scale;
         residual_word = b.I16(at + 6);
@@ -712,28 +804,7 @@ void Reader::Decode() {
   }
 
   // --- Events -------------------------------------------------------------------------
-  if (P("EVENT", "LABELS") != nullptr || P("EVENT", "TIMES") != nullptr) {
-    const std::vector<std::string> labels = Strings("EVENT", "LABELS");
-    const std::vector<std::string> contexts = Strings("EVENT", "CONTEXTS");
-    const std::vector<double> times = Numbers("EVENT", "TIMES");
-    std::size_t n = labels.size();
-    if (const auto used = Scalar("EVENT", "USED")) {
-      n = static_cast<std::size_t>(std::clamp(AsUnsigned16(*used), 0.0, 65535.0));
-    }
-    const std::size_t available = std::min(labels.size(), times.size() / 2);
-    if (n > available) {
-      Warn(fmt::format("EVENT:USED = {} but EVENT:LABELS/TIMES hold {} events; reading {}", n, available, available));
-      n = available;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const double t = times[2 * i] * 60.0 + times[2 * i + 1];
-      if (!std::isfinite(t)) {
-        Warn(fmt::format("event {} ('{}') has a non-finite time; skipped", i + 1, labels[i]));
-        continue;
-      }
-      out_.events.push_back({i < contexts.size() ? contexts[i] : std::string(), labels[i], t});
-    }
-  }
+  ReadEvents();
   {
     const std::size_t group_events = out_.events.size();
     unsigned n = b.U16(300);
@@ -765,6 +836,34 @@ void Reader::Decode() {
   }
 }
 
+void Reader::ReadEvents() {
+  // Some writers name the group EVENTS (ezc3d reads both).
+  for (const std::string_view group : {std::string_view("EVENT"), std::string_view("EVENTS")}) {
+    if (P(group, "LABELS") == nullptr && P(group, "TIMES") == nullptr) continue;
+    const std::vector<std::string> labels = Strings(group, "LABELS");
+    const std::vector<std::string> contexts = Strings(group, "CONTEXTS");
+    const std::vector<double> times = Numbers(group, "TIMES");
+    std::size_t n = labels.size();
+    if (const auto used = Scalar(group, "USED")) {
+      n = static_cast<std::size_t>(std::clamp(AsUnsigned16(*used), 0.0, 65535.0));
+    }
+    const std::size_t available = std::min(labels.size(), times.size() / 2);
+    if (n > available) {
+      Warn(fmt::format("{0}:USED = {1} but {0}:LABELS/TIMES hold {2} events; reading {2}", group, n, available));
+      n = available;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = times[2 * i] * 60.0 + times[2 * i + 1];
+      if (!std::isfinite(t)) {
+        Warn(fmt::format("event {} ('{}') has a non-finite time; skipped", i + 1, labels[i]));
+        continue;
+      }
+      out_.events.push_back({i < contexts.size() ? contexts[i] : std::string(), labels[i], t});
+    }
+    break;  // one group: the second would repeat the first
+  }
+}
+
 }  // namespace
 
 const C3dParameter* C3dFile::Find(std::string_view group, std::string_view name) const {
@@ -792,6 +891,12 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& name_for_errors) {
   return Reader(bytes, name_for_errors).Read();
 }
 
-C3dFile ReadC3d(const std::filesystem::path& path) { return ParseC3d(ReadFile(path), path.string()); }
+C3dFile ReadC3d(const std::filesystem::path& path) {
+  // A large file that is no C3D (a disk image of zeros) is refused on its header, before
+  // its gigabytes are read.
+  const std::string head = ReadFileHead(path, kBlock);
+  if (head.size() < kBlock || static_cast<uint8_t>(head[1]) != 0x50) return ParseC3d(head, path.string());
+  return ParseC3d(ReadFile(path), path.string());
+}
 
 }  // namespace kinefit::io

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -53,6 +54,25 @@ std::vector<std::string_view> SplitRow(std::string_view line) {
 
 void DropTrailingBlanks(std::vector<std::string_view>& fields) {
   while (!fields.empty() && Trim(fields.back()).empty()) fields.pop_back();
+}
+
+// Appends Unlabeled1, Unlabeled2, ... (the name Vicon and Mokka give unnamed
+// trajectories) until there are `count` names.
+void NameUnlabeled(std::vector<std::string>& names, std::size_t count) {
+  auto k = static_cast<std::size_t>(
+      std::count_if(names.begin(), names.end(), [](const std::string& n) { return n.starts_with("Unlabeled"); }));
+  while (names.size() < count) names.push_back(fmt::format("Unlabeled{}", ++k));
+}
+
+// The most non-blank-terminated cells in any data row from `first` on.
+std::size_t WidestRow(const std::vector<std::string_view>& lines, std::size_t first) {
+  std::size_t widest = 0;
+  for (std::size_t r = first; r < lines.size(); ++r) {
+    std::vector<std::string_view> fields = SplitRow(lines[r]);
+    DropTrailingBlanks(fields);
+    widest = std::max(widest, fields.size());
+  }
+  return widest;
 }
 
 bool LooksNumeric(std::string_view line) {
@@ -175,13 +195,20 @@ MarkerTable ParseTrc(std::string_view text, const std::string& file) {
     const std::size_t triples = coordinates / 3;
     if (triples > table.marker_names.size()) {
       table.warnings.push_back(fmt::format("line {}: {} coordinate triples but only {} marker names; naming "
-                                           "the rest Marker<N>",
+                                           "the rest Unlabeled<N>",
                                            line_no(data_index), triples, table.marker_names.size()));
-      for (std::size_t m = table.marker_names.size(); m < triples; ++m) {
-        table.marker_names.push_back(fmt::format("Marker{}", m + 1));
-      }
+      NameUnlabeled(table.marker_names, triples);
     }
     ++data_index;
+  }
+  // Rows wider than the names (NumMarkers 0, markers added while recording): read every
+  // column, as Motion Analysis' and Vicon's exports are read elsewhere.
+  if (const std::size_t widest = WidestRow(lines, data_index); widest > 2 + 3 * table.marker_names.size()) {
+    const std::size_t markers = (widest - 2 + 2) / 3;
+    table.warnings.push_back(fmt::format("rows hold up to {} cells, more than Frame#, Time and 3 x {} named markers; "
+                                         "naming the other {} markers Unlabeled<N>",
+                                         widest, table.marker_names.size(), markers - table.marker_names.size()));
+    NameUnlabeled(table.marker_names, markers);
   }
   if (auto w = internal::DuplicateWarning(table.marker_names, "marker name", "MarkerIndex() finds the first")) {
     table.warnings.push_back(std::move(*w));
