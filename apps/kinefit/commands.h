@@ -21,6 +21,7 @@ void RegisterReportCommand(CLI::App& app);
 void RegisterConvertCommand(CLI::App& app);
 void RegisterCalibrateCommand(CLI::App& app);
 void RegisterRunCommand(CLI::App& app);
+void RegisterC3dCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
 struct IkArgs {

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   kinefit::cli::RegisterRunCommand(app);
   kinefit::cli::RegisterReportCommand(app);
   kinefit::cli::RegisterConvertCommand(app);
+  kinefit::cli::RegisterC3dCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

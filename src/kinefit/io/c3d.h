@@ -79,6 +79,10 @@ struct C3dFile {
 };
 
 C3dFile ReadC3d(const std::filesystem::path& path);
+// What Mokka's and ezc3d's summaries show (`kinefit c3d info`): encoding, counts, rates,
+// units, first frame, manufacturer, force plates, events, then every group's parameters
+// (arrays shortened to their first values), and the reader's warnings.
+std::string DescribeC3d(const C3dFile& file);
 // Parses the bytes of a C3D file; `name_for_errors` names it in messages (fuzzing entry).
 C3dFile ParseC3d(std::string_view bytes, const std::string& name_for_errors);
 
