@@ -11,6 +11,8 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
+#include "kinefit/io/force_plates.h"
+#include "kinefit/io/opensim_export.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/motion/sensor_map.h"
@@ -369,48 +371,137 @@ io::OrientationTable OrientationTableFromMeasurements(const Measurements& m, dou
   return t;
 }
 
+namespace {
+
+io::GrfPoint ParseGrfPoint(const std::string& text) {
+  if (text == "origin") return io::GrfPoint::kPlateCentre;
+  if (text == "cop") return io::GrfPoint::kCentreOfPressure;
+  throw InputError("--grf-point must be origin (the plate centre) or cop (the centre of pressure), got '" + text + "'");
+}
+
+io::C3dFile ReadC3dForConvert(const std::filesystem::path& in, ConvertSummary& s) {
+  io::C3dFile c3d = io::ReadC3d(in);
+  for (const auto& w : c3d.warnings) s.warnings.push_back(in.string() + ": warning: " + w);
+  s.from = LabFormat::kC3d;
+  s.frames_in = s.frames_out = static_cast<std::size_t>(c3d.num_frames());
+  return c3d;
+}
+
+// The C3D's points as a TRC (every Nth frame), frame numbers kept as OpenSim does.
+std::string C3dTrcText(const std::filesystem::path& in, const io::C3dFile& c3d, const ConvertOptions& options,
+                       const std::string& file_name, ConvertSummary& s) {
+  io::MarkerTable table;
+  try {
+    table = MarkerTableFromC3d(c3d);
+  } catch (const InputError& e) {
+    throw InputError::InFile(in.string(), e.what());
+  }
+  if (table.marker_names.empty()) {
+    throw InputError::InFile(in.string(), "the file holds no points (markers) for a .trc; its analog channels "
+                                          "convert to .sto");
+  }
+  table = SelectFrames(table, EveryNthFrame(table.time_s.size(), options.every));
+  table.data_rate_hz /= options.every;
+  s.frames_out = table.time_s.size();
+  s.sensors_out = table.marker_names.size();
+  return io::FormatTrc(table, options.trc_units, file_name);
+}
+
+// Analog (.sto) or GRF (.mot) of a C3D, every sample: OpenSim reads them at the analog rate.
+std::string C3dChannelsText(const std::filesystem::path& in, const io::C3dFile& c3d, bool grf,
+                            const ConvertOptions& options, ConvertSummary& s) {
+  try {
+    return io::FormatSto(grf ? io::GrfTable(c3d, ParseGrfPoint(options.grf_point), &s.warnings) : io::AnalogTable(c3d));
+  } catch (const InputError& e) {
+    throw InputError::InFile(in.string(), e.what());
+  }
+}
+
+ConvertSummary ConvertC3dToOpenSim(const std::filesystem::path& in, const std::filesystem::path& dir,
+                                   const ConvertOptions& options) {
+  ConvertSummary s;
+  s.to = "opensim";
+  if (Lower(in.extension().string()) != ".c3d") {
+    throw InputError("convert --to opensim: the input '" + in.string() + "' is not a .c3d file");
+  }
+  if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir)) {
+    throw InputError("convert --to opensim: the output '" + dir.string() + "' exists and is not a directory");
+  }
+  ParseGrfPoint(options.grf_point);
+  const io::C3dFile c3d = ReadC3dForConvert(in, s);
+  const std::string stem = in.stem().string();
+  // Everything is formatted before anything is written.
+  std::vector<std::pair<std::filesystem::path, std::string>> files;
+  if (c3d.num_points() > 0) files.emplace_back(dir / (stem + ".trc"), C3dTrcText(in, c3d, options, stem + ".trc", s));
+  if (!io::ReadForcePlates(c3d).empty()) {
+    files.emplace_back(dir / (stem + "_grf.mot"), C3dChannelsText(in, c3d, true, options, s));
+    files.emplace_back(dir / (stem + "_grf.xml"),
+                       io::FormatExternalLoads(stem + "_grf", io::ReadForcePlates(c3d).size(), stem + "_grf.mot"));
+  }
+  if (c3d.analog.cols() > 0) files.emplace_back(dir / (stem + "_analog.sto"), C3dChannelsText(in, c3d, false, options, s));
+  files.emplace_back(dir / (stem + "_events.csv"), io::FormatEventsCsv(c3d));
+  if (files.size() == 1) {
+    throw InputError::InFile(in.string(), "the file holds no points, analog channels or force plates to convert");
+  }
+  for (const auto& [path, text] : files) {
+    WriteFileAtomic(path, text);
+    s.written.push_back(path);
+  }
+  return s;
+}
+
+}  // namespace
+
 ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesystem::path& out,
                               const ConvertOptions& options) {
+  if (options.every < 1) throw InputError(fmt::format("--every must be a whole number >= 1, got {}", options.every));
+  if (options.to == "opensim") return ConvertC3dToOpenSim(in, out, options);
+  if (!options.to.empty()) throw InputError("--to must be opensim (or left out: by the extension), got '" + options.to + "'");
   ConvertSummary s;
   const std::string ext = Lower(out.extension().string());
   s.to = ext.empty() ? "" : ext.substr(1);
+  const bool from_c3d = Lower(in.extension().string()) == ".c3d" && !std::filesystem::is_directory(in);
+  const bool c3d_channels = from_c3d && (s.to == "sto" || s.to == "mot") && options.map.empty();
   const std::vector<std::string> outputs = {"trc", "c3d", "tsv", "sto"};
-  if (std::find(outputs.begin(), outputs.end(), s.to) == outputs.end()) {
+  if (!c3d_channels && std::find(outputs.begin(), outputs.end(), s.to) == outputs.end()) {
     throw InputError("convert: cannot write '" + out.string() + "': " +
                      (s.to == "mot" ? "joint angles (.mot) come from 'kinefit ik'; "
                                     : "unknown output format '" + ext + "'; ") +
                      "convert writes .trc (markers), .c3d (points), .tsv (kinefit measurements) or .sto (OpenSense "
-                     "quaternions)");
+                     "quaternions; from a C3D: its analog channels), .mot from a C3D (ground reaction forces), or "
+                     "--to opensim DIR");
   }
   if (std::filesystem::is_directory(out)) throw InputError("convert: the output '" + out.string() + "' is a directory");
   std::error_code ec;
   if (std::filesystem::exists(out) && std::filesystem::equivalent(in, out, ec)) {
     throw InputError("convert: the output '" + out.string() + "' is the input file");
   }
-  if (options.every < 1) throw InputError(fmt::format("--every must be a whole number >= 1, got {}", options.every));
   if (s.to == "trc" && !(io::MetresPerUnit(options.trc_units) > 0.0)) {
     throw InputError("--units must be mm, cm or m, got '" + options.trc_units + "'");
   }
 
+  // C3D → .sto (analog channels) or .mot (ground reaction forces).
+  if (c3d_channels) {
+    const io::C3dFile c3d = ReadC3dForConvert(in, s);
+    const std::string text = C3dChannelsText(in, c3d, s.to == "mot", options, s);
+    s.sensors_out = static_cast<std::size_t>(s.to == "mot" ? io::ReadForcePlates(c3d).size() : c3d.analog.cols());
+    WriteFileAtomic(out, text);
+    s.written.push_back(out);
+    return s;
+  }
   // C3D → TRC without a map copies every point with its frame numbers, as OpenSim does.
-  if (Lower(in.extension().string()) == ".c3d" && s.to == "trc" && options.map.empty() &&
-      !std::filesystem::is_directory(in)) {
-    const io::C3dFile c3d = io::ReadC3d(in);
-    for (const auto& w : c3d.warnings) s.warnings.push_back(in.string() + ": warning: " + w);
-    s.from = LabFormat::kC3d;
-    io::MarkerTable table;
-    try {
-      table = MarkerTableFromC3d(c3d);
-    } catch (const InputError& e) {
-      throw InputError::InFile(in.string(), e.what());
-    }
-    if (table.marker_names.empty()) throw InputError::InFile(in.string(), "the file holds no points");
-    s.frames_in = table.time_s.size();
-    table = SelectFrames(table, EveryNthFrame(table.time_s.size(), options.every));
-    table.data_rate_hz /= options.every;
-    s.frames_out = table.time_s.size();
-    s.sensors_out = table.marker_names.size();
-    io::WriteTrc(out, table, options.trc_units);
+  if (from_c3d && s.to == "trc" && options.map.empty()) {
+    const io::C3dFile c3d = ReadC3dForConvert(in, s);
+    WriteFileAtomic(out, C3dTrcText(in, c3d, options, out.filename().string(), s));
+    s.written.push_back(out);
+    return s;
+  }
+  // C3D → C3D as it is: analogs, force-plate parameters and events stay.
+  if (from_c3d && s.to == "c3d" && options.map.empty() && options.every == 1) {
+    const io::C3dFile c3d = ReadC3dForConvert(in, s);
+    s.sensors_out = static_cast<std::size_t>(c3d.num_points());
+    io::WriteC3d(out, c3d);
+    s.written.push_back(out);
     return s;
   }
 

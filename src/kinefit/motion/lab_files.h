@@ -78,15 +78,25 @@ io::OrientationTable OrientationTableFromMeasurements(const Measurements& m, dou
 // (kinefit measurements) or .sto (OpenSense quaternions). Without a map, C3D → TRC
 // copies every point with its frame numbers. Throws InputError, before writing
 // anything, for unsupported pairs and data the output cannot hold.
+//
+// From a C3D, `.sto` is its analog table and `.mot` its force plates' GRF (OpenSim
+// external-loads columns), and `to = "opensim"` makes `out` a directory of OpenSim files
+// named after the input, STEM.trc (markers), STEM_grf.mot + STEM_grf.xml (ExternalLoads),
+// STEM_analog.sto and STEM_events.csv, each written when the C3D holds what it needs (at
+// least one must). C3D → C3D without a map or --every keeps analogs, force-plate
+// parameters and events.
 struct ConvertOptions {
   std::string map;            // sensor map (built-in name or file); empty: labels as they are
   int every = 1;              // keep every Nth frame (and the last); >= 1
   std::string trc_units = "mm";  // units of a TRC output: mm, cm or m
+  std::string to;             // "" (by the output's extension) or "opensim" (a directory)
+  std::string grf_point = "origin";  // GRF point: "origin" (plate centre) or "cop"
 };
 struct ConvertSummary {
   LabFormat from = LabFormat::kKinefit;
-  std::string to;              // "trc", "c3d", "tsv", "sto"
+  std::string to;              // "trc", "c3d", "tsv", "sto", "mot", "opensim"
   std::size_t frames_in = 0, frames_out = 0, sensors_out = 0;
+  std::vector<std::filesystem::path> written;  // the files written
   std::vector<std::string> warnings;
 };
 ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesystem::path& out,
