@@ -1,5 +1,6 @@
 // libFuzzer target: ParseC3d must either return a consistent C3dFile or throw
-// InputError; a file it returns and FormatC3d agrees to write must read back.
+// InputError; a file it returns and FormatC3d agrees to write must read back. Its force
+// plates, OpenSim tables and summary must likewise be consistent or an InputError.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -8,6 +9,8 @@
 #include "fuzz_check.h"
 #include "kinefit/common/error.h"
 #include "kinefit/io/c3d.h"
+#include "kinefit/io/force_plates.h"
+#include "kinefit/io/opensim_export.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using kinefit::InputError;
@@ -26,6 +29,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   KINEFIT_FUZZ_CHECK(f.point_descriptions.size() == f.point_labels.size());
   KINEFIT_FUZZ_CHECK(static_cast<std::size_t>(f.analog.cols()) == f.analog_labels.size());
   KINEFIT_FUZZ_CHECK(f.analog.rows() == f.points_m.rows() * f.analog_samples_per_frame);
+
+  (void)DescribeC3d(f);
+  try {
+    for (const ForcePlate& plate : ReadForcePlates(f)) {
+      const PlateWrenches w = ComputeWrenches(f, plate);
+      KINEFIT_FUZZ_CHECK(w.force_N.rows() == f.analog.rows() && w.cop_m.rows() == f.analog.rows());
+    }
+    (void)FormatSto(GrfTable(f, GrfPoint::kCentreOfPressure));
+  } catch (const InputError&) {
+  }
+  try {
+    (void)FormatSto(AnalogTable(f));
+  } catch (const InputError&) {
+  }
+  (void)FormatEventsCsv(f);
 
   std::string again;
   try {

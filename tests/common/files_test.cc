@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <filesystem>
 
 #include "kinefit/common/error.h"
@@ -36,6 +38,30 @@ TEST(Files, ReadRefusesOversizedFile) {
   const auto path = std::filesystem::temp_directory_path() / "kinefit_files_big.txt";
   WriteFileAtomic(path, std::string(100, 'x'));
   EXPECT_THROW(ReadFile(path, 10), InputError);
+}
+
+TEST(Files, FifoAndDirectoryAreRefusedWithoutBlocking) {
+  const auto dir = std::filesystem::temp_directory_path() / "kinefit_files_test_fifo";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto fifo = dir / "pipe.trc";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  // Opening a FIFO without a writer would block: the check comes first.
+  for (const auto& path : {fifo, dir}) {
+    try {
+      ReadFile(path);
+      FAIL() << path;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Files, ReadFileHeadReadsOnlyThePrefix) {
+  const auto path = std::filesystem::temp_directory_path() / "kinefit_files_test_head.txt";
+  WriteFileAtomic(path, "0123456789");
+  EXPECT_EQ(ReadFileHead(path, 4), "0123");
+  EXPECT_EQ(ReadFileHead(path, 100), "0123456789");
 }
 
 }  // namespace

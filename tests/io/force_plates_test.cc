@@ -165,6 +165,56 @@ TEST(ForcePlates, BadParametersAreNamed) {
   EXPECT_TRUE(ThrowsInputError([&] { ReadForcePlates(g); }, {"FORCE_PLATFORM:TYPE", "is 7"}));
 }
 
+// --- The writer keeps plates, analogs and events ------------------------------------
+
+void ExpectSameWrenches(const C3dFile& a, const C3dFile& b) {
+  const std::vector<ForcePlate> pa = ReadForcePlates(a), pb = ReadForcePlates(b);
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(pa[i].type, pb[i].type);
+    EXPECT_EQ(pa[i].channels, pb[i].channels);
+    const PlateWrenches wa = ComputeWrenches(a, pa[i]), wb = ComputeWrenches(b, pb[i]);
+    // float storage of corners, origin and samples: ~1e-7 relative.
+    EXPECT_TRUE(wa.force_N.isApprox(wb.force_N, 1e-6)) << i;
+    EXPECT_TRUE(wa.moment_centre_Nm.isApprox(wb.moment_centre_Nm, 1e-6)) << i;
+    EXPECT_TRUE(wa.cop_m.isApprox(wb.cop_m, 1e-6)) << i;
+  }
+}
+
+TEST(ForcePlates, WriterKeepsPlatesInMillimetresWhateverThePointUnits) {
+  // The same plate described in metres: corners and origin must come back in mm.
+  C3dBuilder b = PlateFile(2, {{30, -45, 700, 4000, -2500, 600}, {1, 2, 300, 50, 60, 7}}, {0, 0, -40});
+  b.params[4].chars = "m ";  // POINT:UNITS
+  for (auto& p : b.params) {
+    if (p.name == "CORNERS" || p.name == "ORIGIN") {
+      for (double& v : p.numbers) v *= 1e-3;
+    }
+  }
+  b.header_events = {{0.01, "RHS"}};
+  const C3dFile in = ParseC3d(b.Build(), "metres.c3d");
+  ASSERT_EQ(in.point_units, "m");
+  const C3dFile out = ParseC3d(FormatC3d(in), "again.c3d");
+  EXPECT_EQ(out.point_units, "mm");
+  EXPECT_NEAR(out.Find("FORCE_PLATFORM", "ORIGIN")->numbers[2], -40.0, 1e-4);
+  ExpectSameWrenches(in, out);
+  ASSERT_EQ(out.events.size(), 1u);
+  EXPECT_EQ(out.events[0].label, "RHS");
+  EXPECT_TRUE(out.analog.isApprox(in.analog, 1e-7));
+}
+
+TEST(ForcePlatesSharedData, Walking2SurvivesAC3dRoundTrip) {
+  const auto path = SharedData("c3d/opensim/walking2.c3d");
+  KINEFIT_REQUIRE_SHARED(path);
+  const C3dFile in = ReadC3d(path);
+  const C3dFile out = ParseC3d(FormatC3d(in), "walking2_again.c3d");
+  EXPECT_EQ(out.analog_labels, in.analog_labels);
+  EXPECT_EQ(out.analog_units, in.analog_units);
+  EXPECT_TRUE(out.analog == in.analog);  // floats written as floats
+  ExpectSameWrenches(in, out);
+  ASSERT_NE(out.Find("SUBJECTS", "NAMES"), nullptr);
+  EXPECT_EQ(out.Find("SUBJECTS", "NAMES")->strings, in.Find("SUBJECTS", "NAMES")->strings);
+}
+
 // --- walking2.c3d against OpenSim's tables ------------------------------------------
 
 // OpenSim's tables print 8 decimals: half of the last digit on top of 1e-6 relative.

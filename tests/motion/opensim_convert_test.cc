@@ -152,6 +152,27 @@ TEST(OpenSimConvert, AnalogOnlyFileConvertsToStoNotTrc) {
             "context,label,time_s,frame\nLeft,Foot Strike,0.00999999978,2\nRight,\"Foot, Off\",0.0199999996,3\n");
 }
 
+TEST(OpenSimConvert, EventsReachTheMeasurementsAndBackIntoAC3d) {
+  const auto dir = ScratchDir();
+  WriteFileAtomic(dir / "t.c3d", SmallC3d(true).Build());
+  const Measurements m = LoadMeasurements(dir / "t.c3d");
+  ASSERT_EQ(m.events.size(), 2u);
+  EXPECT_EQ(m.events[1].context, "Right");
+  EXPECT_EQ(m.events[1].label, "Foot, Off");
+  EXPECT_NEAR(m.events[1].time_s, 0.02, 1e-8);
+  // Through the measurements (a map would go this way): events kept, on the same clock.
+  const io::C3dFile c = C3dFromMeasurements(SelectFrames(m, {1, 2}));
+  EXPECT_EQ(c.first_frame, 2);
+  ASSERT_EQ(c.events.size(), 2u);
+  EXPECT_NEAR(c.events[0].time_s, 0.01, 1e-8);
+  // C3D → C3D as it is: analogs and events too.
+  ConvertLabFile(dir / "t.c3d", dir / "copy.c3d", {});
+  const io::C3dFile copy = io::ReadC3d(dir / "copy.c3d");
+  EXPECT_EQ(copy.events.size(), 2u);
+  ASSERT_EQ(copy.analog.rows(), 6);
+  EXPECT_DOUBLE_EQ(copy.analog(5, 0), 21.0);
+}
+
 TEST(OpenSimConvert, BadOptionsAreRefusedBeforeWriting) {
   const auto dir = ScratchDir();
   const auto in = dir / "t.c3d";

@@ -400,8 +400,12 @@ void Reader::ReadParameters() {
 // The frame count the header or POINT:FRAMES declares, before any check against the data.
 std::optional<int64_t> Reader::DeclaredHeaderFrames(unsigned first, unsigned last) const {
   if ((first != 0 || last != 0) && last + 1 >= first) return static_cast<int64_t>(last) + 1 - first;
-  if (const auto frames = Scalar("POINT", "FRAMES"); frames && *frames >= 0) return static_cast<int64_t>(*frames);
-  return std::nullopt;
+  const C3dParameter* frames = P("POINT", "FRAMES");
+  if (frames == nullptr || frames->numbers.empty() || !std::isfinite(frames->numbers[0])) return std::nullopt;
+  // int16 that wraps above 32767, or a float in files beyond 65535 frames.
+  const double v = frames->type == 2 ? AsUnsigned16(frames->numbers[0]) : frames->numbers[0];
+  if (v < 0 || v > std::numeric_limits<int32_t>::max()) return std::nullopt;
+  return static_cast<int64_t>(v);
 }
 
 // Header word 4 (analog values per frame) against ANALOG:USED × samples per frame: when

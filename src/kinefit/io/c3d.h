@@ -89,7 +89,9 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& name_for_errors);
 // Writes an Intel float C3D: points in mm with residuals and camera masks (residuals are
 // stored as bytes of |point_scale|, so they round-trip to within |point_scale|/2),
 // POINT labels/descriptions (LABELS2... beyond 255), rate, analog channels (as floats,
-// scale 1, offset 0) and events. Other parameters of `file` are not written. Atomic.
+// scale 1, offset 0) and events (EVENT group). Every parameter of a group other than
+// POINT, ANALOG, TRIAL, EVENT(S) and MANUFACTURER (FORCE_PLATFORM, SUBJECTS, ...) is
+// copied, plate CORNERS/ORIGIN converted to mm with the points. Atomic.
 // Throws InputError when the file's fields are inconsistent.
 void WriteC3d(const std::filesystem::path& path, const C3dFile& file);
 std::string FormatC3d(const C3dFile& file);  // the bytes WriteC3d writes

@@ -136,6 +136,39 @@ class ParameterSection {
     Add(id, name, rest);
   }
 
+  // A parameter as read (any type and dimensions). Char arrays are rebuilt from their
+  // trimmed strings, padded to dims[0].
+  void Copy(int id, const C3dParameter& p) {
+    if (p.dims.size() > 7) throw InputError(fmt::format("C3D writer: {}:{} has {} dimensions", p.group, p.name, p.dims.size()));
+    std::string rest;
+    rest += static_cast<char>(static_cast<int8_t>(p.type));
+    rest += static_cast<char>(p.dims.size());
+    std::size_t count = 1;
+    for (int d : p.dims) {
+      if (d < 0 || d > 255) throw InputError(fmt::format("C3D writer: {}:{} has a dimension of {}", p.group, p.name, d));
+      rest += static_cast<char>(d);
+      count *= static_cast<std::size_t>(d);
+      if (count > kMaxEntryBytes) break;  // Add() refuses it
+    }
+    if (p.type == -1) {
+      const std::size_t length = p.dims.empty() ? 1 : static_cast<std::size_t>(p.dims[0]);
+      const std::size_t strings = length == 0 ? 0 : std::min(count, kMaxEntryBytes) / length;
+      for (std::size_t i = 0; i < strings; ++i) {
+        const std::string v = i < p.strings.size() ? p.strings[i].substr(0, length) : std::string();
+        rest += v + std::string(length - v.size(), ' ');
+      }
+    } else {
+      for (std::size_t i = 0; i < std::min(count, kMaxEntryBytes); ++i) {
+        const double v = i < p.numbers.size() ? p.numbers[i] : 0.0;
+        if (p.type == 1) rest += static_cast<char>(static_cast<int8_t>(std::clamp(v, -128.0, 127.0)));
+        if (p.type == 2) AppendI16(rest, static_cast<int>(std::clamp(v, -32768.0, 32767.0)));
+        if (p.type == 4) AppendF32(rest, v);
+      }
+    }
+    AppendText(rest, p.description);
+    Add(id, p.name, rest);
+  }
+
   // The section: its 4-byte header, the entries chained by offsets, a terminator,
   // padded to whole blocks.
   std::string Serialize() const {
@@ -190,6 +223,45 @@ void CheckStrings(const std::vector<std::string>& values, std::string_view what)
   for (const auto& v : values) {
     for (char c : v) {
       if (c == '\0') throw InputError(fmt::format("C3D writer: {} {} contains a NUL byte", what, internal::Quote(v)));
+    }
+  }
+}
+
+// Groups written from the file's fields above; every other group is copied as read.
+bool WrittenFromFields(std::string_view group) {
+  for (std::string_view g : {"POINT", "ANALOG", "TRIAL", "EVENT", "EVENTS", "MANUFACTURER"}) {
+    if (internal::EqualsIgnoreCase(group, g)) return true;
+  }
+  return false;
+}
+
+// FORCE_PLATFORM, SUBJECTS, ... stay as they were, so force plates, subjects and lab
+// settings survive a C3D → C3D round trip. Plate geometry is in POINT:UNITS, and the
+// points are written in mm: CORNERS and ORIGIN are converted with them. The analog
+// samples are written scaled (scale 1, offset 0), so CHANNEL and CAL_MATRIX still apply.
+void CopyOtherGroups(ParameterSection& s, const C3dFile& file) {
+  const double mpu = MetresPerUnit(file.point_units);
+  const double to_mm = mpu > 0 ? mpu / 1e-3 : 1.0;
+  std::vector<std::string> groups;
+  for (const auto& p : file.parameters) {
+    if (WrittenFromFields(p.group)) continue;
+    auto it = std::find(groups.begin(), groups.end(), p.group);
+    if (it == groups.end()) {
+      if (groups.size() >= 120) throw InputError("C3D writer: more than 120 parameter groups to copy");
+      groups.push_back(p.group);
+      s.Group(static_cast<int>(6 + groups.size() - 1), p.group, "");
+      it = groups.end() - 1;
+    }
+    const int id = static_cast<int>(6 + (it - groups.begin()));
+    const bool geometry = internal::EqualsIgnoreCase(p.group, "FORCE_PLATFORM") &&
+                          (internal::EqualsIgnoreCase(p.name, "CORNERS") || internal::EqualsIgnoreCase(p.name, "ORIGIN"));
+    if (geometry && to_mm != 1.0 && p.type != -1) {
+      C3dParameter mm = p;
+      mm.type = 4;
+      for (double& v : mm.numbers) v *= to_mm;
+      s.Copy(id, mm);
+    } else {
+      s.Copy(id, p);
     }
   }
 }
@@ -342,6 +414,7 @@ std::string FormatC3d(const C3dFile& file) {
     s.Group(5, "MANUFACTURER", "Software that wrote the file");
     s.String(5, "COMPANY", "kinefit");
     s.String(5, "SOFTWARE", "kinefit");
+    CopyOtherGroups(s, file);
     return s.Serialize();
   };
   const std::string measured = parameters(0);

@@ -118,9 +118,15 @@ std::vector<ForcePlate> ReadForcePlates(const C3dFile& file) {
       for (int k = 0; k < 3; ++k) p.corners_m[c](k) = corners.numbers[12 * i + 3 * c + k] * pos_unit;
       p.centre_m += p.corners_m[c] / 4.0;
     }
+    if (!p.centre_m.allFinite()) {
+      throw InputError(fmt::format("FORCE_PLATFORM:CORNERS of plate {} are not all finite numbers", i + 1));
+    }
     p.R_lab_plate = PlateAxes(p.corners_m, i);
     const C3dParameter& origin = Need(file, "ORIGIN", 3 * (static_cast<std::size_t>(i) + 1), i);
     for (int k = 0; k < 3; ++k) p.origin_m(k) = origin.numbers[3 * i + k] * pos_unit;
+    if (!p.origin_m.allFinite()) {
+      throw InputError(fmt::format("FORCE_PLATFORM:ORIGIN of plate {} is not all finite numbers", i + 1));
+    }
     if (p.type == 1) p.origin_m.head<2>().setZero();
     if (p.origin_m.z() > 0) p.origin_m = -p.origin_m;
 
@@ -143,6 +149,9 @@ std::vector<ForcePlate> ReadForcePlates(const C3dFile& file) {
       const C3dParameter& cal = Need(file, "CAL_MATRIX", 36 * (static_cast<std::size_t>(i) + 1), i);
       for (int r = 0; r < 6; ++r) {
         for (int c = 0; c < 6; ++c) p.cal(r, c) = cal.numbers[36 * i + r + 6 * c];
+      }
+      if (!p.cal.allFinite()) {
+        throw InputError(fmt::format("FORCE_PLATFORM:CAL_MATRIX of plate {} is not all finite numbers", i + 1));
       }
     }
     const std::string& f_units = force_units.empty() ? file.analog_units[p.channels[0]] : force_units;

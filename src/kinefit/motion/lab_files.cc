@@ -112,6 +112,7 @@ Measurements MeasurementsFromC3d(const io::C3dFile& file) {
       }
     }
   }
+  for (const auto& e : file.events) m.events.push_back({e.context, e.label, e.time_s});
   return m;
 }
 
@@ -219,6 +220,7 @@ Measurements SelectFrames(const Measurements& m, const std::vector<std::size_t>&
   Measurements out;
   out.sensor_names = m.sensor_names;
   out.kinds = m.kinds;
+  out.events = m.events;
   out.samples.reserve(frames.size() * m.num_sensors());
   for (std::size_t f : frames) {
     out.time_s.push_back(m.time_s.at(f));
@@ -318,10 +320,12 @@ io::C3dFile C3dFromMeasurements(const Measurements& m, double rate_hz, std::vect
                                     largest_shift_s * 1e3));
   }
   const double first = t0 * c.point_rate_hz;
+  double shift_s = 0.0;  // added to every time (events too) when the start is moved to frame 1
   if (first >= -1e-3 && std::abs(first - std::round(first)) < 1e-3 && first < 2e9) {
     c.first_frame = static_cast<int>(std::lround(first)) + 1;
   } else {
     c.first_frame = 1;
+    shift_s = -t0;
     if (warnings) {
       warnings->push_back(fmt::format("the first frame at {} s is not a whole frame number at {} Hz: the C3D starts at "
                                       "frame 1 (times shifted by {} s)",
@@ -339,6 +343,8 @@ io::C3dFile C3dFromMeasurements(const Measurements& m, double rate_hz, std::vect
       if (!m.at(f, sensors[k]).valid()) c.residuals(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) = -1.0;
     }
   }
+  // Event times are on the same clock as frame i at (first_frame - 1 + i) / rate.
+  for (const auto& e : m.events) c.events.push_back({e.context, e.label, e.time_s + shift_s});
   return c;
 }
 

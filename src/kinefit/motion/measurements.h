@@ -19,11 +19,19 @@ struct Sample {
   bool valid() const { return quality > 0.0; }
 };
 
+// A labelled instant of the recording (a C3D event: context "Left", label "Foot Strike"),
+// on the measurements' clock: what gait cycles are cut by.
+struct TrialEvent {
+  std::string context, label;
+  double time_s = 0.0;
+};
+
 struct Measurements {
   std::vector<std::string> sensor_names;
   std::vector<SensorKind> kinds;
   std::vector<double> time_s;          // strictly increasing
   std::vector<Sample> samples;         // frame-major: samples[frame * num_sensors() + sensor]
+  std::vector<TrialEvent> events;      // by time; not stored in kinefit's .tsv
 
   std::size_t num_frames() const { return time_s.size(); }
   std::size_t num_sensors() const { return sensor_names.size(); }

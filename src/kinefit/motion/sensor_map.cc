@@ -481,6 +481,7 @@ Measurements ApplySensorMap(const SensorMap& map, const Measurements& raw, const
 
   Measurements out;
   out.time_s = raw.time_s;
+  out.events = raw.events;
   std::vector<std::size_t> entries;
   for (std::size_t i = 0; i < map.sensors.size(); ++i) {
     if (columns[i].empty()) continue;
