@@ -410,7 +410,7 @@ std::optional<int64_t> Reader::DeclaredHeaderFrames(unsigned first, unsigned las
 
 // Header word 4 (analog values per frame) against ANALOG:USED × samples per frame: when
 // they disagree, the layout that fills the data section (less than one block over) is
-// the file's, whichever of the two stale writers got right.
+// the file's: writers leave one or the other stale.
 unsigned Reader::ChooseAnalogValues(unsigned header_values, unsigned samples_per_frame, std::size_t point_bytes,
                                     std::size_t word, std::size_t data_begin, std::optional<int64_t> frames) {
   const std::optional<double> used = Scalar("ANALOG", "USED");

@@ -413,6 +413,14 @@ std::string C3dTrcText(const std::filesystem::path& in, const io::C3dFile& c3d, 
   return io::FormatTrc(table, options.trc_units, file_name);
 }
 
+std::size_t PlateCount(const std::filesystem::path& in, const io::C3dFile& c3d) {
+  try {
+    return io::ReadForcePlates(c3d).size();
+  } catch (const InputError& e) {
+    throw InputError::InFile(in.string(), e.what());
+  }
+}
+
 // Analog (.sto) or GRF (.mot) of a C3D, every sample: OpenSim reads them at the analog rate.
 std::string C3dChannelsText(const std::filesystem::path& in, const io::C3dFile& c3d, bool grf,
                             const ConvertOptions& options, ConvertSummary& s) {
@@ -439,10 +447,9 @@ ConvertSummary ConvertC3dToOpenSim(const std::filesystem::path& in, const std::f
   // Everything is formatted before anything is written.
   std::vector<std::pair<std::filesystem::path, std::string>> files;
   if (c3d.num_points() > 0) files.emplace_back(dir / (stem + ".trc"), C3dTrcText(in, c3d, options, stem + ".trc", s));
-  if (!io::ReadForcePlates(c3d).empty()) {
+  if (const std::size_t plates = PlateCount(in, c3d); plates > 0) {
     files.emplace_back(dir / (stem + "_grf.mot"), C3dChannelsText(in, c3d, true, options, s));
-    files.emplace_back(dir / (stem + "_grf.xml"),
-                       io::FormatExternalLoads(stem + "_grf", io::ReadForcePlates(c3d).size(), stem + "_grf.mot"));
+    files.emplace_back(dir / (stem + "_grf.xml"), io::FormatExternalLoads(stem + "_grf", plates, stem + "_grf.mot"));
   }
   if (c3d.analog.cols() > 0) files.emplace_back(dir / (stem + "_analog.sto"), C3dChannelsText(in, c3d, false, options, s));
   files.emplace_back(dir / (stem + "_events.csv"), io::FormatEventsCsv(c3d));
@@ -490,7 +497,7 @@ ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesy
   if (c3d_channels) {
     const io::C3dFile c3d = ReadC3dForConvert(in, s);
     const std::string text = C3dChannelsText(in, c3d, s.to == "mot", options, s);
-    s.sensors_out = static_cast<std::size_t>(s.to == "mot" ? io::ReadForcePlates(c3d).size() : c3d.analog.cols());
+    s.sensors_out = s.to == "mot" ? PlateCount(in, c3d) : static_cast<std::size_t>(c3d.analog.cols());
     WriteFileAtomic(out, text);
     s.written.push_back(out);
     return s;
