@@ -187,6 +187,15 @@ TEST(OpenSimConvert, BadOptionsAreRefusedBeforeWriting) {
   EXPECT_TRUE(ThrowsInputError([&] { ConvertLabFile(in, dir / "out", o); }, {"--to", "sims"}));
   o.to = "opensim";
   EXPECT_TRUE(ThrowsInputError([&] { ConvertLabFile(dir / "x.trc", dir / "out", o); }, {"not a .c3d"}));
+  // A force plate kinefit cannot compute: the error names the file and the parameter.
+  C3dBuilder b = SmallC3d(true);
+  b.Group(3, "FORCE_PLATFORM");
+  b.Int(3, "USED", {1});
+  b.Int(3, "TYPE", {6});
+  WriteFileAtomic(dir / "plate.c3d", b.Build());
+  EXPECT_TRUE(ThrowsInputError([&] { ConvertLabFile(dir / "plate.c3d", dir / "out", o); },
+                               {"plate.c3d", "FORCE_PLATFORM:TYPE of plate 1 is 6"}));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 TEST(OpenSimConvert, CommandLine) {
