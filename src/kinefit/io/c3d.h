@@ -79,13 +79,19 @@ struct C3dFile {
 };
 
 C3dFile ReadC3d(const std::filesystem::path& path);
+// What Mokka's and ezc3d's summaries show (`kinefit c3d info`): encoding, counts, rates,
+// units, first frame, manufacturer, force plates, events, then every group's parameters
+// (arrays shortened to their first values), and the reader's warnings.
+std::string DescribeC3d(const C3dFile& file);
 // Parses the bytes of a C3D file; `name_for_errors` names it in messages (fuzzing entry).
 C3dFile ParseC3d(std::string_view bytes, const std::string& name_for_errors);
 
 // Writes an Intel float C3D: points in mm with residuals and camera masks (residuals are
 // stored as bytes of |point_scale|, so they round-trip to within |point_scale|/2),
 // POINT labels/descriptions (LABELS2... beyond 255), rate, analog channels (as floats,
-// scale 1, offset 0) and events. Other parameters of `file` are not written. Atomic.
+// scale 1, offset 0) and events (EVENT group). Every parameter of a group other than
+// POINT, ANALOG, TRIAL, EVENT(S) and MANUFACTURER (FORCE_PLATFORM, SUBJECTS, ...) is
+// copied, plate CORNERS/ORIGIN converted to mm with the points. Atomic.
 // Throws InputError when the file's fields are inconsistent.
 void WriteC3d(const std::filesystem::path& path, const C3dFile& file);
 std::string FormatC3d(const C3dFile& file);  // the bytes WriteC3d writes
