@@ -17,7 +17,7 @@ function(kinefit_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module common math model kinematics motion io synth calibration ik report cli)
+foreach(module common math model kinematics motion io synth calibration ik report cli faults)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -1,3 +1,7 @@
+#include <fmt/format.h>
+
+#include <cmath>
+#include <exception>
 #include <string>
 
 #include "commands.h"
@@ -15,6 +19,34 @@ double Number(std::string_view token, const std::string& option, const std::stri
   return *v;
 }
 }  // namespace
+
+namespace {
+int g_exit_status = 0;
+const char* g_stage = "starting";
+}  // namespace
+
+int ExitStatus() { return g_exit_status; }
+
+void NoteTrackingQuality(const TrackingResult& result) {
+  if (result.failed_frames + result.poor_frames > 0) g_exit_status = kExitPoorFrames;
+}
+
+const char* CurrentStage() { return g_stage; }
+Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) { g_stage = what; }
+// Unwinding keeps the stage that failed, for main's message.
+Stage::~Stage() {
+  if (std::uncaught_exceptions() <= exceptions_) g_stage = previous_;
+}
+
+CLI::Validator Bounded(double lo, double hi, const std::string& unit) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        const auto v = ParseDouble(text);
+        if (v && std::isfinite(*v) && *v >= lo && *v <= hi) return {};
+        return fmt::format("'{}' is not a number from {:g} to {:g}{}", text, lo, hi, unit.empty() ? "" : " " + unit);
+      },
+      fmt::format("{:g}..{:g}{}", lo, hi, unit.empty() ? "" : " " + unit));
+}
 
 std::vector<std::string> SplitList(const std::string& text) {
   std::vector<std::string> out;
@@ -43,7 +75,11 @@ MisplaceArg ParseMisplaceArg(const std::string& text) {
   for (std::size_t p = 1; p < parts.size(); ++p) {
     const auto xyz = SplitEach(parts[p], ',');
     if (xyz.size() != 3) throw InputError("--misplace '" + text + "': expected " + form);
-    for (int k = 0; k < 3; ++k) (p == 1 ? m.d_mm : m.r_deg)[k] = Number(xyz[k], "--misplace", form);
+    for (int k = 0; k < 3; ++k) {
+      const double v = Number(xyz[k], "--misplace", form), bound = p == 1 ? 1e3 : 180.0;  // mm, degrees
+      if (std::abs(v) > bound) throw InputError(fmt::format("--misplace '{}': |{}| must be at most {:g} ({})", text, v, bound, form));
+      (p == 1 ? m.d_mm : m.r_deg)[k] = v;
+    }
   }
   return m;
 }

@@ -19,7 +19,8 @@ struct DemoArgs {
 // tracks the trial, which is compared with the subject's true joint angles.
 void RunDemo(const DemoArgs& a) {
   const Model subject = LoadModel("virtual-subject", "");
-  const std::filesystem::path out(a.out), data = out / "data";
+  OutputSet set(a.out, "demo");  // data, calibration and tracking: one set
+  const std::filesystem::path out = set.staging(), data = out / "data";
   fmt::print("kinefit demo: virtual subject with 21 markers (v3-clusters), 50 Hz, 1 mm noise\n");
   fmt::print("  calibration exercises calib-hips, calib-knees, calib-ankles, then the sit-down trial\n");
   RunArgs run;
@@ -30,7 +31,7 @@ void RunDemo(const DemoArgs& a) {
     o.seed = 1 + k;  // independent noise per recording
     const SynthResult r = Synthesize(subject, SampleBuiltinMotion(motions[k], subject, 50.0), o);
     WriteSynthOutputs(data / motions[k], subject, r);
-    fmt::print("  wrote {} ({} sensors x {} frames, {:.1f} s)\n", (data / motions[k]).string(), r.measurements.num_sensors(),
+    fmt::print("  wrote {} ({} sensors x {} frames, {:.1f} s)\n", set.FinalPath(data / motions[k]).string(), r.measurements.num_sensors(),
                r.measurements.num_frames(), r.measurements.duration_s());
     (k + 1 < motions.size() ? run.calibrate.data : run.trials).push_back((data / motions[k]).string());
   }
@@ -38,10 +39,12 @@ void RunDemo(const DemoArgs& a) {
   run.calibrate.model = "lower-limb";
   run.calibrate.sensors = "v3-clusters";
   run.calibrate.name = "virtual-subject-calibrated";
-  run.out = out.string();
-  run.trial_out = (out / "ik").string();
+  run.out = set.dir().string();
+  run.trial_subdir = "ik";
   run.ik.no_report = a.no_report;
-  RunCalibrateAndTrack(run);
+  RunCalibrateAndTrackInto(run, set, out);
+  set.Commit();
+  fmt::print("wrote run {} to {}\n", set.run_id(), set.dir().string());
 }
 }  // namespace
 

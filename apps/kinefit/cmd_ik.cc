@@ -12,13 +12,23 @@
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/output_set.h"
+#include "kinefit/report/report.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
 
 namespace kinefit::cli {
 
-LockSpec ParseLockArg(const std::string& text) {
-  // JOINT:AXES[:STIFFNESS|hard][@T0-T1], AXES e.g. 3 or 23 or 2,3
+namespace {
+double LockNumber(std::string_view token, const std::string& text, const std::string& what) {
+  const auto v = ParseDouble(token);
+  if (!v || !std::isfinite(*v)) throw InputError("--lock '" + text + "': " + what);
+  return *v;
+}
+}  // namespace
+
+// JOINT:AXES[:STIFFNESS|hard][@T0-T1], AXES e.g. 3 or 23 or 2,3: one lock per axis.
+std::vector<LockSpec> ParseLockArg(const std::string& text) {
   const std::string form = "JOINT:AXES[:STIFFNESS|hard][@T0-T1], e.g. LKnee:23, LKnee:3:1e3, LAnkle:123:hard@2-4";
   std::string body = text, interval;
   if (const auto at = text.find('@'); at != std::string::npos) {
@@ -35,42 +45,53 @@ LockSpec ParseLockArg(const std::string& text) {
     if (parts[2] == "hard") {
       lock.mode = "hard";
     } else {
-      const auto k = ParseDouble(parts[2]);
-      if (!k || !(*k > 0.0)) throw InputError("--lock '" + text + "': stiffness must be a positive number or 'hard'");
-      lock.stiffness = *k;
+      lock.stiffness = LockNumber(parts[2], text, "stiffness must be a positive number or 'hard'");
+      if (!(lock.stiffness > 0.0 && lock.stiffness <= 1e12)) {
+        throw InputError("--lock '" + text + "': stiffness must be a positive number up to 1e12, or 'hard'");
+      }
     }
   }
   if (!interval.empty()) {
     const auto dash = interval.find('-', 1);
-    const auto t0 = ParseDouble(interval.substr(0, dash)), t1 = dash == std::string::npos ? std::nullopt : ParseDouble(interval.substr(dash + 1));
-    if (!t0 || !t1) throw InputError("--lock '" + text + "': the interval must be T0-T1 in seconds");
-    lock.t_begin_s = *t0;
-    lock.t_end_s = *t1;
+    const std::string bad = "the interval must be T0-T1 in seconds";
+    if (dash == std::string::npos) throw InputError("--lock '" + text + "': " + bad);
+    lock.t_begin_s = LockNumber(interval.substr(0, dash), text, bad);
+    lock.t_end_s = LockNumber(interval.substr(dash + 1), text, bad);
+    if (!(lock.t_begin_s <= lock.t_end_s)) throw InputError("--lock '" + text + "': T0 must not be after T1");
   }
-  // The axes become one lock each; the caller expands them.
-  lock.axis = 0;
+  std::vector<LockSpec> out;
+  bool seen[4] = {false, false, false, false};
   for (char c : parts[1]) {
     if (c == ',') continue;
     if (c < '1' || c > '3') throw InputError("--lock '" + text + "': axes are digits 1, 2, 3");
-    lock.axis = lock.axis * 10 + (c - '0');
+    if (seen[c - '0']) throw InputError("--lock '" + text + "': axis " + std::string(1, c) + " is given twice");
+    seen[c - '0'] = true;
+    lock.axis = c - '0';
+    out.push_back(lock);
   }
-  return lock;
+  if (out.empty()) throw InputError("--lock '" + text + "': expected " + form);
+  return out;
 }
 
 std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args) {
   std::vector<LockSpec> out;
   for (const auto& a : args) {
-    LockSpec l = ParseLockArg(a);
-    for (char c : std::to_string(l.axis)) {
-      LockSpec one = l;
-      one.axis = c - '0';
-      out.push_back(one);
-    }
+    for (LockSpec& l : ParseLockArg(a)) out.push_back(std::move(l));
   }
   return out;
 }
 
-IkRun RunIk(const IkArgs& a, bool print) {
+void RequireInputsKept(const OutputSet& set, const IkArgs& a) {
+  set.RequireNotReplaced(a.data, "--data");
+  set.RequireNotReplaced(a.model, "--model");
+  set.RequireNotReplaced(a.sensors, "--sensors");
+  set.RequireNotReplaced(a.map, "--map");
+  set.RequireNotReplaced(a.weights, "--weights");
+  set.RequireNotReplaced(a.reference, "--reference");
+}
+
+IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::path& dir, bool print) {
+  Stage reading("reading the model and the measurements");
   Model model = LoadModel(a.model, a.sensors);
   if (model.sensors().empty() && a.map.empty()) {
     throw InputError("model '" + model.name() + "' has no sensors: give --sensors (a built-in set such as v1-markers, or a file), or --map");
@@ -87,6 +108,7 @@ IkRun RunIk(const IkArgs& a, bool print) {
       model_yaml = ModelToYaml(model, "the model kinefit ik used: sensors from map " + map.source);
     }
   }
+  CheckOutputNames(model);
   if (print) for (const auto& n : notes) fmt::print("note: {}\n", n);
   TrackingOptions o;
   if (a.solver == "penalty") o.solver = SolverKind::kPenalty;
@@ -107,7 +129,8 @@ IkRun RunIk(const IkArgs& a, bool print) {
 
   // The reference is read and checked before the solve, so a wrong file fails at once.
   std::filesystem::path reference = a.reference;
-  if (reference.empty() && std::filesystem::is_directory(a.data) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
+  std::error_code ec;
+  if (reference.empty() && std::filesystem::is_directory(a.data, ec) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
     reference = std::filesystem::path(a.data) / "truth.mot";
   }
   std::optional<io::NumericTable> reference_table;
@@ -122,34 +145,61 @@ IkRun RunIk(const IkArgs& a, bool print) {
                                                        "rename the columns or leave --reference out");
     }
   }
+  Stage solving("solving the frames");
   IkRun run{model, Track(model, data, o), {}, std::nullopt};
+  run.info.run_id = set.run_id();
   run.info.model_name = model.name();
-  run.info.data_path = a.data;
+  // Data staged in the same set (demo) are named where they will be.
+  const std::filesystem::path data_abs = std::filesystem::absolute(a.data), data_final = set.FinalPath(data_abs);
+  run.info.data_path = data_final == data_abs ? a.data : data_final.string();
   run.info.duration_s = run.result.time_s.empty() ? 0.0 : run.result.time_s.back() - run.result.time_s.front();
   run.info.rate_hz = run.result.time_s.size() > 1 ? (run.result.time_s.size() - 1) / run.info.duration_s : 0.0;
   if (reference_table) run.truth = CompareAngles(model, run.result, *reference_table);
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
-  const auto written = WriteTrackingOutputs(a.out, model, run.result, run.info, truth);
-  if (!model_yaml.empty()) WriteFileAtomic(std::filesystem::path(a.out) / "model.yaml", model_yaml);
-  if (print) {
-    fmt::print("{}", FormatTrackingSummary(model, run.result, run.info, truth));
-    fmt::print("wrote {} files to {}\n", written.size(), a.out);
+  Stage writing("writing the outputs");
+  WriteTrackingOutputs(dir, model, run.result, run.info, truth);
+  if (!model_yaml.empty()) WriteFileAtomic(dir / "model.yaml", "# kinefit run " + set.run_id() + "\n" + model_yaml);
+  if (print) fmt::print("{}", FormatTrackingSummary(model, run.result, run.info, truth));
+  if (!a.no_report && run.result.frames.size() > kMaxReportFrames) {
+    if (print) {
+      fmt::print("report: not written: {} frames, more than the {} a report draws (a browser cannot open a larger page); the "
+                 "other outputs are complete\n", run.result.frames.size(), kMaxReportFrames);
+    }
+  } else if (!a.no_report) {
+    Stage report("writing the report");
+    const ReportResult r = WriteRunReport(a, dir, model, data, reference);
+    if (print) {
+      for (const auto& n : r.notes) fmt::print("report: {}\n", n);
+      fmt::print("report: {} ({:.0f} KiB)\n", set.FinalPath(r.path).string(), static_cast<double>(r.bytes) / 1024.0);
+    }
   }
-  if (!a.no_report) WriteRunReport(a, model, data, reference, print);
+  NoteTrackingQuality(run.result);
+  return run;
+}
+
+IkRun RunIk(const IkArgs& a, bool print) {
+  OutputSet set(a.out, "ik");  // an unusable location fails here, before the solve
+  RequireInputsKept(set, a);
+  IkRun run = TrackInto(a, set, set.staging(), print);
+  Stage commit("moving the outputs into place");
+  set.Commit();
+  if (print) fmt::print("wrote run {} to {}\n", set.run_id(), set.dir().string());
   return run;
 }
 
 void AddTrackingOptions(CLI::App* c, IkArgs& a) {
   c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
-  c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)");
+  c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)")->check(Bounded(1e-3, kMaxRate_hz, "Hz"));
   c->add_option("--lock", a.locks, "JOINT:AXES[:STIFFNESS|hard][@T0-T1] (repeatable), e.g. LKnee:23");
   c->add_option("--weights", a.weights, "YAML file with per-sensor sigmas and robust-loss choices");
   c->add_option("--robust", a.robust, "Robust loss for every sensor: huber or cauchy");
   c->add_option("--dropout-policy", a.dropout_policy, "remove (default) or hold (the thesis's policy)")->capture_default_str();
   c->add_option("--smooth", a.smooth_deg,
                 "Constant-velocity prior on every frame, sigma in degrees per frame (e.g. 0.5): smooths noise; default: "
-                "only where a segment is under-determined");
-  c->add_option("--fill-gaps", a.fill_gaps_s, "Interpolate gaps up to this many seconds before solving (offline)");
+                "only where a segment is under-determined")
+      ->check(Bounded(0.0, 180.0, "degrees per frame"));
+  c->add_option("--fill-gaps", a.fill_gaps_s, "Interpolate gaps up to this many seconds before solving (offline)")
+      ->check(Bounded(0.0, 3600.0, "s"));
   c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
   c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");
   c->add_flag("--allow-underdetermined", a.allow_underdetermined, "Run even if some segment is not observable");

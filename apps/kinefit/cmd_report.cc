@@ -18,16 +18,15 @@ void PrintResult(const ReportResult& r) {
 }
 }  // namespace
 
-void WriteRunReport(const IkArgs& a, const Model& model, const Measurements& data, const std::filesystem::path& reference,
-                    bool print) {
+ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements& data,
+                            const std::filesystem::path& reference) {
   ReportInput in;
-  in.dir = a.out;
+  in.dir = dir;
   in.model = model;
   in.data = a.data;
   in.measurements = &data;
   in.reference = reference;
-  const ReportResult r = WriteReport(in);
-  if (print) PrintResult(r);
+  return WriteReport(in);
 }
 
 void RegisterReportCommand(CLI::App& app) {
@@ -46,7 +45,10 @@ void RegisterReportCommand(CLI::App& app) {
     in.data = a.data;
     in.reference = a.reference;
     in.out = a.out;
-    PrintResult(WriteReport(in));
+    const std::filesystem::path out = a.out.empty() ? std::filesystem::path(a.dir) / "report.html" : std::filesystem::path(a.out);
+    ReportResult r;
+    AddToOutputSet(a.dir, out, [&] { r = WriteReport(in); });  // a report of the set joins its manifest
+    PrintResult(r);
   });
 }
 

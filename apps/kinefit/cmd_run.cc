@@ -16,6 +16,7 @@
 #include "commands.h"
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/output_set.h"
 
 namespace kinefit::cli {
 
@@ -32,8 +33,7 @@ std::string TrialName(const std::string& path) {
 
 }  // namespace
 
-void RunCalibrateAndTrack(RunArgs& a) {
-  const fs::path out(a.out);
+void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const fs::path& out) {
   std::vector<fs::path> trial_dirs;
   std::set<std::string> seen;
   for (const std::string& t : a.trials) {
@@ -41,13 +41,18 @@ void RunCalibrateAndTrack(RunArgs& a) {
     if (a.trials.size() > 1 && !seen.insert(name).second) {
       throw InputError("kinefit run: two trials are named '" + name + "'; their outputs would overwrite each other (rename one)");
     }
-    trial_dirs.push_back(a.trials.size() > 1 ? out / name : a.trial_out.empty() ? out : fs::path(a.trial_out));
+    trial_dirs.push_back(a.trials.size() > 1 ? out / name : a.trial_subdir.empty() ? out : out / a.trial_subdir);
   }
   CalibrateArgs& c = a.calibrate;
+  for (const std::string& d : c.data) set.RequireNotReplaced(d, "--calibration");
+  for (const std::string& t : a.trials) set.RequireNotReplaced(t, "--data");
   c.out = (out / "subject.yaml").string();
   c.json = (out / "calibration.json").string();
   fmt::print("== calibration from {} exercise(s)\n", c.data.size());
-  RunCalibrate(c, true);
+  {
+    Stage calibrating("calibrating");
+    RunCalibrate(c, true);
+  }
 
   const std::string calibration_json = ReadFile(c.json);
   for (std::size_t k = 0; k < a.trials.size(); ++k) {
@@ -56,11 +61,19 @@ void RunCalibrateAndTrack(RunArgs& a) {
     ik.sensors.clear();  // the calibrated model carries its sensors, placed on the subject
     ik.map = c.map;
     ik.data = a.trials[k];
-    ik.out = trial_dirs[k].string();
+    ik.out = set.FinalPath(trial_dirs[k]).string();
     if (trial_dirs[k] != out) WriteFileAtomic(trial_dirs[k] / "calibration.json", calibration_json);
     fmt::print("\n== tracking {} with the calibrated model\n", a.trials[k]);
-    RunIk(ik, true);
+    TrackInto(ik, set, trial_dirs[k], true);
   }
+}
+
+void RunCalibrateAndTrack(RunArgs& a) {
+  OutputSet set(a.out, "run");  // an unusable location fails here, before the work
+  RunCalibrateAndTrackInto(a, set, set.staging());
+  Stage commit("moving the outputs into place");
+  set.Commit();
+  fmt::print("wrote run {} to {}\n", set.run_id(), set.dir().string());
 }
 
 void RegisterRunCommand(CLI::App& app) {

@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "kinefit/common/output_set.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
 
@@ -15,6 +16,7 @@ struct SynthArgs {
 };
 
 void RunSynth(const SynthArgs& a) {
+  OutputSet set(a.out, "synth");  // an unusable location fails here, before the work
   // Without --sensors: the model file's own sensors (a calibrated or virtual subject), or
   // the thesis's 15 markers for a model that has none.
   Model model = LoadModel(a.model, a.sensors);
@@ -41,10 +43,11 @@ void RunSynth(const SynthArgs& a) {
     for (const auto& name : SplitList(w)) o.without.push_back(name);
   }
   const SynthResult r = Synthesize(model, motion, o);
-  const auto written = WriteSynthOutputs(a.out, model, r);
+  const auto written = WriteSynthOutputs(set.staging(), model, r);
+  set.Commit();
   fmt::print("synth: {} sensors x {} frames at {:g} Hz ({:.2f} s) of '{}' on {} ({})\n", r.measurements.num_sensors(),
              r.measurements.num_frames(), a.rate_hz, r.measurements.duration_s(), a.motion, model.name(), sensors);
-  for (const auto& p : written) fmt::print("  wrote {}\n", p.string());
+  for (const auto& p : written) fmt::print("  wrote {}\n", set.FinalPath(p).string());
 }
 }  // namespace
 
@@ -55,10 +58,10 @@ void RegisterSynthCommand(CLI::App& app) {
   c->add_option("--sensors", a.sensors, "Built-in sensor set or sensor-set file (default: the model's own, else v1-markers)");
   c->add_option("--motion", a.motion, "Built-in motion (sit-down, calib-hips, calib-knees, calib-ankles, calib-all) or .mot file")
       ->capture_default_str();
-  c->add_option("--rate", a.rate_hz, "Sampling rate, Hz")->capture_default_str();
+  c->add_option("--rate", a.rate_hz, "Sampling rate, Hz")->capture_default_str()->check(Bounded(1.0, kMaxRate_hz, "Hz"));
   c->add_option("-o,--out", a.out, "Output directory")->required();
-  c->add_option("--noise-mm", a.noise_mm, "Gaussian position noise, mm (sigma per coordinate)");
-  c->add_option("--noise-deg", a.noise_deg, "Gaussian orientation noise, degrees (sigma per axis)");
+  c->add_option("--noise-mm", a.noise_mm, "Gaussian position noise, mm (sigma per coordinate)")->check(Bounded(0.0, 1e3, "mm"));
+  c->add_option("--noise-deg", a.noise_deg, "Gaussian orientation noise, degrees (sigma per axis)")->check(Bounded(0.0, 180.0, "degrees"));
   c->add_option("--dropout", a.dropouts, "SENSOR:T0-T1 — quality 0 in that interval (repeatable)");
   c->add_option("--misplace", a.misplacements,
                 "SENSOR:dx,dy,dz[:rx,ry,rz] — mm and degrees in the segment frame: the data no longer match the "

@@ -8,7 +8,9 @@
 #include <vector>
 
 #include "calibrate_command.h"
+#include "kinefit/common/output_set.h"
 #include "kinefit/ik/outputs.h"
+#include "kinefit/report/report.h"
 #include "kinefit/model/model_spec.h"
 
 namespace kinefit::cli {
@@ -38,30 +40,61 @@ struct IkRun {
   RunInfo info;
   std::optional<AngleErrors> truth;
 };
+// Tracks into its own output set at args.out (common/output_set.h).
 IkRun RunIk(const IkArgs& args, bool print);
+// Tracks into `dir`, a directory of `set` (several trials share one set in `run`).
+IkRun TrackInto(const IkArgs& args, const OutputSet& set, const std::filesystem::path& dir, bool print);
+// Refuses inputs of `args` that `set` would replace.
+void RequireInputsKept(const OutputSet& set, const IkArgs& args);
 // The options of `ik` that tune tracking (solver, locks, weights, dropouts, report), for
 // the commands that track after something else (run).
 void AddTrackingOptions(CLI::App* command, IkArgs& a);
 std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args);
 // `kinefit run`: calibrate from a.calibrate.data into out/subject.yaml and
 // out/calibration.json, then track every trial with that model (cmd_run.cc). One trial is
-// tracked into `trial_out` when set, else into out; several into out/<trial name>/.
+// tracked into out/`trial_subdir` when set, else into out; several into out/<trial name>/.
+// All of it is one output set.
 struct RunArgs {
   CalibrateArgs calibrate;
   IkArgs ik;
   std::vector<std::string> trials;
-  std::string out, trial_out;
+  std::string out, trial_subdir;
 };
 void RunCalibrateAndTrack(RunArgs& a);
-// Writes a.out/report.html for a run that RunIk just wrote (cmd_report.cc).
-void WriteRunReport(const IkArgs& a, const Model& model, const Measurements& data, const std::filesystem::path& reference,
-                    bool print);
+// The same into `dir`, a directory of `set` (demo writes its data beside).
+void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const std::filesystem::path& dir);
+// Writes dir/report.html for a run whose outputs were just written there (cmd_report.cc).
+ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements& data,
+                            const std::filesystem::path& reference);
 
-// Exit codes (documented in the README): 0 success, 1 bad input or configuration,
-// 2 bad command line, 3 internal error.
-constexpr int kExitInput = 1;
-constexpr int kExitUsage = 2;
-constexpr int kExitInternal = 3;
+// Exit codes (the table in the README and docs/reliability.md).
+constexpr int kExitInput = 1;         // bad input or configuration; nothing written
+constexpr int kExitUsage = 2;         // bad command line
+constexpr int kExitInternal = 3;      // a bug; nothing written
+constexpr int kExitPoorFrames = 4;    // outputs written, but some frames failed or fit poorly (flagged)
+constexpr int kExitResource = 5;      // out of memory, disk full, file-size limit, output directory in use
+
+// The exit status of a run that did not throw: kExitPoorFrames once any tracked trial had
+// failed or poorly fitting frames, else 0.
+int ExitStatus();
+void NoteTrackingQuality(const TrackingResult& result);
+
+// What the run is doing, for the message when it runs out of memory ("solving the
+// frames"); a Stage sets it for its scope.
+const char* CurrentStage();
+class Stage {
+ public:
+  explicit Stage(const char* what);
+  ~Stage();
+  Stage(const Stage&) = delete;
+  Stage& operator=(const Stage&) = delete;
+ private:
+  const char* previous_;
+  int exceptions_;
+};
+
+// An option's value must be a finite number in [lo, hi] (CLI11 lets NaN pass a Range).
+CLI::Validator Bounded(double lo, double hi, const std::string& unit);
 
 // Parsers for the option mini-languages shared by synth, ik and demo. Each throws
 // kinefit::InputError quoting the option and the expected form.

@@ -81,8 +81,8 @@ TEST(Cli, SynthThenIkOnItsOutput) {
                  (dir / "smooth").string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   r = RunKinefit("ik --sensors v1-markers --smooth -1 --data " + (dir / "data").string() + " -o " + (dir / "bad").string());
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.output, HasSubstr("--smooth must be a positive number"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--smooth: '-1' is not a number from 0 to 180 degrees per frame"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "summary.json"));
   // A reference whose columns are not the model's joint angles fails before the solve.
   kinefit::WriteFileAtomic(dir / "other.mot", "other\nversion=1\nnRows=2\nnColumns=2\ninDegrees=yes\nendheader\ntime\tknee_angle_r\n0\t1\n1\t2\n");

@@ -72,8 +72,8 @@ TEST(WeightsFile, BadFilesNameTheLineAndWhatWasExpected) {
   EXPECT_THAT(ErrorOf("sensors:\n  LFot2: {position_sigma_mm: 5}\n", model),
               ::testing::AllOf(HasSubstr("w.yaml:2"), HasSubstr("unknown sensor 'LFot2'"), HasSubstr("LFoot2")));
   EXPECT_THAT(ErrorOf("sensors:\n  LFoot2: {position_sigma_mm: -1}\n", model),
-              ::testing::AllOf(HasSubstr(":2"), HasSubstr("position_sigma_mm must be a positive number")));
-  EXPECT_THAT(ErrorOf("default: {position_sigma_mm: nan}\n", model), HasSubstr("must be a positive number"));
+              ::testing::AllOf(HasSubstr(":2"), HasSubstr("position_sigma_mm must be a number from 0.001 to 10000, got '-1'")));
+  EXPECT_THAT(ErrorOf("default: {position_sigma_mm: nan}\n", model), HasSubstr("must be a number from 0.001 to 10000"));
   EXPECT_THAT(ErrorOf("defaults: {position_sigma_mm: 1}\n", model),
               ::testing::AllOf(HasSubstr(":1"), HasSubstr("unknown key 'defaults'"), HasSubstr("expected default, robust or sensors")));
   EXPECT_THAT(ErrorOf("robust: {loss: tukey}\n", model), HasSubstr("unknown robust loss 'tukey'"));

@@ -113,11 +113,14 @@ TEST(IkCli, Gait2354WalkRunsThroughWithTheBuiltinMap) {
   KINEFIT_REQUIRE_SHARED(path);
   const auto dir = ScratchDir();
   const auto r = RunKinefit("ik --data " + Quoted(path) + " --map gait2354 -o " + Quoted(dir));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("placed 27 sensors of map builtin:gait2354 from frame 0"));
   const auto summary = nlohmann::json::parse(ReadFile(dir / "summary.json"));
   EXPECT_EQ(summary["frames"].get<int>(), 151);
   EXPECT_EQ(summary["failed_frames"].get<int>(), 0);
+  // Sensors placed from one frame on a generic model: a frame or two miss the 5 cm
+  // criterion, are flagged poor, and the exit status says so (4).
+  EXPECT_LE(summary["poor_frames"].get<int>(), 3);
+  ASSERT_EQ(r.exit_code, summary["poor_frames"].get<int>() > 0 ? 4 : 0) << r.output;
   ASSERT_EQ(summary["sensors"].size(), 27u);
   double worst_mean_m = 0.0;
   for (const auto& [name, s] : summary["sensors"].items()) worst_mean_m = std::max(worst_mean_m, s["mean_error_m"].get<double>());

@@ -67,6 +67,7 @@ function main() {
   const runBands = [
     { kind: 'dropout', intervals: intervals(anyMissing, data.time_s) },
     { kind: 'reinitialised', intervals: intervals(flag('reinitialised'), data.time_s) },
+    { kind: 'poor', intervals: intervals(flag('poor'), data.time_s) },
     { kind: 'failed', intervals: intervals(flag('failed'), data.time_s) },
   ];
   angleSection(mainEl, data, plots, runBands);
@@ -149,7 +150,7 @@ function angleSection(parent, data, plots, bands) {
   const groups = coordinateGroups(a);
   if (a.reference) {
     sec.append(
-      el('p', { class: 'note' }, `Solid: kinefit; dashed: reference (${data.reference_path}); thin, right axis: difference kinefit − reference. Shaded: sensor dropouts, re-initialised and failed frames.`),
+      el('p', { class: 'note' }, `Solid: kinefit; dashed: reference (${data.reference_path}); thin, right axis: difference kinefit − reference. Shaded: sensor dropouts, re-initialised, poorly fitting and failed frames.`),
     );
     sec.append(angleErrorTable(data, groups));
   } else {
@@ -226,6 +227,7 @@ function diagnosticsSection(parent, data, plots) {
     ['gap_filled', (f.gap_filled ?? []).map((v) => v > 0)],
     ['underdetermined', (f.underdetermined ?? []).map((v) => v > 0)],
     ['reinitialised', (f.reinitialised ?? []).map((v) => v > 0)],
+    ['poor', (f.poor ?? []).map((v) => v > 0)],
     ['failed', (f.failed ?? []).map((v) => v > 0)],
   ];
   const bands = kinds.map(([kind, mask]) => ({ kind, intervals: intervals(mask, t), frames: mask.filter(Boolean).length }));
@@ -313,7 +315,7 @@ function makePlayer(data, timeline) {
       .filter((e) => (e.position_mm ?? e.orientation_deg)[i] === null && (e.orientation_deg ?? e.position_mm)[i] === null)
       .map((e) => e.name);
     if (missing.length) notes.push(`no sample: ${missing.join(', ')}`);
-    for (const k of ['failed', 'reinitialised', 'underdetermined', 'gap_filled']) if (f[k] && f[k][i] > 0) notes.push(k.replace('_', ' '));
+    for (const k of ['failed', 'poor', 'reinitialised', 'underdetermined', 'gap_filled']) if (f[k] && f[k][i] > 0) notes.push(k.replace('_', ' '));
     if (term && term.names[term.codes[i]] !== 'converged') notes.push(term.names[term.codes[i]]);
     flags.textContent = notes.join(' · ');
   };

@@ -9,6 +9,7 @@ export const BAND_STYLES = {
   gap_filled: { color: 'rgba(40, 120, 230, 0.16)', label: 'gap filled' },
   underdetermined: { color: 'rgba(140, 70, 200, 0.20)', label: 'under-determined' },
   reinitialised: { color: 'rgba(240, 150, 0, 0.35)', label: 're-initialised' },
+  poor: { color: 'rgba(200, 60, 160, 0.30)', label: 'poor fit' },
   failed: { color: 'rgba(220, 30, 30, 0.35)', label: 'failed' },
 };
 

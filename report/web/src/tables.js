@@ -44,6 +44,7 @@ export function summaryTable(data) {
     ['iterations per frame', `mean ${fixed(s.iterations_mean, 2)}, max ${s.iterations_max ?? '-'}`],
     ['solve time per frame', `median ${fixed(s.solve_us_median, 1)} µs, mean ${fixed(s.solve_us_mean, 1)} µs`],
     ['failed frames', s.failed_frames ?? '-'],
+    ['poorly fitting frames', s.poor_frames ?? '-'],
     ['re-initialised frames', s.reinitialised_frames ?? '-'],
     ['under-determined frames', s.underdetermined_frames ?? '-'],
   ];
@@ -56,7 +57,7 @@ export function summaryTable(data) {
     table(
       null,
       rows.map(([k, v]) => ({
-        cls: k === 'failed frames' && v > 0 ? 'bad' : '',
+        cls: (k === 'failed frames' || k === 'poorly fitting frames') && v > 0 ? 'bad' : '',
         cells: [k, paths.has(k) ? el('td', { class: 'path' }, String(v)) : String(v)],
       })),
       'kv',

@@ -31,4 +31,11 @@ class InputError : public Error {
   static InputError InFile(const std::string& file, const std::string& message);
 };
 
+// The environment, not the input, stopped the run: out of memory, disk full, a file-size
+// limit, an output directory another run is writing. Retrying elsewhere or later can work.
+class ResourceError : public Error {
+ public:
+  explicit ResourceError(const std::string& message) : Error(message) {}
+};
+
 }  // namespace kinefit

@@ -1,64 +1,113 @@
 #include "kinefit/common/files.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <random>
 
 #include "kinefit/common/error.h"
 
 namespace kinefit {
 
+namespace {
+
+// Errors of the environment (retry elsewhere) versus errors of the request.
+[[noreturn]] void ThrowWriteError(const std::filesystem::path& path, const std::string& what, int err) {
+  const std::string msg = what + ": " + std::strerror(err);
+  if (err == ENOSPC || err == EDQUOT || err == EFBIG || err == ENOMEM) {
+    throw ResourceError(path.string() + ": " + msg + " (free space, raise the file-size limit, or write elsewhere)");
+  }
+  throw InputError::InFile(path.string(), msg + " (choose a writable output location)");
+}
+
+std::string KindOf(mode_t mode) {
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISDIR(mode)) return "a directory";
+  return "not a regular file";
+}
+
+struct stat StatOrThrow(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    const int err = errno;
+    throw InputError::InFile(path.string(), std::string("cannot open: ") + std::strerror(err) +
+                                                (err == ELOOP ? " (a loop of symbolic links)" : ""));
+  }
+  return st;
+}
+
+}  // namespace
+
+void RequireFileOrDirectory(const std::filesystem::path& path) {
+  const struct stat st = StatOrThrow(path);
+  if (!S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+    throw InputError::InFile(path.string(), "is " + KindOf(st.st_mode) + ", not a file kinefit can read");
+  }
+}
+
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view content) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (path.has_parent_path()) {
     fs::create_directories(path.parent_path(), ec);
-    if (ec) {
-      throw InputError::InFile(path.string(), "cannot create directory " + path.parent_path().string() +
-                                                  ": " + ec.message());
-    }
+    if (ec) ThrowWriteError(path, "cannot create directory " + path.parent_path().string(), ec.value());
   }
   std::random_device rd;
   fs::path tmp = path;
   tmp += ".tmp" + std::to_string(rd() % 1000000);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw InputError::InFile(path.string(), std::string("cannot write: ") + std::strerror(errno));
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) ThrowWriteError(path, "cannot write", errno);
+  std::size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      ThrowWriteError(path, "write failed", err);
     }
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(tmp, ec);
-      throw InputError::InFile(path.string(), "write failed (disk full?)");
-    }
+    done += static_cast<std::size_t>(n);
   }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw InputError::InFile(path.string(), "cannot move the finished file into place: " + ec.message());
+  // On disk before the rename: a crash then leaves the old file or the whole new one.
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    ThrowWriteError(path, "write failed", err);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    ThrowWriteError(path, "cannot move the finished file into place", err);
   }
 }
 
 std::string ReadFile(const std::filesystem::path& path, std::size_t max_bytes) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError::InFile(path.string(), std::string("cannot open: ") + std::strerror(errno));
+  const struct stat st = StatOrThrow(path);
+  if (!S_ISREG(st.st_mode)) {
+    throw InputError::InFile(path.string(), "is " + KindOf(st.st_mode) + ", not a regular file: give the file itself");
   }
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw InputError::InFile(path.string(), "cannot determine the file size");
-  if (static_cast<std::size_t>(size) > max_bytes) {
-    throw InputError::InFile(path.string(), "file is " + std::to_string(size) + " bytes, more than the limit of " +
+  if (static_cast<std::size_t>(st.st_size) > max_bytes) {
+    throw InputError::InFile(path.string(), "file is " + std::to_string(st.st_size) + " bytes, more than the limit of " +
                                                 std::to_string(max_bytes));
   }
-  std::string data(static_cast<std::size_t>(size), '\0');
-  in.seekg(0, std::ios::beg);
-  in.read(data.data(), size);
-  if (!in) throw InputError::InFile(path.string(), "read failed");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw InputError::InFile(path.string(), std::string("cannot open: ") + std::strerror(errno));
+  std::string data(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  if (done != data.size()) throw InputError::InFile(path.string(), "read failed (the file changed while it was read?)");
   return data;
 }
 

@@ -9,11 +9,17 @@ namespace kinefit {
 
 // Writes `content` to `path` atomically: into a temporary file in the same directory,
 // then renamed over `path`, so a crash or an error never leaves a half-written output.
-// Creates missing parent directories. Throws InputError naming the path on failure.
+// Creates missing parent directories. Throws InputError naming the path when it cannot
+// be written (permissions), ResourceError when the disk or a file-size limit is full.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view content);
 
 // Reads a whole file. Throws InputError("FILE: cannot open ...") when it cannot, and
-// refuses files larger than `max_bytes` (bounded memory on absurd inputs).
+// refuses files larger than `max_bytes` (bounded memory on absurd inputs) and anything
+// that is not a regular file (a FIFO or a device would block or never end).
 std::string ReadFile(const std::filesystem::path& path, std::size_t max_bytes = std::size_t(1) << 31);
+
+// Throws InputError unless `path` names an existing regular file or directory; says what
+// it is instead (FIFO, device, symbolic-link loop, missing).
+void RequireFileOrDirectory(const std::filesystem::path& path);
 
 }  // namespace kinefit

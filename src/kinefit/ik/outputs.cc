@@ -46,6 +46,29 @@ std::vector<SensorStats> Stats(const TrackingResult& r) {
 
 std::string Cell(double v) { return v >= 0.0 ? fmt::format("{:.9g}", v) : std::string(); }
 
+// nlohmann writes NaN as null: the summary is checked before it is written.
+void RequireFiniteJson(const nlohmann::json& j, const std::string& where) {
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) {
+    throw Error("internal error: summary.json would hold a non-finite number at " + where + "; nothing was written");
+  }
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) RequireFiniteJson(it.value(), where + "/" + it.key());
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) RequireFiniteJson(j[i], where + "/" + std::to_string(i));
+  }
+}
+
+void CheckName(const std::string& name, const char* what, bool whitespace_ok) {
+  for (const unsigned char c : name) {
+    if (c == ',' || c == '"' || c < 0x20 || c == 0x7f || (!whitespace_ok && c == ' ')) {
+      throw InputError(fmt::format("{} name '{}' holds a {} that the output files cannot hold (CSV columns are "
+                                   "separated by commas, .mot labels by whitespace): rename it in the model or "
+                                   "sensor-set file",
+                                   what, name, c == ',' ? "comma" : c == '"' ? "quote" : c == ' ' ? "space" : "control character"));
+    }
+  }
+}
+
 }  // namespace
 
 AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& ref) {
@@ -82,9 +105,16 @@ AngleErrors CompareAngles(const Model& model, const TrackingResult& result, cons
   return out;
 }
 
+void CheckOutputNames(const Model& model) {
+  for (const Segment& s : model.segments()) CheckName(s.name, "segment", true);
+  for (const Joint& j : model.joints()) CheckName(j.name, "joint", false);
+  for (const Sensor& s : model.sensors()) CheckName(s.name, "sensor", true);
+}
+
 nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const RunInfo& info, const AngleErrors* truth) {
   nlohmann::json j;
   const std::size_t nf = r.frames.size();
+  j["run_id"] = info.run_id;
   j["model"] = info.model_name;
   j["data"] = info.data_path;
   j["solver"] = r.solver;
@@ -109,6 +139,7 @@ nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const Ru
   j["solve_us_mean"] = nf ? us_sum / static_cast<double>(nf) : 0.0;
   j["solve_us_median"] = nf ? us[nf / 2] : 0.0;
   j["failed_frames"] = r.failed_frames;
+  j["poor_frames"] = r.poor_frames;
   j["reinitialised_frames"] = r.reinitialised_frames;
   j["underdetermined_frames"] = r.underdetermined_frames;
   j["budget_missed_frames"] = budget_missed;
@@ -153,6 +184,7 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
   io::NumericTable mot;
   mot.name = "kinefit joint angles";
   mot.in_degrees = true;
+  if (!info.run_id.empty()) mot.header.emplace_back("kinefit_run", info.run_id);
   mot.labels = labels;
   mot.time_s = r.time_s;
   mot.values.resize(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(labels.size()));
@@ -212,19 +244,21 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
 
   std::string frames =
       "time,iterations,termination,cost,residual_rms_m,max_position_error_m,max_orientation_error_deg,max_joint_gap_m,"
-      "solve_us,met_budget,reinitialised,failed,underdetermined,gap_filled,downweighted\n";
+      "solve_us,met_budget,reinitialised,failed,poor,underdetermined,gap_filled,downweighted\n";
   for (std::size_t f = 0; f < nf; ++f) {
     const FrameResult& x = r.frames[f];
-    frames += fmt::format("{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},{:d},{:d},{:d},{:d},{:d},{}\n", x.time_s,
+    frames += fmt::format("{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},{:d},{:d},{:d},{:d},{:d},{:d},{}\n", x.time_s,
                           x.report.iterations, ToString(x.report.termination), x.report.cost, x.report.residual_rms_m,
                           x.report.max_position_error_m, x.report.max_orientation_error_rad * kDeg,
                           x.report.max_joint_gap_m, x.solve_us, x.met_budget, x.reinitialised, x.failed,
-                          x.underdetermined, x.gap_filled, x.report.num_downweighted);
+                          x.poor, x.underdetermined, x.gap_filled, x.report.num_downweighted);
   }
   WriteFileAtomic(dir / "frames.csv", frames);
   written.push_back(dir / "frames.csv");
 
-  WriteFileAtomic(dir / "summary.json", SummaryJson(model, r, info, truth).dump(2) + "\n");
+  const nlohmann::json summary = SummaryJson(model, r, info, truth);
+  RequireFiniteJson(summary, "");
+  WriteFileAtomic(dir / "summary.json", summary.dump(2) + "\n");
   written.push_back(dir / "summary.json");
   return written;
 }
@@ -235,10 +269,10 @@ std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, c
   std::string out = fmt::format(
       "IK ({} solver): {} frames, {:.2f} s of motion at {:g} Hz, computed in {:.4f} s: time factor {:.2e}\n"
       "iterations per frame: mean {:.2f}, max {}; solve time per frame: median {:.1f} us\n"
-      "failed frames: {}, re-initialised: {}, under-determined: {}\n",
+      "failed frames: {}, poorly fitting: {}, re-initialised: {}, under-determined: {}\n",
       r.solver, r.frames.size(), info.duration_s, info.rate_hz, r.compute_s, j["time_factor"].get<double>(),
       j["iterations_mean"].get<double>(), j["iterations_max"].get<int>(), j["solve_us_median"].get<double>(),
-      r.failed_frames, r.reinitialised_frames, r.underdetermined_frames);
+      r.failed_frames, r.poor_frames, r.reinitialised_frames, r.underdetermined_frames);
   out += fmt::format("\n{:<12} {:>14} {:>13} {:>14} {:>13}\n", "sensor", "mean error mm", "max error mm", "mean error deg",
                      "max error deg");
   const auto stats = Stats(r);

@@ -23,6 +23,7 @@ struct AngleErrors {
 AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& reference);
 
 struct RunInfo {
+  std::string run_id;  // of the output set (common/output_set.h): in summary.json and the .mot header
   std::string model_name, data_path;
   double duration_s = 0.0;
   double rate_hz = 0.0;
@@ -31,7 +32,12 @@ struct RunInfo {
 nlohmann::json SummaryJson(const Model& model, const TrackingResult& result, const RunInfo& info,
                            const AngleErrors* truth);
 
-// Writes every output file into `dir` (each atomically) and returns their paths.
+// Throws InputError, before any work, for a model whose names the outputs cannot hold:
+// commas, quotes or control characters (CSV columns), whitespace in joint names (.mot labels).
+void CheckOutputNames(const Model& model);
+
+// Writes every output file into `dir` (each atomically) and returns their paths. Throws
+// rather than write a non-finite number.
 std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::path& dir, const Model& model,
                                                         const TrackingResult& result, const RunInfo& info,
                                                         const AngleErrors* truth);

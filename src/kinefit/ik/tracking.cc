@@ -17,7 +17,10 @@
 namespace kinefit {
 
 void TrackingOptions::Validate() const {
-  if (rate_hz < 0.0 || !std::isfinite(rate_hz)) throw InputError("--rate must be positive");
+  if (rate_hz < 0.0 || !std::isfinite(rate_hz) || rate_hz > kMaxRate_hz) {
+    throw InputError(fmt::format("--rate must be a positive number of Hz up to {:g} (motion capture records at most a "
+                                 "few kHz), got {:g}", kMaxRate_hz, rate_hz));
+  }
   if (!(hold_quality > 0.0 && hold_quality <= 1.0)) throw InputError("hold quality must be in (0, 1]");
   if (max_gap_fill_s < 0.0) throw InputError("the maximum gap to fill must be >= 0 s");
   if (!(gap_fill_quality > 0.0 && gap_fill_quality <= 1.0)) throw InputError("gap-fill quality must be in (0, 1]");
@@ -68,12 +71,29 @@ void FillGaps(Measurements& m, double max_gap_s, double quality, std::vector<boo
   }
 }
 
+// Frames of a trial resampled at `rate_hz`; refuses rates that leave fewer than 2 frames
+// or make more than kMaxResampledFrames (memory grows with the frames).
+std::size_t ResampledFrames(double duration_s, double rate_hz) {
+  const double n = std::floor(duration_s * rate_hz + 1e-9) + 1.0;
+  if (n < 2.0) {
+    throw InputError(fmt::format("--rate {:g} Hz gives 1 frame over the trial's {:g} s: give at least {:g} Hz", rate_hz,
+                                 duration_s, 1.0 / duration_s));
+  }
+  if (n > static_cast<double>(kMaxResampledFrames)) {
+    throw InputError(fmt::format("--rate {:g} Hz over the trial's {:g} s would make {:.0f} frames, more than the {} "
+                                 "kinefit resamples to: give at most {:g} Hz",
+                                 rate_hz, duration_s, n, kMaxResampledFrames,
+                                 std::floor((kMaxResampledFrames - 1) / duration_s)));
+  }
+  return static_cast<std::size_t>(n);
+}
+
 Measurements Resample(const Measurements& in, double rate_hz) {
   Measurements out;
   out.sensor_names = in.sensor_names;
   out.kinds = in.kinds;
   const double t0 = in.time_s.front(), t1 = in.time_s.back();
-  const auto n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz + 1e-9)) + 1;
+  const std::size_t n = ResampledFrames(t1 - t0, rate_hz);
   out.time_s.resize(n);
   out.samples.resize(n * in.num_sensors());
   std::size_t i = 0;
@@ -371,6 +391,8 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
       }
       solver->Reset(state);
     }
+    // What re-initialisation could not repair is flagged, never passed off as a result.
+    fr.poor = !fr.failed && fr.report.max_position_error_m > options.reinit_error_m;
     fr.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     fr.met_budget = !options.realtime || fr.solve_us <= options.realtime_budget_us;
     result.states[f] = state;
@@ -389,9 +411,16 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
     }
     result.failed_frames += fr.failed;
     result.reinitialised_frames += fr.reinitialised;
+    result.poor_frames += fr.poor;
     result.underdetermined_frames += fr.underdetermined;
   }
   result.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+  if (result.failed_frames + result.poor_frames > 0) {
+    result.warnings.push_back(fmt::format("{} frames failed and {} fit their data poorly (a sensor error > {:g} mm even after "
+                                          "re-initialisation; flagged in frames.csv): check those sensors' data, labels and "
+                                          "placement",
+                                          result.failed_frames, result.poor_frames, options.reinit_error_m * 1e3));
+  }
   if (result.underdetermined_frames > 0) {
     // The prior acts only where samples are missing; a DOF that no sensor of the set ever
     // observes (e.g. the root position with orientation sensors alone) gets no

@@ -24,6 +24,10 @@ enum class DropoutPolicy {
 
 enum class SolverKind { kLevenbergMarquardt, kPenalty };
 
+// Bounds on the computation rate and on the frames resampling may make (memory).
+inline constexpr double kMaxRate_hz = 1e4;
+inline constexpr std::size_t kMaxResampledFrames = 1'000'000;
+
 struct TrackingOptions {
   SolverKind solver = SolverKind::kLevenbergMarquardt;
   LmOptions lm;                        // options of the default solver
@@ -58,6 +62,7 @@ struct FrameResult {
   bool met_budget = true;
   bool reinitialised = false;
   bool failed = false;           // could not be solved; the posture is the last good one
+  bool poor = false;             // solved, but still misses the re-initialisation criterion: does not fit its data
   bool underdetermined = false;  // some segment lacked sensors (the prior held it)
   bool gap_filled = false;       // a sample of this frame was interpolated
 };
@@ -74,7 +79,7 @@ struct TrackingResult {
   std::vector<std::vector<bool>> downweighted;  // per frame, per sensor
   std::vector<std::string> warnings;
   double compute_s = 0.0;                       // wall time of the frame loop
-  int failed_frames = 0, reinitialised_frames = 0, underdetermined_frames = 0;
+  int failed_frames = 0, reinitialised_frames = 0, underdetermined_frames = 0, poor_frames = 0;
 };
 
 // The measured trial as seen by the model: one column per model sensor (quality 0 where

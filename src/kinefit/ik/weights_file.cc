@@ -1,5 +1,6 @@
 #include "kinefit/ik/weights_file.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -7,6 +8,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
+#include "kinefit/common/yaml_errors.h"
 
 namespace kinefit {
 
@@ -17,7 +19,8 @@ RobustLoss ParseRobustLoss(const std::string& name) {
   throw InputError("unknown robust loss '" + name + "' (expected huber, cauchy or none)");
 }
 
-void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmOptions& options) {
+namespace {
+void ApplyWeights(const std::filesystem::path& path, const Model& model, LmOptions& options) {
   const std::string file = path.string();
   YAML::Node root;
   try {
@@ -28,9 +31,13 @@ void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmO
   auto fail = [&](const YAML::Node& n, const std::string& msg) -> InputError {
     return InputError::AtLine(file, n.Mark().line + 1, msg);
   };
-  auto number = [&](const YAML::Node& n, const std::string& what) {
+  // Physical ranges: a sigma of 1e-300 mm squares to 0 in the solver's weights.
+  auto number = [&](const YAML::Node& n, const std::string& what, double lo, double hi) {
     const auto v = n.IsScalar() ? ParseDouble(n.as<std::string>()) : std::nullopt;
-    if (!v || !std::isfinite(*v) || *v <= 0.0) throw fail(n, what + " must be a positive number");
+    if (!v || !std::isfinite(*v) || *v < lo || *v > hi) {
+      throw fail(n, fmt::format("{} must be a number from {:g} to {:g}, got '{}'", what, lo, hi,
+                                n.IsScalar() ? n.as<std::string>() : std::string("a list or mapping")));
+    }
     return *v;
   };
   if (!root.IsMap()) throw InputError::InFile(file, "expected a mapping with default, robust and sensors");
@@ -55,8 +62,8 @@ void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmO
   auto apply_sigmas = [&](const YAML::Node& n, double& pos, double& rot) {
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
-      if (k == "position_sigma_mm") pos = number(kv.second, k) * 1e-3;
-      else if (k == "orientation_sigma_deg") rot = number(kv.second, k) * M_PI / 180.0;
+      if (k == "position_sigma_mm") pos = number(kv.second, k, 1e-3, 1e4) * 1e-3;
+      else if (k == "orientation_sigma_deg") rot = number(kv.second, k, 1e-3, 180.0) * M_PI / 180.0;
       else throw fail(kv.first, "unknown key '" + k + "' (expected position_sigma_mm or orientation_sigma_deg)");
     }
   };
@@ -73,8 +80,14 @@ void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmO
   if (const YAML::Node r = root["robust"]) {
     for (const auto& kv : r) {
       const std::string k = kv.first.as<std::string>();
-      if (k == "loss") options.robust_loss = ParseRobustLoss(kv.second.as<std::string>());
-      else if (k == "scale_sigmas") options.robust_scale_sigmas = number(kv.second, k);
+      if (k == "loss") {
+        try {
+          options.robust_loss = ParseRobustLoss(kv.second.as<std::string>());
+        } catch (const InputError& e) {
+          throw fail(kv.second, e.what());
+        }
+      }
+      else if (k == "scale_sigmas") options.robust_scale_sigmas = number(kv.second, k, 1e-2, 1e3);
       else if (k == "sensors") {
         options.robust_sensors.assign(ns, false);
         for (const auto& n : kv.second) options.robust_sensors[sensor_index(n)] = true;
@@ -83,6 +96,11 @@ void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmO
       }
     }
   }
+}
+}  // namespace
+
+void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmOptions& options) {
+  WithYamlErrors(path.string(), [&] { ApplyWeights(path, model, options); });
 }
 
 }  // namespace kinefit

@@ -11,6 +11,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
+#include "kinefit/common/yaml_errors.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/model/builtin_data.h"
 
@@ -143,12 +144,16 @@ std::string PoseYaml(const Pose& X) {
 
 }  // namespace
 
-ModelSpec ParseModelYaml(std::string_view text, const std::string& file) {
+namespace {
+ModelSpec ParseModel(std::string_view text, const std::string& file) {
   const Ctx ctx{file};
   const YAML::Node root = LoadYaml(text, file);
   if (!root || root.IsNull()) throw InputError::InFile(file, "the model file is empty");
   CheckKeys(ctx, root, {"kinefit_model", "name", "segments", "joints", "sensors", "locks"}, "model file");
   if (!root["kinefit_model"]) ctx.Fail(root, "not a kinefit model file: the first key must be 'kinefit_model: 1'");
+  if (GetString(ctx, root, "kinefit_model", "model file") != "1") {
+    ctx.Fail(root["kinefit_model"], "unsupported model file version '" + root["kinefit_model"].as<std::string>() + "' (expected 1)");
+  }
   ModelSpec spec;
   spec.at = {file, 0};
   spec.name = root["name"] ? root["name"].as<std::string>() : std::filesystem::path(file).stem().string();
@@ -209,14 +214,27 @@ ModelSpec ParseModelYaml(std::string_view text, const std::string& file) {
   return spec;
 }
 
-std::vector<SensorSpec> ParseSensorSetYaml(std::string_view text, const std::string& file) {
+std::vector<SensorSpec> ParseSensorSet(std::string_view text, const std::string& file) {
   const Ctx ctx{file};
   const YAML::Node root = LoadYaml(text, file);
   if (!root || root.IsNull()) throw InputError::InFile(file, "the sensor-set file is empty");
   CheckKeys(ctx, root, {"kinefit_sensors", "name", "sensors"}, "sensor-set file");
   if (!root["kinefit_sensors"]) ctx.Fail(root, "not a kinefit sensor-set file: the first key must be 'kinefit_sensors: 1'");
+  if (GetString(ctx, root, "kinefit_sensors", "sensor-set file") != "1") {
+    ctx.Fail(root["kinefit_sensors"],
+             "unsupported sensor-set file version '" + root["kinefit_sensors"].as<std::string>() + "' (expected 1)");
+  }
   if (!root["sensors"]) ctx.Fail(root, "sensor-set file: missing 'sensors'");
   return ParseSensorList(ctx, root["sensors"]);
+}
+}  // namespace
+
+ModelSpec ParseModelYaml(std::string_view text, const std::string& file) {
+  return WithYamlErrors(file, [&] { return ParseModel(text, file); });
+}
+
+std::vector<SensorSpec> ParseSensorSetYaml(std::string_view text, const std::string& file) {
+  return WithYamlErrors(file, [&] { return ParseSensorSet(text, file); });
 }
 
 std::vector<std::string> BuiltinModels() { return BuiltinNames("models"); }

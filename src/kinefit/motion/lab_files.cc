@@ -159,6 +159,9 @@ LabData LoadLabData(const std::filesystem::path& path) {
       throw InputError::InFile(file, e.what());
     }
   };
+  // A FIFO would block for ever, a link loop throw deep inside; a missing file is named below.
+  std::error_code ec;
+  if (std::filesystem::exists(std::filesystem::symlink_status(path, ec))) RequireFileOrDirectory(path);
   if (std::filesystem::is_directory(path) || ext == ".tsv") {
     d.format = LabFormat::kKinefit;
     d.measurements = ReadMeasurements(path);
@@ -191,6 +194,11 @@ LabData LoadLabData(const std::filesystem::path& path) {
     throw InputError::InFile(file, "unknown measurement format '" + ext +
                                        "': kinefit reads .c3d, .trc, .sto (OpenSense quaternions, DataType=Quaternion), "
                                        ".tsv (kinefit measurements) or a directory written by 'kinefit synth'");
+  }
+  if (d.format != LabFormat::kKinefit) {
+    std::vector<std::string> dropped;
+    DropImplausibleSamples(d.measurements, &dropped);
+    take_warnings(dropped);
   }
   if (d.measurements.num_frames() == 0) throw InputError::InFile(file, "the file holds no frames");
   if (d.measurements.num_sensors() == 0) throw InputError::InFile(file, "the file holds no sensors (no labels)");

@@ -25,7 +25,8 @@ double Measurements::rate_hz() const {
 }
 
 std::filesystem::path MeasurementsPath(const std::filesystem::path& file_or_dir) {
-  if (std::filesystem::is_directory(file_or_dir)) return file_or_dir / "measurements.tsv";
+  std::error_code ec;  // a link loop is reported by the reader, naming the file
+  if (std::filesystem::is_directory(file_or_dir, ec)) return file_or_dir / "measurements.tsv";
   return file_or_dir;
 }
 
@@ -115,6 +116,10 @@ Measurements ParseMeasurements(std::string_view text, const std::string& file) {
       if (!d) throw fail(fmt::format("field {} is not a number: '{}'", k + 1, f[k]));
       if (!std::isfinite(*d)) throw fail(fmt::format("field {} is {}: missing samples are written as quality 0, not NaN", k + 1, f[k]));
       if (std::abs(*d) > kMaxAbsCoordinate) throw fail(fmt::format("field {} = {} is out of range (|x| <= 1e6)", k + 1, f[k]));
+      if (k >= 3 && k < 6 && MeasuresPosition(kind) && std::abs(*d) > kMaxAbsPosition_m) {
+        throw fail(fmt::format("field {} = {} m is not a position a body can have (|x| <= {:g} m): a unit error?", k + 1,
+                               f[k], kMaxAbsPosition_m));
+      }
       v[k] = *d;
     }
     const double t = v[0];
@@ -154,6 +159,31 @@ Measurements ParseMeasurements(std::string_view text, const std::string& file) {
   if (frame_fill != 0) throw InputError::AtLine(file, line_no, "the last frame is incomplete: every frame lists every sensor");
   if (m.time_s.empty()) throw InputError::AtLine(file, line_no, "the file holds no frames");
   return m;
+}
+
+std::size_t DropImplausibleSamples(Measurements& m, std::vector<std::string>* warnings) {
+  std::size_t total = 0;
+  for (std::size_t s = 0; s < m.num_sensors(); ++s) {
+    std::size_t dropped = 0;
+    double first_t = 0.0;
+    for (std::size_t f = 0; f < m.num_frames(); ++f) {
+      Sample& x = m.at(f, s);
+      if (!x.valid()) continue;
+      const bool position_ok = !MeasuresPosition(m.kinds[s]) ||
+                               (x.p_world.allFinite() && x.p_world.cwiseAbs().maxCoeff() <= kMaxAbsPosition_m);
+      const bool rotation_ok = !MeasuresOrientation(m.kinds[s]) || IsRotation(x.R_world, kRotationTolerance);
+      if (position_ok && rotation_ok && std::isfinite(x.quality)) continue;
+      if (dropped++ == 0) first_t = m.time_s[f];
+      x = Sample{0.0, Vec3::Zero(), Mat3::Identity()};
+    }
+    if (dropped && warnings) {
+      warnings->push_back(fmt::format("sensor '{}': {} sample(s) with a non-finite or absurd value (|x| > {:g} m, or not a "
+                                      "rotation) treated as missing, the first at t = {:g} s",
+                                      m.sensor_names[s], dropped, kMaxAbsPosition_m, first_t));
+    }
+    total += dropped;
+  }
+  return total;
 }
 
 std::string FormatMeasurements(const Measurements& m) {

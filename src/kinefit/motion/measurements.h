@@ -34,6 +34,16 @@ struct Measurements {
   double duration_s() const { return time_s.empty() ? 0.0 : time_s.back() - time_s.front(); }
 };
 
+// The largest |coordinate| a measured position may have, metres. Beyond it a value is a
+// unit or format error (a TRC coordinate of 1e12 mm), never a place a body can be. One
+// bound for every format: kinefit's .tsv refuses the file, lab files lose the sample.
+inline constexpr double kMaxAbsPosition_m = 1e4;
+
+// Lab files (C3D, TRC, OpenSense) carry glitches: a sample with a non-finite or absurd
+// position (beyond kMaxAbsPosition_m) or an orientation that is not a rotation becomes
+// missing (quality 0), counted per sensor in `warnings`. Returns how many were dropped.
+std::size_t DropImplausibleSamples(Measurements& m, std::vector<std::string>* warnings);
+
 // kinefit's own measurement file (docs/formats.md, "measurements.tsv"). The reader
 // checks everything and throws InputError "file:line: ..." on: unknown header line,
 // unknown sensor or kind, missing or extra columns, bad numbers, NaN/inf, quality

@@ -12,6 +12,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
+#include "kinefit/common/yaml_errors.h"
 #include "kinefit/math/rigid_fit.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/model/builtin_data.h"
@@ -240,9 +241,7 @@ SensorMapEntry ParseEntry(const Ctx& ctx, const YAML::Node& n) {
   return e;
 }
 
-}  // namespace
-
-SensorMap ParseSensorMap(std::string_view text, const std::string& source) {
+SensorMap ParseMap(std::string_view text, const std::string& source) {
   const Ctx ctx{source};
   // const: operator[] on a non-const node may add the key it looks up.
   const YAML::Node root = [&] {
@@ -288,6 +287,11 @@ SensorMap ParseSensorMap(std::string_view text, const std::string& source) {
     map.sensors.push_back(std::move(e));
   }
   return map;
+}
+}  // namespace
+
+SensorMap ParseSensorMap(std::string_view text, const std::string& source) {
+  return WithYamlErrors(source, [&] { return ParseMap(text, source); });
 }
 
 std::vector<std::string> BuiltinSensorMaps() {

@@ -20,6 +20,11 @@
 
 namespace kinefit {
 
+// The most frames a report draws: its page grows ~2 KB per frame and a browser cannot
+// open a page whose embedded data outgrow its largest string (~500 MB); 100 000 frames
+// are 17 min at 100 Hz.
+inline constexpr std::size_t kMaxReportFrames = 100'000;
+
 struct ReportInput {
   std::filesystem::path dir;        // a tracking run's output directory (summary.json, ...)
   Model model;                      // the model the run tracked with (see ResolveReportModel)

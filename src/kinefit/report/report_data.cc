@@ -239,6 +239,11 @@ json BuildReportData(const ReportInput& in) {
   const Csv poses = ReadCsv(dir / "segment_poses.csv");
   const std::size_t nf = poses.rows.size();
   if (nf == 0) throw InputError::InFile(poses.file, "has no frames");
+  if (nf > kMaxReportFrames) {
+    throw InputError::InFile(poses.file, fmt::format("has {} frames; a report draws at most {} (a browser cannot open a "
+                                                     "larger page): track a shorter part of the trial, or a lower --rate",
+                                                     nf, kMaxReportFrames));
+  }
   const std::size_t nseg = model.segments().size(), nsen = model.sensors().size();
   std::vector<double> time(nf);
   for (std::size_t f = 0; f < nf; ++f) {

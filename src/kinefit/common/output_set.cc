@@ -1,0 +1,279 @@
+#include "kinefit/common/output_set.h"
+
+#include <fcntl.h>
+#include <stdio.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <nlohmann/json.hpp>
+#include <algorithm>
+#include <random>
+#include <set>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+
+namespace kinefit {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Errno(int err) { return std::strerror(err); }
+
+// flock on OUT/.kinefit.lock; retried when the file was replaced between open and lock
+// (a run that just committed swapped the directory under it).
+int AcquireLock(const fs::path& lock_path, const std::string& run_id, const fs::path& dir) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      throw InputError::InFile(dir.string(), "cannot write into the output directory: " + Errno(errno) +
+                                                 " (choose a writable output directory)");
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      char buf[128] = {};
+      const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+      ::close(fd);
+      const std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string("unknown");
+      throw ResourceError(dir.string() + ": another kinefit run is writing this output directory (" + holder +
+                          "); wait for it to finish or write to another directory");
+    }
+    struct stat by_fd {}, by_name {};
+    if (::fstat(fd, &by_fd) == 0 && ::stat(lock_path.c_str(), &by_name) == 0 && by_fd.st_ino == by_name.st_ino &&
+        by_fd.st_dev == by_name.st_dev) {
+      const std::string who = fmt::format("pid {}, run {}", ::getpid(), run_id);
+      if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, who.data(), who.size(), 0) < 0) {
+        // The lock holds without its note; the note only improves the message of a second run.
+      }
+      return fd;
+    }
+    ::close(fd);
+  }
+  throw ResourceError(dir.string() + ": the output directory keeps changing under kinefit; is another program writing it?");
+}
+
+std::uint64_t Fnv1a64(std::string_view data) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : data) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+bool IsBookkeeping(const fs::path& relative) {
+  return relative == kLockName || relative == kManifestName;
+}
+
+// The files a manifest lists (relative paths), empty when there is none.
+std::set<std::string> ManifestFiles(const fs::path& dir) {
+  std::set<std::string> out;
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / kManifestName, ec)) return out;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir / kManifestName, 64u << 20), nullptr, false);
+  if (!j.is_object() || !j.contains("files") || !j["files"].is_array()) return out;
+  for (const auto& f : j["files"]) {
+    if (f.is_object() && f.contains("path") && f["path"].is_string()) out.insert(f["path"].get<std::string>());
+  }
+  return out;
+}
+
+// Top-level name of a manifest path ("trial1/frames.csv" → "trial1").
+std::string TopName(const std::string& relative) { return relative.substr(0, relative.find('/')); }
+
+std::set<std::string> TopNames(const std::set<std::string>& files) {
+  std::set<std::string> out;
+  for (const auto& f : files) out.insert(TopName(f));
+  return out;
+}
+
+bool ExchangeDirectories(const fs::path& a, const fs::path& b) {
+#ifdef RENAME_EXCHANGE
+  if (::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE) == 0) return true;
+  if (errno != EINVAL && errno != ENOSYS && errno != EOPNOTSUPP) {
+    throw ResourceError(b.string() + ": cannot move the new outputs into place: " + Errno(errno));
+  }
+#endif
+  return false;
+}
+
+}  // namespace
+
+std::string NewRunId() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &utc);
+  std::random_device rd;
+  return fmt::format("{}-{}-{:04x}", stamp, ::getpid(), rd() & 0xffffu);
+}
+
+void RequireFiniteText(std::string_view text, const std::string& file) {
+  std::size_t line = 1, i = 0;
+  auto is_token_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_'; };
+  while (i < text.size()) {
+    if (text[i] == '\n') ++line;
+    if (!is_token_char(text[i])) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < text.size() && is_token_char(text[j])) ++j;
+    std::string token(text.substr(i, j - i));
+    for (char& c : token) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (token == "nan" || token == "inf" || token == "infinity") {
+      throw Error(fmt::format("{}:{}: internal error: a non-finite number ('{}') was about to be written; nothing was "
+                              "written and the previous outputs are unchanged (please report this as a bug)",
+                              file, line, token));
+    }
+    i = j;
+  }
+}
+
+OutputSet::OutputSet(const fs::path& dir, std::string_view command) : command_(command), run_id_(NewRunId()) {
+  if (dir.empty()) throw InputError("the output directory is an empty string: give a directory, e.g. -o out");
+  dir_ = fs::absolute(dir).lexically_normal();
+  if (!dir_.has_filename()) dir_ = dir_.parent_path();  // "out/"
+  if (dir_ == dir_.root_path()) throw InputError("the output directory cannot be the file-system root");
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec || !fs::is_directory(dir_, ec)) {
+    throw InputError::InFile(dir_.string(), "cannot use as the output directory: " +
+                                                (ec ? ec.message() : std::string("it exists and is not a directory")));
+  }
+  lock_fd_ = AcquireLock(dir_ / kLockName, run_id_, dir_);
+  try {
+    // What cannot be carried over into the new set is refused now, before any work.
+    const std::set<std::string> previous = TopNames(ManifestFiles(dir_));
+    previous_.assign(previous.begin(), previous.end());
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      const std::string name = e.path().filename().string();
+      if (IsBookkeeping(name) || previous.count(name)) continue;
+      if (!e.is_symlink() && !e.is_regular_file()) {
+        throw InputError::InFile(e.path().string(),
+                                 "the output directory holds this, which no kinefit run wrote: kinefit replaces its "
+                                 "output directory as a whole; move it away, or write to a directory of its own");
+      }
+    }
+    // Staging directories of runs that were killed: nobody else can own them under our lock.
+    const std::string prefix = "." + dir_.filename().string() + ".kinefit-";
+    for (const auto& e : fs::directory_iterator(dir_.parent_path())) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind(prefix, 0) == 0 && name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0) {
+        fs::remove_all(e.path(), ec);
+      }
+    }
+    staging_ = dir_.parent_path() / (prefix + run_id_ + ".tmp");
+    if (!fs::create_directory(staging_, ec) || ec) {
+      throw InputError::InFile(dir_.string(), "cannot write beside the output directory (" + staging_.parent_path().string() +
+                                                  "): " + (ec ? ec.message() : std::string("exists")) +
+                                                  " (kinefit writes a new set beside it, then swaps it in)");
+    }
+    staging_lock_fd_ = AcquireLock(staging_ / kLockName, run_id_, staging_);
+  } catch (...) {
+    ::close(lock_fd_);
+    throw;
+  }
+}
+
+OutputSet::~OutputSet() {
+  std::error_code ec;
+  if (!committed_ && !staging_.empty()) fs::remove_all(staging_, ec);
+  if (staging_lock_fd_ >= 0) ::close(staging_lock_fd_);
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+void OutputSet::RequireNotReplaced(const fs::path& path, const std::string& option) const {
+  std::error_code ec;
+  if (path.empty() || !fs::exists(path, ec)) return;
+  const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
+  const fs::path rel = p.lexically_relative(fs::weakly_canonical(dir_, ec));
+  if (rel.empty() || *rel.begin() == "..") return;
+  const std::string top = rel.begin()->string();
+  if (rel == "." || std::find(previous_.begin(), previous_.end(), top) != previous_.end()) {
+    throw InputError(option + " " + path.string() + " is " + (rel == "." ? "the output directory" : "part of the previous outputs in " + dir_.string()) +
+                     ", which this run replaces as a whole: write to another directory, or copy the input out of it first");
+  }
+}
+
+fs::path OutputSet::FinalPath(const fs::path& staged) const {
+  const fs::path rel = staged.lexically_relative(staging_);
+  if (rel.empty() || *rel.begin() == "..") return staged;
+  return dir_ / rel;
+}
+
+void OutputSet::Commit() {
+  nlohmann::json files = nlohmann::json::array();
+  std::vector<fs::directory_entry> staged(fs::recursive_directory_iterator(staging_), {});
+  std::sort(staged.begin(), staged.end());
+  for (const auto& e : staged) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = e.path().lexically_relative(staging_);
+    if (IsBookkeeping(rel)) continue;
+    const std::string text = ReadFile(e.path());
+    if (e.path().extension() != ".html") RequireFiniteText(text, FinalPath(e.path()).string());
+    files.push_back({{"path", rel.generic_string()}, {"bytes", text.size()}, {"fnv1a64", fmt::format("{:016x}", Fnv1a64(text))}});
+  }
+  // Files a person put beside the outputs survive; the previous run's own files do not.
+  const std::set<std::string> previous = TopNames(ManifestFiles(dir_));
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    const std::string name = e.path().filename().string();
+    const fs::path target = staging_ / name;
+    std::error_code ec;
+    if (IsBookkeeping(name) || previous.count(name) || fs::exists(fs::symlink_status(target))) continue;
+    if (e.is_symlink()) fs::copy_symlink(e.path(), target, ec);
+    else if (::link(e.path().c_str(), target.c_str()) != 0) fs::copy_file(e.path(), target, ec);
+    if (ec) throw ResourceError(e.path().string() + ": cannot carry over into the new output set: " + ec.message());
+  }
+  const nlohmann::json manifest = {{"kinefit_manifest", 1}, {"run_id", run_id_}, {"command", command_}, {"files", files}};
+  WriteFileAtomic(staging_ / kManifestName, manifest.dump(2) + "\n");
+  if (!ExchangeDirectories(staging_, dir_)) {
+    // File systems without RENAME_EXCHANGE: two renames; between them the previous set
+    // is under the staging name (docs/reliability.md).
+    const fs::path old = staging_.string() + ".old";
+    if (::rename(dir_.c_str(), old.c_str()) != 0 || ::rename(staging_.c_str(), dir_.c_str()) != 0) {
+      throw ResourceError(dir_.string() + ": cannot move the new outputs into place: " + Errno(errno));
+    }
+    std::error_code ec;
+    fs::rename(old, staging_, ec);
+  }
+  committed_ = true;
+  std::error_code ec;
+  fs::remove_all(staging_, ec);  // now the previous set
+}
+
+void AddToOutputSet(const fs::path& dir, const fs::path& file, const std::function<void()>& write) {
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / kManifestName, ec)) {
+    write();
+    return;
+  }
+  const int fd = AcquireLock(dir / kLockName, "adding " + file.filename().string(), dir);
+  try {
+    write();
+    const std::string rel = fs::absolute(file).lexically_normal().lexically_relative(fs::absolute(dir).lexically_normal()).generic_string();
+    nlohmann::json m = nlohmann::json::parse(ReadFile(dir / kManifestName, 64u << 20), nullptr, false);
+    if (!rel.empty() && rel.rfind("..", 0) != 0 && m.is_object() && m.contains("files") && m["files"].is_array()) {
+      const std::string text = ReadFile(file);
+      nlohmann::json files = nlohmann::json::array();
+      for (const auto& f : m["files"]) {
+        if (!(f.is_object() && f.value("path", "") == rel)) files.push_back(f);
+      }
+      files.push_back({{"path", rel}, {"bytes", text.size()}, {"fnv1a64", fmt::format("{:016x}", Fnv1a64(text))}});
+      m["files"] = files;
+      WriteFileAtomic(dir / kManifestName, m.dump(2) + "\n");
+    }
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
+}
+
+}  // namespace kinefit
