@@ -160,6 +160,24 @@ TEST_F(Faults, AbsurdCoordinatesInC3dAndOpenSenseFiles) {
   CheckOutputSet(dir_ / "out_sto");
 }
 
+TEST_F(Faults, AbsurdValuesInAReferenceMotion) {
+  std::string mot = Slurp(data() / "truth.mot");
+  const auto row = mot.find("\n0.1\t");  // the sixth frame at 50 Hz
+  ASSERT_NE(row, std::string::npos);
+  for (const std::string value : {"1e300", "nan", "-1e400"}) {
+    std::string text = mot;
+    const auto cell = text.find('\t', row + 1);
+    text.replace(cell + 1, text.find('\t', cell + 1) - cell - 1, value);
+    Spit(dir_ / "ref.mot", text);
+    const fs::path out = dir_ / ("out" + value);
+    const Outcome r = Ik(data(), out, {"--reference", (dir_ / "ref.mot").string()});
+    EXPECT_TRUE(r.exited) << r.output;
+    EXPECT_THAT(r.code, AnyOf(0, 1)) << value << ": " << r.output;
+    if (r.code == 1) EXPECT_THAT(r.output, HasSubstr("ref.mot:"));
+    CheckOutputSet(out);
+  }
+}
+
 TEST_F(Faults, WeightsSigmaOf1e300IsRefusedWithItsLine) {
   Spit(dir_ / "w.yaml", "default:\n  position_sigma_mm: 1e-300\n");
   const Outcome r = Ik(data(), dir_ / "out", {"--weights", (dir_ / "w.yaml").string()});
@@ -291,7 +309,14 @@ TEST_F(Faults, NoReportRemovesThePreviousReport) {
   EXPECT_EXIT_CODE(r, 0);
   EXPECT_FALSE(fs::exists(out / "report.html"));
   EXPECT_EQ(Slurp(out / "notes.txt"), "mine\n");
-  EXPECT_NE(CheckOutputSet(out, {"notes.txt"}), "");
+  const std::string run_id = CheckOutputSet(out, {"notes.txt"});
+  EXPECT_NE(run_id, "");
+  // `kinefit report DIR` adds its page to the set (and the next run removes it again).
+  EXPECT_EXIT_CODE(RunKinefit({"report", out.string()}, dir_ / "report.log"), 0);
+  EXPECT_EQ(CheckOutputSet(out, {"notes.txt"}), run_id);
+  EXPECT_TRUE(fs::exists(out / "report.html"));
+  EXPECT_EXIT_CODE(Ik(data(), out, {"--no-report"}), 0);
+  EXPECT_FALSE(fs::exists(out / "report.html"));
 }
 
 TEST_F(Faults, InputsInsideTheSetTheRunReplacesAreRefused) {
@@ -301,6 +326,36 @@ TEST_F(Faults, InputsInsideTheSetTheRunReplacesAreRefused) {
   EXPECT_EXIT_CODE(r, 1);
   EXPECT_THAT(r.output, HasSubstr("is the output directory, which this run replaces"));
   EXPECT_TRUE(fs::exists(out / "measurements.tsv"));
+}
+
+TEST_F(Faults, RunWithSeveralTrialsIsOneSetAndLosesItsStaleTrials) {
+  // Calibration and every trial's outputs are one set; a later run with one trial leaves
+  // none of the earlier trial directories behind.
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--motion", "calib-all", "-o", (dir_ / "all").string()}, dir_ / "a.log").code, 0);
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "-o", (dir_ / "t1").string()}, dir_ / "b.log").code, 0);
+  fs::copy(dir_ / "t1", dir_ / "t2");
+  const fs::path out = dir_ / "out";
+  const std::vector<std::string> run{"run", "--sensors", "v3-clusters", "--calibration", (dir_ / "all").string(), "--no-report", "-o",
+                                     out.string(), "--data", (dir_ / "t1").string()};
+  std::vector<std::string> two = run;
+  two.push_back((dir_ / "t2").string());
+  Outcome r = RunKinefit(two, dir_ / "run2.log");
+  EXPECT_EXIT_CODE(r, 0);
+  EXPECT_NE(CheckOutputSet(out), "");
+  EXPECT_TRUE(fs::exists(out / "t2" / "summary.json"));
+  r = RunKinefit(run, dir_ / "run1.log");
+  EXPECT_EXIT_CODE(r, 0);
+  EXPECT_NE(CheckOutputSet(out), "");
+  EXPECT_TRUE(fs::exists(out / "summary.json"));
+  EXPECT_FALSE(fs::exists(out / "t1"));
+  EXPECT_FALSE(fs::exists(out / "t2"));
+}
+
+TEST_F(Faults, AFailedFirstRunLeavesNoDirectory) {
+  const Outcome r = Ik(data(), dir_ / "new" / "out", {"--rate", "0.1"});
+  EXPECT_EXIT_CODE(r, 1);
+  EXPECT_FALSE(fs::exists(dir_ / "new" / "out"));
+  EXPECT_EQ(StagingLeftovers(dir_ / "new" / "out"), 0);
 }
 
 // --- Resource limits -----------------------------------------------------------------

@@ -142,6 +142,7 @@ OutputSet::OutputSet(const fs::path& dir, std::string_view command) : command_(c
   if (!dir_.has_filename()) dir_ = dir_.parent_path();  // "out/"
   if (dir_ == dir_.root_path()) throw InputError("the output directory cannot be the file-system root");
   std::error_code ec;
+  created_dir_ = !fs::exists(fs::symlink_status(dir_, ec));
   fs::create_directories(dir_, ec);
   if (ec || !fs::is_directory(dir_, ec)) {
     throw InputError::InFile(dir_.string(), "cannot use as the output directory: " +
@@ -177,14 +178,23 @@ OutputSet::OutputSet(const fs::path& dir, std::string_view command) : command_(c
     }
     staging_lock_fd_ = AcquireLock(staging_ / kLockName, run_id_, staging_);
   } catch (...) {
+    RemoveIfCreated();
     ::close(lock_fd_);
     throw;
   }
 }
 
+void OutputSet::RemoveIfCreated() const {
+  std::error_code ec;
+  if (!created_dir_ || committed_) return;
+  fs::remove(dir_ / kLockName, ec);
+  fs::remove(dir_, ec);  // only when empty
+}
+
 OutputSet::~OutputSet() {
   std::error_code ec;
   if (!committed_ && !staging_.empty()) fs::remove_all(staging_, ec);
+  RemoveIfCreated();
   if (staging_lock_fd_ >= 0) ::close(staging_lock_fd_);
   if (lock_fd_ >= 0) ::close(lock_fd_);
 }

@@ -25,7 +25,9 @@ class OutputSet {
   // fail about the location fails here, before any work. Throws InputError for an empty
   // or unwritable path, ResourceError when another run holds the lock.
   OutputSet(const std::filesystem::path& dir, std::string_view command);
-  ~OutputSet();  // without Commit(): removes the staging directory; the previous set stays
+  // Without Commit(): removes the staging directory (and the output directory when this
+  // run created it); the previous set stays.
+  ~OutputSet();
   OutputSet(const OutputSet&) = delete;
   OutputSet& operator=(const OutputSet&) = delete;
 
@@ -45,11 +47,12 @@ class OutputSet {
   void Commit();
 
  private:
+  void RemoveIfCreated() const;
   std::filesystem::path dir_, staging_;
   std::string command_, run_id_;
   std::vector<std::string> previous_;  // top-level names of the previous set
   int lock_fd_ = -1, staging_lock_fd_ = -1;
-  bool committed_ = false;
+  bool committed_ = false, created_dir_ = false;  // created: removed again when nothing was committed
 };
 
 // Writes one more file into a committed set (`kinefit report DIR`): under the set's lock,
