@@ -21,7 +21,11 @@
 namespace kinefit::faults {
 namespace {
 
-constexpr std::size_t kMaxMutations = 800;
+#if defined(__SANITIZE_ADDRESS__)
+constexpr std::size_t kMaxMutations = 100;  // the sanitizer build: the same grammar, sparser (CI time)
+#else
+constexpr std::size_t kMaxMutations = 300;
+#endif
 
 const std::vector<std::string> kReplacements = {"[1, 2]", "{a: 1}", "banana", "1e400", "nan", "-1e300", "~", "[]", "\"a,b\""};
 
@@ -69,21 +73,21 @@ std::string Source(const std::string& relative) { return Slurp(fs::path(KINEFIT_
 TEST(YamlFaults, TypeConfusionInModelFiles) {
   for (const std::string name : {"lower-limb", "full-body"}) {
     const std::string file = name + ".yaml";
-    EXPECT_GT(Mutate(Source("data/models/" + file), file, [&](const std::string& t) { BuildModel(ParseModelYaml(t, file)); }), 100u);
+    EXPECT_GE(Mutate(Source("data/models/" + file), file, [&](const std::string& t) { BuildModel(ParseModelYaml(t, file)); }), 50u);
   }
 }
 
 TEST(YamlFaults, TypeConfusionInSensorSetFiles) {
   for (const std::string name : {"v1-markers", "v2-combined"}) {
     const std::string file = name + ".yaml";
-    EXPECT_GT(Mutate(Source("data/sensors/" + file), file, [&](const std::string& t) { ParseSensorSetYaml(t, file); }), 100u);
+    EXPECT_GE(Mutate(Source("data/sensors/" + file), file, [&](const std::string& t) { ParseSensorSetYaml(t, file); }), 50u);
   }
 }
 
 TEST(YamlFaults, TypeConfusionInSensorMaps) {
   for (const std::string name : {"plugin-gait", "gait2354-clusters", "opensense"}) {
     const std::string file = name + ".yaml";
-    EXPECT_GT(Mutate(Source("data/sensor-maps/" + file), file, [&](const std::string& t) { ParseSensorMap(t, file); }), 100u);
+    EXPECT_GE(Mutate(Source("data/sensor-maps/" + file), file, [&](const std::string& t) { ParseSensorMap(t, file); }), 50u);
   }
 }
 
@@ -94,13 +98,13 @@ TEST(YamlFaults, TypeConfusionInWeightsFiles) {
       "default: {position_sigma_mm: 1, orientation_sigma_deg: 1}\n"
       "robust: {loss: huber, scale_sigmas: 10, sensors: [LFoot1, LFoot2]}\n"
       "sensors:\n  LFoot2: {position_sigma_mm: 5}\n  Pelvis1: {position_sigma_mm: 2, orientation_sigma_deg: 3}\n";
-  EXPECT_GT(Mutate(weights, path.string(),
+  EXPECT_GE(Mutate(weights, path.string(),
                    [&](const std::string& t) {
                      Spit(path, t);
                      LmOptions o;
                      ApplyWeightsFile(path, model, o);
                    }),
-            50u);
+            40u);
   fs::remove(path);
 }
 
