@@ -40,6 +40,7 @@ struct ChildOptions {
   long kill_after_ms = -1;  // SIGKILL after this long (-1: never)
   rlim_t address_space_bytes = 0, file_size_bytes = 0;  // 0: no limit
   double timeout_s = 60.0;  // a hang is a failure, not a stuck suite
+  fs::path cwd;             // empty: the test's
 };
 
 struct Child {
@@ -63,6 +64,7 @@ inline Child Start(const std::vector<std::string>& args, const fs::path& log, co
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
+    if (!o.cwd.empty() && chdir(o.cwd.c_str()) != 0) _exit(126);
     if (o.address_space_bytes) {
       const rlimit r{o.address_space_bytes, o.address_space_bytes};
       setrlimit(RLIMIT_AS, &r);

@@ -395,6 +395,16 @@ TEST_F(Faults, UnwritableOutputLocationFailsBeforeTheSolve) {
   r = Ik(data(), "");
   EXPECT_EXIT_CODE(r, 1);
   EXPECT_THAT(r.output, HasSubstr("the output directory is an empty string"));
+  ChildOptions here;  // run from inside the would-be output directory (never the build tree)
+  here.cwd = dir_ / "cwd";
+  fs::create_directories(here.cwd / "sub");
+  r = Ik(data(), here.cwd, {}, here);
+  EXPECT_EXIT_CODE(r, 1);
+  EXPECT_THAT(r.output, HasSubstr("is the current directory or holds it"));
+  here.cwd = here.cwd / "sub";
+  r = Ik(data(), "..", {}, here);
+  EXPECT_EXIT_CODE(r, 1);
+  EXPECT_THAT(r.output, HasSubstr("is the current directory or holds it"));
   if (geteuid() != 0) {  // root writes anywhere: the mode bits prove nothing then
     const fs::path ro = dir_ / "ro";
     fs::create_directories(ro / "out");

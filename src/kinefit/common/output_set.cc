@@ -138,10 +138,19 @@ void RequireFiniteText(std::string_view text, const std::string& file) {
 
 OutputSet::OutputSet(const fs::path& dir, std::string_view command) : command_(command), run_id_(NewRunId()) {
   if (dir.empty()) throw InputError("the output directory is an empty string: give a directory, e.g. -o out");
-  dir_ = fs::absolute(dir).lexically_normal();
+  std::error_code ec;
+  // A symbolic link to the output directory: the set replaces the directory it names.
+  dir_ = fs::weakly_canonical(fs::absolute(dir), ec);
+  if (ec) dir_ = fs::absolute(dir);
+  dir_ = dir_.lexically_normal();
   if (!dir_.has_filename()) dir_ = dir_.parent_path();  // "out/"
   if (dir_ == dir_.root_path()) throw InputError("the output directory cannot be the file-system root");
-  std::error_code ec;
+  const fs::path cwd = fs::current_path(ec).lexically_normal();
+  if (const fs::path rel = cwd.lexically_relative(dir_); !ec && !rel.empty() && *rel.begin() != "..") {
+    // Swapping it would leave the shell that started kinefit in a deleted directory.
+    throw InputError(dir.string() + " is the current directory or holds it: kinefit replaces its output directory as a "
+                     "whole; give a directory of its own, e.g. -o out");
+  }
   created_dir_ = !fs::exists(fs::symlink_status(dir_, ec));
   fs::create_directories(dir_, ec);
   if (ec || !fs::is_directory(dir_, ec)) {
