@@ -90,6 +90,30 @@ void RequireInputsKept(const OutputSet& set, const IkArgs& a) {
   set.RequireNotReplaced(a.reference, "--reference");
 }
 
+namespace {
+// The reference motion (--reference, else truth.mot beside synth data), read and checked
+// before the solve so that a wrong file fails at once.
+std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& model, std::filesystem::path* path) {
+  std::filesystem::path& reference = *path;
+  reference = a.reference;
+  std::error_code ec;
+  if (reference.empty() && std::filesystem::is_directory(a.data, ec) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
+    reference = std::filesystem::path(a.data) / "truth.mot";
+  }
+  if (reference.empty()) return std::nullopt;
+  io::NumericTable table = io::ReadSto(reference);
+  const std::vector<std::string> labels = CoordinateLabels(model);
+  bool any = false;
+  for (std::size_t k = 6; k < labels.size() && !any; ++k) any = table.Column(labels[k]) >= 0;
+  if (!any && labels.size() > 6) {
+    throw InputError::InFile(reference.string(), "no column is one of model '" + model.name() + "''s joint angles (" + labels[6] +
+                                                     ", ...): --reference compares columns of the same name; "
+                                                     "rename the columns or leave --reference out");
+  }
+  return table;
+}
+}  // namespace
+
 IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::path& dir, bool print) {
   Stage reading("reading the model and the measurements");
   Model model = LoadModel(a.model, a.sensors);
@@ -127,24 +151,8 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
     o.lm.prior_sigma = a.smooth_deg * M_PI / 180.0;
   }
 
-  // The reference is read and checked before the solve, so a wrong file fails at once.
-  std::filesystem::path reference = a.reference;
-  std::error_code ec;
-  if (reference.empty() && std::filesystem::is_directory(a.data, ec) && std::filesystem::exists(std::filesystem::path(a.data) / "truth.mot")) {
-    reference = std::filesystem::path(a.data) / "truth.mot";
-  }
-  std::optional<io::NumericTable> reference_table;
-  if (!reference.empty()) {
-    reference_table = io::ReadSto(reference);
-    const std::vector<std::string> labels = CoordinateLabels(model);
-    bool any = false;
-    for (std::size_t k = 6; k < labels.size() && !any; ++k) any = reference_table->Column(labels[k]) >= 0;
-    if (!any && labels.size() > 6) {
-      throw InputError::InFile(reference.string(), "no column is one of model '" + model.name() + "''s joint angles (" + labels[6] +
-                                                       ", ...): --reference compares columns of the same name; "
-                                                       "rename the columns or leave --reference out");
-    }
-  }
+  std::filesystem::path reference;
+  const std::optional<io::NumericTable> reference_table = ReadReference(a, model, &reference);
   Stage solving("solving the frames");
   IkRun run{model, Track(model, data, o), {}, std::nullopt};
   run.info.run_id = set.run_id();

@@ -263,6 +263,11 @@ void OutputSet::Commit() {
     fs::rename(old, staging_, ec);
   }
   committed_ = true;
+  // The swap itself on disk (a power loss after it must not bring the previous set back).
+  if (const int parent = ::open(dir_.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); parent >= 0) {
+    ::fsync(parent);
+    ::close(parent);
+  }
   std::error_code ec;
   fs::remove_all(staging_, ec);  // now the previous set
 }
