@@ -331,8 +331,8 @@ TEST_F(Faults, InputsInsideTheSetTheRunReplacesAreRefused) {
 TEST_F(Faults, RunWithSeveralTrialsIsOneSetAndLosesItsStaleTrials) {
   // Calibration and every trial's outputs are one set; a later run with one trial leaves
   // none of the earlier trial directories behind.
-  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--motion", "calib-all", "-o", (dir_ / "all").string()}, dir_ / "a.log").code, 0);
-  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "-o", (dir_ / "t1").string()}, dir_ / "b.log").code, 0);
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--motion", "calib-all", "--rate", "25", "-o", (dir_ / "all").string()}, dir_ / "a.log").code, 0);
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--rate", "25", "-o", (dir_ / "t1").string()}, dir_ / "b.log").code, 0);
   fs::copy(dir_ / "t1", dir_ / "t2");
   const fs::path out = dir_ / "out";
   const std::vector<std::string> run{"run", "--sensors", "v3-clusters", "--calibration", (dir_ / "all").string(), "--no-report", "-o",
