@@ -1,0 +1,170 @@
+// The steps of Calibrate (calibration.h), each a function with its own tests; not part of
+// the public API. In the order Calibrate runs them:
+//   MapExercises → AverageReferencePosture → ChoosePoseSources → CalcAllSourcePoses →
+//   HeadingFrame → GivenCentres → FitFunctionalCentre (per joint) → RejectUnmovedJoints →
+//   PlaceHingeCentres → MakeReferenceGeometry → BuildSubjectModel → RefineCalibration →
+//   ReportJoints / ReportSegments / ReportSensors / ReportExercises.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "kinefit/calibration/calibration.h"
+#include "kinefit/calibration/internal.h"
+#include "kinefit/calibration/joint_centre.h"
+
+namespace kinefit::calib {
+
+inline constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// 1. Each exercise mapped to the model's sensors by name; fills result->exercises (names,
+//    sizes, unknown columns) and warns about sensors never seen. Throws InputError when
+//    no exercise holds a sensor of the model.
+std::vector<ExerciseSamples> MapExercises(const Model& generic, const std::vector<Measurements>& exercises,
+                                          const CalibrationOptions& o, CalibrationResult* result);
+
+// 2. The reference posture: every sensor's mean over the reference interval.
+struct ReferencePosture {
+  std::vector<std::size_t> frames;  // frame indices in the reference exercise
+  std::vector<Sample> samples;      // per model sensor; quality 0: not seen in the interval
+  std::vector<int> count;           // per model sensor: valid samples averaged
+  bool still = true;                // no sensor moved beyond the still_* limits
+};
+ReferencePosture AverageReferencePosture(const Model& generic, const ExerciseSamples& reference, const CalibrationOptions& o,
+                                         CalibrationResult* result);
+
+// 3. A pose source per segment: combined sensor, marker cluster (11.3, its layout taken
+//    from the reference posture), orientation + marker, or orientation only.
+std::vector<PoseSource> ChoosePoseSources(const Model& generic, const std::vector<Sample>& reference,
+                                          std::vector<std::string>* warnings);
+
+// 4. Every source's world pose in every frame of every exercise, and in the reference posture.
+struct SourcePoses {
+  std::size_t num_segments = 0;
+  std::vector<std::vector<Pose>> X;    // [exercise][frame * num_segments + segment]
+  std::vector<std::vector<double>> q;  // quality, 0: no pose
+  std::vector<std::optional<Pose>> X_reference;  // per segment: mean over the reference interval
+  std::size_t frames(std::size_t e) const { return num_segments ? q[e].size() / num_segments : 0; }
+  double quality(std::size_t e, std::size_t f, int g) const { return q[e][f * num_segments + static_cast<std::size_t>(g)]; }
+  const Pose& pose(std::size_t e, std::size_t f, int g) const { return X[e][f * num_segments + static_cast<std::size_t>(g)]; }
+};
+SourcePoses CalcAllSourcePoses(const std::vector<PoseSource>& sources, const std::vector<ExerciseSamples>& exercises,
+                               const ReferencePosture& reference, int reference_exercise);
+
+// 5. The heading-aligned upright frame (1-axis lateral, 3-axis up) from the base segment's
+//    sensors with their generic placements, as OpenSense's IMU placer does; the world
+//    1-axis when they cannot say (with a warning).
+Mat3 HeadingFrame(const Model& generic, const std::vector<Sample>& reference, const CalibrationOptions& o,
+                  std::vector<std::string>* warnings);
+
+// Centres given by the protocol instead of the motion (CalibrationOptions::landmark_centres),
+// world, reference posture; per joint.
+struct GivenCentre {
+  Vec3 x_world = Vec3::Zero();
+  std::string description;  // "landmarks LKneeLat, LKneeMed"
+};
+std::vector<std::optional<GivenCentre>> GivenCentres(const Model& generic, const CalibrationOptions& o,
+                                                     const ReferencePosture& reference, const std::string& reference_text);
+
+// Per-joint working data.
+struct JointWork {
+  bool has_sources = false;
+  JointCentreFit fit;
+  std::vector<std::vector<std::size_t>> kept;  // per exercise: frame indices used
+  int valid = 0;
+  double largest_rotation_rad = 0.0;           // relative to the first valid frame
+  double selection_threshold = 0.0;            // the frame-selection threshold used (rad or m)
+  Vec3 x_world_ref = Vec3::Zero();
+  Vec3 axis_sourceK = Vec3::Zero();            // unit: principal rotation axis, in K's source frame
+  bool hinge = false, located = false;
+  bool given = false;                          // centre from GivenCentres
+  std::string message;
+  int kept_total() const {
+    int n = 0;
+    for (const auto& k : kept) n += static_cast<int>(k.size());
+    return n;
+  }
+};
+
+// 6. One joint's functional centre (6.6–6.12) over its informative frames (6.14 or the
+//    change of relative rotation); a given centre replaces it, with the motion's gap.
+JointWork FitFunctionalCentre(const Model& generic, int joint, const std::vector<PoseSource>& sources, const SourcePoses& poses,
+                              const ReferencePosture& reference, int reference_exercise, const CalibrationOptions& o,
+                              const std::optional<GivenCentre>& given);
+
+// Per joint: how far each Bryant angle ranged (degrees) over all frames where both
+// segments have an orientation, given each source's rotation on its segment.
+std::vector<Vec3> RangeOfMotion(const Model& model, const std::vector<std::optional<Mat3>>& R_segment_source,
+                                const SourcePoses& poses);
+
+// 7. Joints that did not rotate: an InputError naming them (UnmovedJointPolicy::kError),
+//    or a warning each.
+void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& joints, const std::vector<Vec3>& rom_deg,
+                         const CalibrationOptions& o, std::vector<std::string>* warnings);
+
+// 8. Hinge-like joints: the centre on the axis nearest the line through the neighbouring
+//    centres (thesis 6.3: knee on the hip–ankle line). PlaceOnAxis returns how far along
+//    `dv` (world) the centre x moves, given the neighbours' centres.
+double PlaceOnAxis(const Model& generic, const std::vector<JointWork>& joints, int joint,
+                   const std::vector<std::optional<Vec3>>& centres, const Vec3& x, const Vec3& dv, std::string* message);
+void PlaceHingeCentres(const Model& generic, const SourcePoses& poses, std::vector<JointWork>* joints,
+                       std::vector<std::string>* warnings);
+
+// What the reference posture holds, in the world: everything a subject model is built
+// from (6.4–6.6). Missing entries fall back to the generic model.
+struct ReferenceGeometry {
+  std::vector<std::optional<Vec3>> x_joint_world;      // per joint: located centres
+  std::vector<std::optional<Vec3>> lateral_ref_world;  // per segment: 1-axis direction override
+  std::vector<std::optional<Vec3>> p_sensor_world;     // per sensor
+  std::vector<std::optional<Mat3>> R_sensor_world;
+  Mat3 R_upright_fallback = Mat3::Identity();          // heading-aligned upright frame (IMU placer)
+  std::optional<Vec3> p_root_fallback;                 // root origin when the hips are not located
+};
+
+// 9. The reference geometry from the located centres, the sensors in the reference
+//    posture and the heading frame.
+ReferenceGeometry MakeReferenceGeometry(const Model& generic, const std::vector<JointWork>& joints,
+                                        const std::vector<PoseSource>& sources, const SourcePoses& poses,
+                                        const ReferencePosture& reference, const Mat3& R_heading, LateralAxis lateral);
+
+struct SubjectModel {
+  Model model;
+  std::vector<Pose> X_world_segment;  // reference posture
+  std::vector<Vec3> x_joint_world;
+  std::vector<char> length_calibrated;
+};
+
+// The left and right hip joints of the root (by the generic model's lateral offsets), −1: none.
+struct HipJoints {
+  int left = -1, right = -1;
+};
+HipJoints FindHipJoints(const Model& generic);
+
+// 10. The subject model from the reference geometry: segment frames (6.4, §2), lengths
+//     (6.5), joint reference rotations (identity there), sensor placements (6.6).
+SubjectModel BuildSubjectModel(const Model& generic, const Model& placements, const ReferenceGeometry& geo, const Vec3& up,
+                               HipJoints hips);
+
+// Functional axes in the world, reference posture, per joint (UnitX where none).
+std::vector<Vec3> FunctionalAxesWorld(const Model& generic, const std::vector<JointWork>& joints, const SourcePoses& poses);
+
+// 11. The global refinement from the per-joint solution: updates *subject and the sensor
+//     entries of *geo, fills result->refinement.
+void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>& exercises, const ReferencePosture& reference,
+                       const std::vector<JointWork>& joints, const std::vector<Vec3>& axis_world, const CalibrationOptions& o,
+                       HipJoints hips, ReferenceGeometry* geo, SubjectModel* subject, CalibrationResult* result);
+
+// 12. Feedback per joint, segment, sensor and exercise.
+void ReportJoints(const SubjectModel& subject, const std::vector<JointWork>& joints, const std::vector<Vec3>& axis_world,
+                  const std::vector<Vec3>& rom_deg, const std::vector<Vec3>& x_before, const CalibrationOptions& o,
+                  CalibrationResult* result);
+void ReportSegmentsSensorsExercises(const Model& generic, const SubjectModel& subject, const std::vector<PoseSource>& sources,
+                                    const ReferenceGeometry& geo, const ReferencePosture& reference,
+                                    const std::vector<JointWork>& joints, const std::vector<ExerciseSamples>& exercises,
+                                    CalibrationResult* result);
+
+std::string Mm(double m);
+std::string RomText(const Vec3& rom_deg);
+
+}  // namespace kinefit::calib
