@@ -50,6 +50,7 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
   o.unmoved_joint = a.keep_unmoved ? UnmovedJointPolicy::kKeepGeneric : UnmovedJointPolicy::kError;
   o.refine = !a.no_refine;
   o.refine_max_frames = a.refine_frames;
+  o.refine_max_iterations = a.refine_iterations;
   o.exercise_names = names;
   if (!(a.hinge_tolerance > 0.0 && a.hinge_tolerance < 1.0)) {
     throw InputError(fmt::format("--hinge-tolerance must lie between 0 and 1 (exclusive), got {}", a.hinge_tolerance));
@@ -125,6 +126,8 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_flag("--keep-unmoved", a.keep_unmoved, "Keep generic centres for joints that did not rotate instead of failing");
   c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
   c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
+  c->add_option("--refine-iterations", a.refine_iterations, "At most this many refinement iterations; reaching it is reported as not converged")
+      ->capture_default_str();
   c->add_option("--landmark", a.landmarks,
                 "JOINT=SENSOR[,SENSOR...]: that joint's centre is the mean of these markers in the reference posture "
                 "(e.g. knee epicondyles, malleoli) instead of the motion's (repeatable)");

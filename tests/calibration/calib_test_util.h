@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cmath>
+#include <tuple>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -128,6 +130,50 @@ inline MotionCurves HingeKnees(const Model& model, double rate_hz = 50.0) {
     if (l == "LKnee_2" || l == "LKnee_3" || l == "RKnee_2" || l == "RKnee_3") c.values.col(static_cast<Eigen::Index>(k)).setZero();
   }
   return c;
+}
+
+}  // namespace kinefit::test
+
+namespace kinefit::test {
+
+// `model` with anatomical landmark markers: epicondyles on each thigh and malleoli on each
+// shank, 45 and 35 mm either side of the knee and ankle centre along the segment's 1-axis,
+// so that their midpoint is the centre.
+inline Model WithLandmarks(const Model& model) {
+  std::vector<SensorSpec> sensors = ToSpec(model).sensors;
+  for (const std::string side : {"L", "R"}) {
+    for (const auto& [joint, segment, half_width_m] :
+         {std::tuple{side + "Knee", side + "Thigh", 0.045}, std::tuple{side + "Ankle", side + "LowerLeg", 0.035}}) {
+      const Vec3 c = model.joints()[model.FindJoint(joint)].X_parent_jointP.p;
+      for (const auto& [suffix, sign] : {std::pair{"Lat", 1.0}, std::pair{"Med", -1.0}}) {
+        SensorSpec s;
+        s.name = joint + suffix;
+        s.kind = "position";
+        s.segment = segment;
+        // Lateral is −1 on the left, +1 on the right (segment 1-axis: left to right).
+        s.X_segment_sensor.p = c + Vec3((side == "L" ? -1.0 : 1.0) * sign * half_width_m, 0.0, 0.0);
+        sensors.push_back(s);
+      }
+    }
+  }
+  return WithSensors(model, sensors);
+}
+
+inline std::vector<LandmarkCentre> KneeAndAnkleLandmarks() {
+  std::vector<LandmarkCentre> l;
+  for (const std::string j : {"LKnee", "RKnee", "LAnkle", "RAnkle"}) l.push_back({j, {j + "Lat", j + "Med"}});
+  return l;
+}
+
+// A standing trial of `seconds` (the reference posture held, every angle zero).
+inline Measurements StaticTrial(const Model& truth, double seconds, const SynthOptions& synth, double rate_hz = 50.0) {
+  MotionCurves c = SampleBuiltinMotion("calib-hips", truth, rate_hz);
+  const auto n = static_cast<Eigen::Index>(std::lround(seconds * rate_hz)) + 1;
+  const Eigen::RowVectorXd first = c.values.row(0);
+  c.values = first.replicate(n, 1);
+  c.time_s.resize(static_cast<std::size_t>(n));
+  for (Eigen::Index f = 0; f < n; ++f) c.time_s[static_cast<std::size_t>(f)] = static_cast<double>(f) / rate_hz;
+  return Synthesize(truth, c, synth).measurements;
 }
 
 }  // namespace kinefit::test

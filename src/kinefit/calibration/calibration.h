@@ -18,6 +18,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -119,7 +120,12 @@ struct CalibrationOptions {
   // At most this many frames (all exercises, evenly thinned in time) enter the refinement;
   // its cost grows linearly with them. 1000 frames: ≈ 1 s for 7 segments and 21 markers.
   int refine_max_frames = 1000;
-  int refine_max_iterations = 50;
+  // The refinement stops when no calibration parameter moves by more than 0.01 mm (or
+  // 0.0006°) in an iteration; if it reaches this cap first, the result says "not
+  // converged" (warning, RefinementSummary::converged).
+  int refine_max_iterations = 100;
+  // Called after each refinement iteration (progress output); optional.
+  std::function<void(int iteration, int max_iterations)> refine_progress;
 
   // Names of the exercises in reports (e.g. file names); missing ones: "exercise N".
   std::vector<std::string> exercise_names;
@@ -196,6 +202,7 @@ struct ExerciseSummary {
 struct RefinementSummary {
   bool ran = false;
   std::string note;                      // why it did not run, or how it ended
+  bool converged = true;                 // false: it stopped at the iteration cap
   int iterations = 0;
   int frames = 0;
   int parameters = 0;                    // calibration parameters (without the postures)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -76,6 +77,19 @@ struct HingeConstraint {
   Vec3 axis_world = Vec3::UnitX(); // unit, from the data (reference posture)
 };
 
+// A centre the protocol fixed (landmarks, regression): in frame 0 (the reference
+// posture) the centre of `joint` lies at x_world.
+struct PointConstraint {
+  int joint = -1;
+  Vec3 x_world = Vec3::Zero();
+};
+
+// Called once per accepted iteration of the refinement (progress output).
+struct RefineProgress {
+  int iteration = 0, max_iterations = 0;
+  double cost = 0.0;
+};
+
 struct RefineProblem {
   std::vector<std::vector<Sample>> frames;  // model-ordered samples per frame; frame 0 = reference posture
   std::vector<State> states;                // start postures, one per frame
@@ -89,10 +103,15 @@ struct RefineProblem {
   double sigma_orientation_rad = 0.5 * 3.14159265358979323846 / 180.0;
   std::vector<HingeConstraint> hinge_constraints;
   double hinge_sigma_m = 1e-4;
+  std::vector<PointConstraint> point_constraints;
+  double point_sigma_m = 1e-5;
   // A weak prior on every calibration parameter, towards its start value.
   double prior_sigma_position_m = 0.05;
   double prior_sigma_rotation_rad = 10.0 * 3.14159265358979323846 / 180.0;
   int max_iterations = 50;
+  // Converged when no calibration parameter moves by more than this in an iteration (m or rad).
+  double step_tolerance = 1e-5;
+  std::function<void(const RefineProgress&)> progress;  // optional
 };
 
 struct RefineResult {
@@ -102,6 +121,8 @@ struct RefineResult {
   int parameters = 0;
   double cost_before = 0.0, cost_after = 0.0;
   std::string termination;
+  bool converged = true;  // false: stopped at max_iterations or failed
+  double last_step = 0.0;  // largest calibration-parameter change of the last iteration (m or rad)
 };
 
 // Levenberg–Marquardt over (calibration parameters, per-frame postures) with the

@@ -117,12 +117,24 @@ void AddPointCalibrationJacobian(const Model& model, const Layout& L, const Refi
   if (own_joint >= 0) add(own_joint);
 }
 
+// Adds g·∂x/∂(q, θ) to row `row` of J, x the centre of `joint`: a point on its parent
+// segment (the child's origin).
+void AddJointCentreJacobian(const Model& model, const Layout& L, const RefineProblem& p, const State& state,
+                            const KinematicsData& data, int joint, const Eigen::RowVector3d& g, int row, Eigen::MatrixXd& J,
+                            Jacobian3& Jv) {
+  const int nd = model.num_dof();
+  Jacobian3 none(3, 0);
+  const int seg = model.joints()[joint].parent;
+  CalcSegmentJacobians(model, state, data, seg, JointCentre(data, joint), Jv, none);
+  J.row(row).head(nd) += g * Jv;
+  AddPointCalibrationJacobian(model, L, p, data, seg, joint, g, nd, J, row);
+}
+
 // The hinge rule as a residual on the reference frame: the centre's offset along the
 // axis from the point of the neighbours' line nearest it (or from the one neighbour).
 void HingeResiduals(const Model& model, const Layout& L, const RefineProblem& p, const State& state,
                     KinematicsData& data, Eigen::MatrixXd* J, Eigen::VectorXd* r, int row) {
-  const int nd = model.num_dof();
-  Jacobian3 Jv(3, nd), none(3, 0);
+  Jacobian3 Jv(3, model.num_dof());
   for (const HingeConstraint& h : p.hinge_constraints) {
     const Vec3& a = h.axis_world;
     const Vec3 x = JointCentre(data, h.joint);
@@ -149,18 +161,27 @@ void HingeResiduals(const Model& model, const Layout& L, const RefineProblem& p,
     }
     (*r)(row) = k * value;
     if (J) {
-      // A joint centre is a point on its parent segment (the child's origin).
-      const auto add_point = [&](int joint, const Eigen::RowVector3d& g) {
-        const int seg = model.joints()[joint].parent;
-        CalcSegmentJacobians(model, state, data, seg, JointCentre(data, joint), Jv, none);
-        J->row(row).head(nd) += k * g * Jv;
-        AddPointCalibrationJacobian(model, L, p, data, seg, joint, k * g, nd, *J, row);
-      };
-      add_point(h.joint, dr_dx);
-      if (h.proximal >= 0) add_point(h.proximal, dr_dprox);
-      if (h.distal >= 0) add_point(h.distal, dr_ddist);
+      AddJointCentreJacobian(model, L, p, state, data, h.joint, k * dr_dx, row, *J, Jv);
+      if (h.proximal >= 0) AddJointCentreJacobian(model, L, p, state, data, h.proximal, k * dr_dprox, row, *J, Jv);
+      if (h.distal >= 0) AddJointCentreJacobian(model, L, p, state, data, h.distal, k * dr_ddist, row, *J, Jv);
     }
     ++row;
+  }
+}
+
+// Given centres as residuals on the reference frame: (centre − x_world) / σ, 3 rows each.
+void PointResiduals(const Model& model, const Layout& L, const RefineProblem& p, const State& state, KinematicsData& data,
+                    Eigen::MatrixXd* J, Eigen::VectorXd* r, int row) {
+  const double k = 1.0 / p.point_sigma_m;
+  Jacobian3 Jv(3, model.num_dof());
+  for (const PointConstraint& c : p.point_constraints) {
+    r->segment<3>(row) = k * (JointCentre(data, c.joint) - c.x_world);
+    if (J) {
+      for (int a = 0; a < 3; ++a) {
+        AddJointCentreJacobian(model, L, p, state, data, c.joint, k * Eigen::RowVector3d::Unit(a), row + a, *J, Jv);
+      }
+    }
+    row += 3;
   }
 }
 
@@ -177,7 +198,8 @@ double FrameResiduals(const Model& model, const Layout& L, const RefineProblem& 
     rows += (MeasuresPosition(model.sensors()[s].kind) ? 3 : 0) + (MeasuresOrientation(model.sensors()[s].kind) ? 3 : 0);
   }
   const int hinge_rows = reference ? static_cast<int>(p.hinge_constraints.size()) : 0;
-  rows += hinge_rows;
+  const int point_rows = reference ? 3 * static_cast<int>(p.point_constraints.size()) : 0;
+  rows += hinge_rows + point_rows;
   r->resize(rows);
   if (J) J->setZero(rows, nd + L.size);
   Jacobian3 Jv(3, nd), Jw(3, nd), none(3, 0);
@@ -220,6 +242,7 @@ double FrameResiduals(const Model& model, const Layout& L, const RefineProblem& 
     }
   }
   if (hinge_rows > 0) HingeResiduals(model, L, p, state, data, J, r, row);
+  if (point_rows > 0) PointResiduals(model, L, p, state, data, J, r, row + hinge_rows);
   return 0.5 * r->squaredNorm();
 }
 
@@ -316,6 +339,7 @@ RefineResult Solve(const Model& model0, const RefineProblem& p) {
       }
       if (!std::isfinite(predicted)) {
         res.termination = "failed (non-finite step)";
+        res.converged = false;
         res.cost_after = cost;
         return res;
       }
@@ -340,10 +364,17 @@ RefineResult Solve(const Model& model0, const RefineProblem& p) {
         // moves no parameter by a noticeable fraction of its standard deviation. (Along a
         // near-null direction, e.g. a hinge along its axis, Gauss–Newton creeps on for
         // many iterations otherwise.)
-        if (decrease < 0.01 || decrease < 1e-10 * trial_cost || std::sqrt(step_sq) < 1e-12) {
+        // On real data (soft tissue) χ² is large and keeps falling slowly; the step of the
+        // calibration parameters says when nothing moves any more: below 0.01 mm and
+        // 0.0006° (1e-5 m or rad) per iteration.
+        const double largest_step = np > 0 ? step_c.cwiseAbs().maxCoeff() : 0.0;
+        if (p.progress) p.progress({iter + 1, p.max_iterations, cost});
+        if (decrease < 0.01 || decrease < 1e-10 * trial_cost || std::sqrt(step_sq) < 1e-12 ||
+            (np > 0 && largest_step < p.step_tolerance)) {
           res.cost_after = cost;
           return res;
         }
+        res.last_step = largest_step;
       } else {
         mu *= nu;
         nu *= 2.0;
@@ -353,7 +384,10 @@ RefineResult Solve(const Model& model0, const RefineProblem& p) {
       res.termination = "converged (no further decrease)";
       break;
     }
-    if (iter + 1 == p.max_iterations) res.termination = "max_iterations";
+    if (iter + 1 == p.max_iterations) {
+      res.termination = "not converged";
+      res.converged = false;
+    }
   }
   res.cost_after = cost;
   return res;

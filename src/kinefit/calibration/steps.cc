@@ -428,7 +428,10 @@ JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<Pos
   w.located = w.fit.rank != JointCentreRank::kNone;
   w.hinge = w.fit.rank == JointCentreRank::kAxis;
   if (w.located) {
-    w.x_world_ref = JointCentreWorld(*X_ref_src[K], *X_ref_src[L], w.fit.c_sensorK, w.fit.c_sensorL);
+    // The model holds the centre on the parent segment: where the per-joint solution puts
+    // it relative to the parent's sensors, not the midpoint with the child's prediction
+    // in the reference posture (which moves it by half of that posture's gap).
+    w.x_world_ref = *X_ref_src[K] * w.fit.c_sensorK;
     // The principal axis of the relative rotations from the first kept frame, in K's
     // source frame: the flexion axis for a knee (exactly the null vector for a hinge).
     Mat3 M = Mat3::Zero();
@@ -518,13 +521,12 @@ void PlaceHingeCentres(const Model& generic, const SourcePoses& poses, std::vect
     if (!w.hinge) continue;
     const Joint& joint = generic.joints()[j];
     const Pose& XK = *poses.X_reference[joint.parent];
-    const Pose& XL = *poses.X_reference[joint.child];
-    // The world motion of the centre per unit step along the null vector.
-    const Vec3 dv = 0.5 * (XK.R * w.fit.axis_sensorK + XL.R * w.fit.axis_sensorL);
+    // The world motion of the centre (parent side) per unit step along the null vector.
+    const Vec3 dv = XK.R * w.fit.axis_sensorK;
     const double mu = PlaceOnAxis(generic, jw, static_cast<int>(j), centres, w.x_world_ref, dv, &w.message);
     w.fit.c_sensorK += mu * w.fit.axis_sensorK;
     w.fit.c_sensorL += mu * w.fit.axis_sensorL;
-    w.x_world_ref = JointCentreWorld(XK, XL, w.fit.c_sensorK, w.fit.c_sensorL);
+    w.x_world_ref = XK * w.fit.c_sensorK;
     warnings->push_back(joint.name + ": " + w.message +
                         "; add rotation about a second axis (≈ 10°, thesis 9.5) to locate its centre along the axis");
   }
@@ -662,19 +664,34 @@ SubjectModel BuildSubjectModel(const Model& generic, const Model& placements, co
 }
 
 std::vector<Vec3> FunctionalAxesWorld(const Model& generic, const std::vector<JointWork>& jw, const SourcePoses& poses) {
-  // They turn with their parent segment. A hinge's is the mean of both segments' view of
-  // its null vector, the direction its centre was moved along.
+  // They turn with their parent segment. A hinge's is the parent's view of its null
+  // vector, the direction its centre was moved along.
   std::vector<Vec3> axis_world(jw.size(), Vec3::UnitX());
   const auto& X_ref_src = poses.X_reference;
   for (std::size_t j = 0; j < jw.size(); ++j) {
     const Joint& joint = generic.joints()[j];
     if (jw[j].hinge) {
-      axis_world[j] = (X_ref_src[joint.parent]->R * jw[j].fit.axis_sensorK + X_ref_src[joint.child]->R * jw[j].fit.axis_sensorL).normalized();
+      axis_world[j] = (X_ref_src[joint.parent]->R * jw[j].fit.axis_sensorK).normalized();
     } else if (jw[j].located && X_ref_src[joint.parent]) {
       axis_world[j] = X_ref_src[joint.parent]->R * jw[j].axis_sourceK;
     }
   }
   return axis_world;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> InformativeFrames(const std::vector<JointWork>& jw,
+                                                                    const std::vector<ExerciseSamples>& ex) {
+  std::vector<std::pair<std::size_t, std::size_t>> picks;
+  for (std::size_t e = 0; e < ex.size(); ++e) {
+    std::vector<char> keep(ex[e].num_frames(), 0);
+    for (const JointWork& w : jw) {
+      for (std::size_t f : w.kept[e]) keep[f] = 1;
+    }
+    for (std::size_t f = 0; f < keep.size(); ++f) {
+      if (keep[f]) picks.emplace_back(e, f);
+    }
+  }
+  return picks;
 }
 
 void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>& ex, const ReferencePosture& reference,
@@ -692,13 +709,7 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
     rs.note = "not run: no joint centre was located, so there is nothing to refine";
     return;
   }
-  // Every frame of every exercise, evenly thinned in time, plus the reference posture as
-  // frame 0 (it defines the segment frames afterwards).
-  std::vector<std::pair<std::size_t, std::size_t>> picks;
-  for (std::size_t e = 0; e < ex.size(); ++e) {
-    if (res->exercises[e].sensors_matched == 0) continue;
-    for (std::size_t f = 0; f < ex[e].num_frames(); ++f) picks.emplace_back(e, f);
-  }
+  const std::vector<std::pair<std::size_t, std::size_t>> picks = InformativeFrames(jw, ex);
   const std::size_t cap = static_cast<std::size_t>(o.refine_max_frames - 1);
   std::vector<std::vector<Sample>> frames{reference.samples};
   for (std::size_t i = 0; i < picks.size() && cap > 0; ++i) {
@@ -719,13 +730,18 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
   prob.sigma_position_m = o.position_sigma_m;
   prob.sigma_orientation_rad = sigma_R;
   prob.max_iterations = o.refine_max_iterations;
+  if (o.refine_progress) prob.progress = [&](const RefineProgress& p) { o.refine_progress(p.iteration, p.max_iterations); };
   prob.joint_basis.resize(nj);
   // Every located centre is free; a hinge's is held on its axis by the hinge rule as a
   // residual of the reference frame. (Fixing its position along the axis in the
   // parent's working frame would not hold it: that frame can turn against the sensors.)
   for (std::size_t j = 0; j < nj; ++j) {
-    if (!jw[j].located || jw[j].given) continue;  // given centres stay where the protocol put them
+    if (!jw[j].located) continue;
     prob.joint_basis[j] = Mat3::Identity();
+    // A given centre stays where the protocol put it relative to the reference posture's
+    // markers. (Held fixed on its parent segment instead, it would slide with the
+    // segment's working frame while the sensor placements move.)
+    if (jw[j].given) prob.point_constraints.push_back({static_cast<int>(j), jw[j].x_world_ref});
     if (!jw[j].hinge) continue;
     HingeConstraint h;
     h.joint = static_cast<int>(j);
@@ -757,13 +773,20 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
   rs.rms_orientation_before_deg = before.rms_orientation_rad / kDeg;
   rs.rms_orientation_after_deg = after.rms_orientation_rad / kDeg;
   rs.note = rr.termination;
+  rs.converged = rr.converged;
+  if (!rr.converged) {
+    res->warnings.push_back(fmt::format(
+        "the refinement did not converge within {} iterations (the last one still moved a parameter by {:.3f} mm or mrad); "
+        "raise --refine-iterations, or use --no-refine for the per-joint solution",
+        o.refine_max_iterations, rr.last_step * 1e3));
+  }
 
   // Back to the frames of method.md §2, now from the refined reference posture.
   KinematicsData d(rr.model);
   CalcForwardKinematics(rr.model, rr.states[0], d);
   ReferenceGeometry geo2 = *geo;
   for (std::size_t j = 0; j < nj; ++j) {
-    if (jw[j].located) geo2.x_joint_world[j] = JointCentre(d, static_cast<int>(j));
+    if (jw[j].located) geo2.x_joint_world[j] = jw[j].given ? jw[j].x_world_ref : JointCentre(d, static_cast<int>(j));
   }
   for (std::size_t s = 0; s < ns; ++s) {
     const Pose X = SensorPose(rr.model, d, static_cast<int>(s));

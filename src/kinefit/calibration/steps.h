@@ -149,6 +149,11 @@ SubjectModel BuildSubjectModel(const Model& generic, const Model& placements, co
 // Functional axes in the world, reference posture, per joint (UnitX where none).
 std::vector<Vec3> FunctionalAxesWorld(const Model& generic, const std::vector<JointWork>& joints, const SourcePoses& poses);
 
+// The frames the refinement fits: per exercise, those that were informative for any
+// joint (so that a long static trial does not outweigh the motion), as (exercise, frame).
+std::vector<std::pair<std::size_t, std::size_t>> InformativeFrames(const std::vector<JointWork>& joints,
+                                                                    const std::vector<ExerciseSamples>& exercises);
+
 // 11. The global refinement from the per-joint solution: updates *subject and the sensor
 //     entries of *geo, fills result->refinement.
 void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>& exercises, const ReferencePosture& reference,
