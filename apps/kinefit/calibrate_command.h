@@ -19,7 +19,7 @@ struct CalibrateArgs {
   double reference_at_s = NAN, reference_duration_s = 0.5;
   std::string frame_selection = "rotation", lateral_axis = "hip-line";
   double min_rotation_change_deg = 2.0, epsilon_k_mm = 2.0;
-  bool keep_unmoved = false, no_refine = false;
+  bool keep_unmoved = false, no_refine = false, refine_centres = false, accept_problems = false;
   int refine_frames = 1000, refine_iterations = 100;
   std::vector<std::string> landmarks;  // JOINT=SENSOR[,SENSOR...]
   double hinge_tolerance = 0.02;       // CalibrationOptions::singular_ratio_tolerance

@@ -49,6 +49,7 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
   o.epsilon_k_m = a.epsilon_k_mm * 1e-3;
   o.unmoved_joint = a.keep_unmoved ? UnmovedJointPolicy::kKeepGeneric : UnmovedJointPolicy::kError;
   o.refine = !a.no_refine;
+  o.refine_centres = a.refine_centres;
   o.refine_max_frames = a.refine_frames;
   o.refine_max_iterations = a.refine_iterations;
   o.exercise_names = names;
@@ -103,6 +104,14 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
     r.model = BuildModel(spec);
   }
   if (print) fmt::print("{}", FormatCalibrationTable(r));
+  if (!r.problems.empty() && !a.accept_problems) {
+    // A result that failed a check is not written as a model to track with; the JSON
+    // (when asked for) is, to inspect it.
+    if (!a.json.empty()) WriteCalibrationJson(a.json, r);
+    throw InputError(fmt::format("calibration is not trustworthy ({} problem(s)): {}. {} was not written; fix the recordings, or "
+                                 "pass --accept-problems to write it anyway",
+                                 r.problems.size(), Join(r.problems, "; "), a.out));
+  }
   WriteFileAtomic(a.out, ModelToYaml(r.model, "Subject model calibrated by `kinefit calibrate` from " + Join(names) + " (generic model " +
                                                   r.generic_model_name + "; reference posture " + r.reference + ")."));
   if (print) fmt::print("wrote {}\n", a.out);
@@ -123,8 +132,13 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
       ->capture_default_str();
   c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: the thesis's εK, mm")->capture_default_str();
   c->add_option("--knee-axis", a.lateral_axis, "1-axis of thigh and shank: hip-line (default) or functional")->capture_default_str();
-  c->add_flag("--keep-unmoved", a.keep_unmoved, "Keep generic centres for joints that did not rotate instead of failing");
+  c->add_flag("--keep-unmoved", a.keep_unmoved,
+              "Keep generic centres for joints that did not rotate or cannot be located (e.g. IMUs only) instead of failing");
+  c->add_flag("--accept-problems", a.accept_problems,
+              "Write the model even when a check failed (verdicts other than ok, hinge-like, from landmarks; no convergence)");
   c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
+  c->add_flag("--refine-centres", a.refine_centres,
+              "Let the refinement move functional centres too (default: it keeps the per-joint solution)");
   c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
   c->add_option("--refine-iterations", a.refine_iterations, "At most this many refinement iterations; reaching it is reported as not converged")
       ->capture_default_str();

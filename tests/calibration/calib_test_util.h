@@ -177,3 +177,41 @@ inline Measurements StaticTrial(const Model& truth, double seconds, const SynthO
 }
 
 }  // namespace kinefit::test
+
+namespace kinefit::test {
+
+// The frames of `m` for which keep(frame index) holds.
+template <class Keep>
+Measurements KeepFrames(const Measurements& m, Keep keep) {
+  Measurements out = m;
+  out.time_s.clear();
+  out.samples.clear();
+  for (std::size_t f = 0; f < m.num_frames(); ++f) {
+    if (!keep(f)) continue;
+    out.time_s.push_back(m.time_s[f]);
+    for (std::size_t s = 0; s < m.num_sensors(); ++s) out.samples.push_back(m.at(f, s));
+  }
+  return out;
+}
+
+// `m` with the data of sensors a and b exchanged from time t_s on (a label swap).
+inline Measurements SwapLabelsFrom(const Measurements& m, const std::string& a, const std::string& b, double t_s) {
+  Measurements out = m;
+  const int ia = m.FindSensor(a), ib = m.FindSensor(b);
+  for (std::size_t f = 0; f < m.num_frames(); ++f) {
+    if (m.time_s[f] < t_s) continue;
+    std::swap(out.at(f, static_cast<std::size_t>(ia)), out.at(f, static_cast<std::size_t>(ib)));
+  }
+  return out;
+}
+
+// A built-in motion with every angle of the joints named `prefix`* scaled by `k`.
+inline MotionCurves ScaledJoint(const std::string& motion, const Model& model, const std::string& prefix, double k) {
+  MotionCurves c = SampleBuiltinMotion(motion, model, 50.0);
+  for (std::size_t i = 0; i < c.labels.size(); ++i) {
+    if (c.labels[i].rfind(prefix, 0) == 0) c.values.col(static_cast<Eigen::Index>(i)) *= k;
+  }
+  return c;
+}
+
+}  // namespace kinefit::test

@@ -100,6 +100,20 @@ TEST_F(CalibrateCommand, ErrorsAreReportedWithNonZeroExit) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.error.find("--hinge-tolerance must lie between 0 and 1"), std::string::npos) << r.error;
   EXPECT_FALSE(fs::exists(dir_ / "y.yaml"));
+  // A result that fails a check (here: a 40° threshold between kept frames leaves the
+  // hips too few informative frames) is an error, not a model; --accept-problems writes
+  // it anyway. The JSON is written for inspection.
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "--keep-unmoved",
+               "--min-rotation-change", "40", "-o", (dir_ / "z.yaml").string(), "--json", (dir_ / "z.json").string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("calibration is not trustworthy"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("LHip: too few informative frames"), std::string::npos) << r.error;
+  EXPECT_FALSE(fs::exists(dir_ / "z.yaml"));
+  EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir_ / "z.json"))["trustworthy"].get<bool>());
+  r = Kinefit({"calibrate", "--sensors", "v2-combined", "--data", (dir_ / "calib-hips").string(), "--keep-unmoved",
+               "--min-rotation-change", "40", "-o", (dir_ / "z.yaml").string(), "--accept-problems"});
+  EXPECT_EQ(r.code, 0) << r.error;
+  EXPECT_TRUE(fs::exists(dir_ / "z.yaml"));
   r = Kinefit({"calibrate", "--sensors", "v2-combined", "-o", (dir_ / "y.yaml").string()});
   EXPECT_EQ(r.code, 2) << "missing --data is a usage error";
   r = Kinefit({"calibrate", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string()});

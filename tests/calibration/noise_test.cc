@@ -58,7 +58,7 @@ double TrackingCentreRms(const Model& model, const SynthResult& trial) {
 }
 
 struct Outcome {
-  CalibrationResult per_joint, refined;
+  CalibrationResult per_joint, defaults, refined;
   VirtualSession session;
 };
 
@@ -68,12 +68,14 @@ Outcome CalibrateBoth(const std::string& sensors, double noise_m, double noise_d
   so.noise_position_m = noise_m;
   so.noise_orientation_rad = noise_deg * kDeg;
   so.seed = 3;
-  Outcome out{{}, {}, Record(truth, ThreeExercises(), so)};
+  Outcome out{{}, {}, {}, Record(truth, ThreeExercises(), so)};
   CalibrationOptions o;
   o.exercise_names = out.session.names;
+  out.defaults = Calibrate(Generic(sensors), out.session.exercises, o);
   o.refine = false;
   out.per_joint = Calibrate(Generic(sensors), out.session.exercises, o);
   o.refine = true;
+  o.refine_centres = true;
   out.refined = Calibrate(Generic(sensors), out.session.exercises, o);
   return out;
 }
@@ -100,6 +102,7 @@ TEST(CalibrateNoise, MarkerClustersWithOneMillimetreNoise) {
   const Outcome out = CalibrateBoth("v3-clusters", 1e-3, 0.0);
   SCOPED_TRACE(FormatCalibrationTable(out.refined));
   ExpectCentresWithinBounds(out.refined, out.session);
+  ExpectCentresWithinBounds(out.defaults, out.session);
   const Model truth = Subject("v3-clusters");
   const ModelErrors e = Compare(out.refined.model, truth);
   EXPECT_LT(e.length_m, 5e-3);
@@ -113,6 +116,7 @@ TEST(CalibrateNoise, CombinedSensorsWithOneMillimetreAndHalfADegree) {
   const Outcome out = CalibrateBoth("v2-combined", 1e-3, 0.5);
   SCOPED_TRACE(FormatCalibrationTable(out.refined));
   ExpectCentresWithinBounds(out.refined, out.session);
+  ExpectCentresWithinBounds(out.defaults, out.session);
   const Model truth = Subject("v2-combined");
   const ModelErrors e = Compare(out.refined.model, truth);
   EXPECT_LT(e.length_m, 5e-3);

@@ -47,12 +47,18 @@ TEST(RefineHolds, FunctionalCentresStayOnThePerJointSolution) {
   so.noise_position_m = 0.2e-3;  // consistent data: little noise, no soft tissue
   const VirtualSession v = Record(truth, ThreeExercises(), so);
   const CalibrationResult per_joint = CalibrateSession(Generic("v3-clusters"), v, {}, false);
-  const CalibrationResult refined = CalibrateSession(Generic("v3-clusters"), v, {}, true);
-  SCOPED_TRACE(FormatCalibrationTable(refined));
-  for (std::size_t j = 0; j < refined.joints.size(); ++j) {
-    const double d = (refined.joints[j].c_world_reference - per_joint.joints[j].c_world_reference).norm();
-    EXPECT_LT(d, 1e-3) << refined.joints[j].name;
-    EXPECT_NEAR(refined.joints[j].refinement_shift_m, d, 1e-9) << refined.joints[j].name;
+  // By default the refinement holds them; with refine_centres it may move them, but on
+  // consistent data not by more than 1 mm (measured ≤ 0.3 mm).
+  for (const bool free : {false, true}) {
+    CalibrationOptions o;
+    o.refine_centres = free;
+    const CalibrationResult refined = CalibrateSession(Generic("v3-clusters"), v, o, true);
+    SCOPED_TRACE(FormatCalibrationTable(refined));
+    for (std::size_t j = 0; j < refined.joints.size(); ++j) {
+      const double d = (refined.joints[j].c_world_reference - per_joint.joints[j].c_world_reference).norm();
+      EXPECT_LT(d, free ? 1e-3 : 1e-6) << refined.joints[j].name;
+      EXPECT_NEAR(refined.joints[j].refinement_shift_m, d, 1e-9) << refined.joints[j].name;
+    }
   }
 }
 
@@ -70,7 +76,9 @@ TEST(RefineHolds, LongStaticTrialDoesNotPullFunctionalCentres) {
     VirtualSession v = Record(truth, ThreeExercises(), so);
     v.exercises.insert(v.exercises.begin(), StaticTrial(truth, seconds, shifted));
     v.names.insert(v.names.begin(), "static");
-    const CalibrationResult r = CalibrateSession(Generic("v3-clusters"), v, {}, true);
+    CalibrationOptions o;
+    o.refine_centres = true;  // held by default anyway
+    const CalibrationResult r = CalibrateSession(Generic("v3-clusters"), v, o, true);
     SCOPED_TRACE(FormatCalibrationTable(r));
     EXPECT_TRUE(r.refinement.converged) << r.refinement.note;
     for (const char* hip : {"LHip", "RHip"}) hips.push_back(r.joints[r.model.FindJoint(hip)].c_world_reference);

@@ -102,7 +102,12 @@ TEST(Report, JsonCarriesEveryJointsFeedback) {
     EXPECT_EQ(x["frames_used"], r.joints[k].frames_used);
     EXPECT_EQ(x["frames_used_per_exercise"].size(), 3u);
     EXPECT_EQ(x["range_of_motion_deg"].size(), 3u);
-    EXPECT_TRUE(x["axis"].is_null());
+    // Every located joint reports its main rotation axis (a unit vector).
+    ASSERT_FALSE(x["axis"].is_null());
+    const auto& d = x["axis"]["direction_parent"];
+    EXPECT_NEAR(Vec3(d[0].get<double>(), d[1].get<double>(), d[2].get<double>()).norm(), 1.0, 1e-12);
+    EXPECT_TRUE(x["trusted"].get<bool>());
+    EXPECT_GT(x["centre_uncertainty_m"].get<double>(), 0.0);
   }
   EXPECT_EQ(j["exercises"].size(), 3u);
   EXPECT_EQ(j["exercises"][1]["name"], "calib-knees");
@@ -110,12 +115,16 @@ TEST(Report, JsonCarriesEveryJointsFeedback) {
   EXPECT_EQ(j["segments"].size(), 7u);
   EXPECT_EQ(j["sensors"].size(), 21u);
   EXPECT_TRUE(j["refinement"]["ran"].get<bool>());
+  EXPECT_TRUE(j["refinement"]["converged"].get<bool>());
+  EXPECT_TRUE(j["trustworthy"].get<bool>());
+  EXPECT_TRUE(j["problems"].empty());
 }
 
 TEST(Report, TableShowsJointsVerdictsAndRefinement) {
   const std::string t = FormatCalibrationTable(Result());
+  // The quantities are named in words, not by the thesis's symbols alone.
   for (const char* s : {"LHip", "RKnee", "LAnkle", " ok ", "segments:", "LThigh", "exercises:", "calib-ankles", "refinement:",
-                        "frames used:"}) {
+                        "informative", "largest", "centre gap", "RMS", "range of motion", "main rotation axis", "converged"}) {
     EXPECT_NE(t.find(s), std::string::npos) << s << " in:\n" << t;
   }
 }

@@ -50,6 +50,14 @@ void CalibrationOptions::Validate() const {
     BadOption("orientation_sigma_deg", "must be > 0", num(orientation_sigma_deg));
   }
   if (refine_max_frames < 2) BadOption("refine_max_frames", "must be >= 2", std::to_string(refine_max_frames));
+  if (min_informative_frames < 3) BadOption("min_informative_frames", "must be >= 3", std::to_string(min_informative_frames));
+  for (const auto& [name, v] : {std::pair{"max_centre_uncertainty_m", max_centre_uncertainty_m}, std::pair{"max_gap_rms_m", max_gap_rms_m},
+                                std::pair{"max_gap_m", max_gap_m}, std::pair{"max_cluster_deformation_m", max_cluster_deformation_m}}) {
+    if (!(v > 0.0)) BadOption(name, "must be > 0", num(v));
+  }
+  if (!(min_length_ratio > 0.0 && min_length_ratio < 1.0 && max_length_ratio > 1.0)) {
+    BadOption("min_length_ratio/max_length_ratio", "must satisfy 0 < min < 1 < max", num(min_length_ratio) + "/" + num(max_length_ratio));
+  }
   if (refine_max_iterations < 0) BadOption("refine_max_iterations", "must be >= 0", std::to_string(refine_max_iterations));
 }
 
@@ -60,8 +68,17 @@ std::string_view ToString(JointVerdict v) {
     case JointVerdict::kHingeAxisUsed: return "hinge-like: axis used";
     case JointVerdict::kNotLocated: return "not located: generic centre kept";
     case JointVerdict::kFromLandmarks: return "from landmarks";
+    case JointVerdict::kFewFrames: return "too few informative frames";
+    case JointVerdict::kUncertain: return "uncertain: small motion";
+    case JointVerdict::kLargeGap: return "large gap: check markers";
+    case JointVerdict::kMarkersInconsistent: return "markers inconsistent";
+    case JointVerdict::kImplausible: return "implausible";
   }
   return "?";
+}
+
+bool IsTrusted(JointVerdict v) {
+  return v == JointVerdict::kOk || v == JointVerdict::kHingeAxisUsed || v == JointVerdict::kFromLandmarks;
 }
 
 CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements>& exercises, const CalibrationOptions& o) {
@@ -81,8 +98,10 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   const std::vector<ExerciseSamples> ex = MapExercises(generic, exercises, o, &res);
   const ReferencePosture reference = AverageReferencePosture(generic, ex[o.reference_exercise], o, &res);
   const std::vector<PoseSource> src = ChoosePoseSources(generic, reference.samples, &res.warnings);
-  const SourcePoses poses = CalcAllSourcePoses(src, ex, reference, o.reference_exercise);
-  const Mat3 R_heading = HeadingFrame(generic, reference.samples, o, &res.warnings);
+  SourcePoses poses = CalcAllSourcePoses(src, ex, reference, o.reference_exercise);
+  const std::vector<ClusterDeformation> deformed = DropDeformedClusterFrames(generic, src, ex, o.max_cluster_deformation_m, &poses);
+  const Heading heading = HeadingFrame(generic, reference.samples, o, &res.warnings);
+  const Mat3& R_heading = heading.R_world;
 
   // Provisional rotations of each source on its segment: the generic reference posture,
   // heading-aligned. Used for the range of motion before the frames are known.
@@ -118,6 +137,8 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   }
   ReportJoints(sm, jw, axis_world, RangeOfMotion(sm.model, R_seg_src, poses), x_before, o, &res);
   ReportSegmentsSensorsExercises(generic, sm, src, geo, reference, jw, ex, &res);
+  CheckJoints(generic, sm, jw, deformed, heading.measured ? std::optional<Mat3>(R_heading) : std::nullopt, o, &res);
+  CollectProblems(jw, o, &res);
   return res;
 }
 

@@ -97,6 +97,28 @@ struct CalibrationOptions {
   // (the centre is located, but less accurately); the thesis (6.7) asks for large rotations.
   double min_range_of_motion_deg = 30.0;
   UnmovedJointPolicy unmoved_joint = UnmovedJointPolicy::kError;
+  // --- checks: a joint that fails one gets a verdict other than "ok" (and the result a
+  //     problem, which makes `kinefit calibrate` exit non-zero) ---
+  // Fewer informative frames than this do not locate a centre reliably (15 frames of
+  // motion put hips 6–11 cm off).
+  int min_informative_frames = 30;
+  // The centre's standard uncertainty predicted from the gap and the weakest singular
+  // value, (RMS gap / √3) / s6; above this the motion did not determine the centre.
+  double max_centre_uncertainty_m = 0.005;
+  // Gaps beyond what skin markers give (the thesis saw δmax ≈ 4 cm at the hip; RMS
+  // 12 mm on the public functional hips): a slipped marker or a wrong label.
+  double max_gap_rms_m = 0.02;
+  double max_gap_m = 0.07;
+  // A marker cluster whose inter-marker distances change by more than this from the
+  // reference posture in some frame is not rigid there: a swapped or wrong label. Those
+  // frames are left out of the joint fits, and the joints get "markers inconsistent".
+  // Skin changes them by up to 36 mm on the public recordings (a knee marker over 140°
+  // of flexion, a midfoot pair in walking).
+  double max_cluster_deformation_m = 0.05;
+  // Calibrated segment lengths outside [min, max] × the generic model's are implausible
+  // (a knee centre without a located hip gave a 1.17 m thigh).
+  double min_length_ratio = 0.6, max_length_ratio = 1.6;
+
   // Joints whose centre comes from landmarks (verdict "from landmarks"); the functional
   // fit still runs for them, and its gap (6.12) with the landmark centre is reported.
   // The refinement keeps these centres fixed on their parent segment.
@@ -114,6 +136,13 @@ struct CalibrationOptions {
   // calibration frames jointly to all measurements (Levenberg–Marquardt on the sparse
   // block structure), starting from the per-joint solution.
   bool refine = true;
+  // Whether the refinement may move functional centres that are points (ball joints). Off
+  // by default: the per-joint solution is what the method determines (and what other
+  // tools report); the refinement then fits the sensor placements (and hinge-like centres
+  // along their axis) around it. On: the joint fit may move them too, which removes the
+  // per-joint solution's bias from noisy sensor orientations on virtual data, but on real
+  // skin markers it trades the centre for soft-tissue motion (knees: 3 cm).
+  bool refine_centres = false;
   // Measurement noise the residuals are divided by; only their ratio matters.
   double position_sigma_m = 1e-3;
   double orientation_sigma_deg = 0.5;
@@ -140,7 +169,15 @@ enum class JointVerdict {
   kHingeAxisUsed,      // "hinge-like: axis used"
   kNotLocated,         // "not located: generic centre kept" (orientation sensors only)
   kFromLandmarks,      // "from landmarks" (CalibrationOptions::landmark_centres)
+  // The centre was located, but a check failed (CalibrationOptions, "checks"):
+  kFewFrames,          // "too few informative frames"
+  kUncertain,          // "uncertain: small motion" (range of motion or predicted uncertainty)
+  kLargeGap,           // "large gap: check markers"
+  kMarkersInconsistent,  // "markers inconsistent: labels swapped?" (a cluster not rigid)
+  kImplausible,        // "implausible: ..." (left/right swapped, segment length out of bounds)
 };
+// Whether a verdict is a result to rely on: ok, hinge-like (axis used), from landmarks.
+bool IsTrusted(JointVerdict v);
 std::string_view ToString(JointVerdict v);
 
 // A hinge-like joint's axis.
@@ -169,14 +206,16 @@ struct JointCalibration {
   std::vector<int> frames_used_per_exercise;
   int frames_valid = 0;                  // frames where both segments had a pose
   Vec3 range_of_motion_deg = Vec3::Zero();  // max − min of the Bryant angles, per joint axis
-  std::optional<JointAxis> axis;         // hinge-like joints
+  double centre_uncertainty_m = 0.0;     // predicted standard uncertainty (ball joints located from motion)
+  std::optional<JointAxis> axis;         // the principal rotation axis (hinge-like: its axis)
   double refinement_shift_m = 0.0;       // how far the refinement moved the centre
 };
 
 struct SegmentCalibration {
   std::string name;
   double length_m = 0.0;
-  bool length_calibrated = false;        // false: taken from the generic model (feet)
+  bool length_calibrated = false;        // false: taken from the generic model (feet), or partly
+  std::string length_note;               // "", "generic", "partly generic: RHip not located"
   std::string pose_source;               // "combined sensor LThigh", "cluster LThigh1, LThigh2, LThigh3", ...
 };
 
@@ -223,6 +262,9 @@ struct CalibrationResult {
   RefinementSummary refinement;
   std::string reference;                 // "exercise 1, 0–0.5 s (26 frames)"
   std::vector<std::string> warnings;
+  // Why the result must not be trusted as it is: joints with a failed check, nothing
+  // located, a refinement that did not converge. Empty: every verdict can be relied on.
+  std::vector<std::string> problems;
 };
 
 // Calibrates `generic_model` (segments, joints, sensors; the sensors name what the data

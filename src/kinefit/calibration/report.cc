@@ -66,6 +66,8 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
     x["frames_valid"] = c.frames_valid;
     x["range_of_motion_deg"] = Array(c.range_of_motion_deg);
     x["refinement_shift_m"] = c.refinement_shift_m;
+    x["centre_uncertainty_m"] = c.centre_uncertainty_m;
+    x["trusted"] = IsTrusted(c.verdict);
     if (c.axis) {
       x["axis"] = {{"point_parent_m", Array(c.axis->point_parent)},
                    {"direction_parent", Array(c.axis->direction_parent)},
@@ -79,7 +81,11 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
   j["joints"] = joints;
   json segments = json::array();
   for (const SegmentCalibration& s : r.segments) {
-    segments.push_back({{"name", s.name}, {"length_m", s.length_m}, {"length_calibrated", s.length_calibrated}, {"pose_source", s.pose_source}});
+    segments.push_back({{"name", s.name},
+                        {"length_m", s.length_m},
+                        {"length_calibrated", s.length_calibrated},
+                        {"length_note", s.length_note},
+                        {"pose_source", s.pose_source}});
   }
   j["segments"] = segments;
   json sensors = json::array();
@@ -96,6 +102,7 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
   const RefinementSummary& f = r.refinement;
   j["refinement"] = {{"ran", f.ran},
                      {"note", f.note},
+                     {"converged", f.converged},
                      {"iterations", f.iterations},
                      {"frames", f.frames},
                      {"parameters", f.parameters},
@@ -106,6 +113,8 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
                      {"rms_orientation_before_deg", f.rms_orientation_before_deg},
                      {"rms_orientation_after_deg", f.rms_orientation_after_deg}};
   j["warnings"] = r.warnings;
+  j["problems"] = r.problems;
+  j["trustworthy"] = r.problems.empty();
   return j.dump(2) + "\n";
 }
 
@@ -116,29 +125,39 @@ void WriteCalibrationJson(const std::filesystem::path& path, const CalibrationRe
 std::string FormatCalibrationTable(const CalibrationResult& r) {
   std::string out = fmt::format("Calibration of model '{}' from {} exercise(s); reference posture: {}\n\n", r.generic_model_name,
                                 r.exercises.size(), r.reference);
-  out += fmt::format("{:<8} {:<24} {:>6}  {:>17}  {:>8} {:>8} {:>6}  {}\n", "joint", "verdict", "frames",
-                     "RoM 1/2/3 (deg)", "dmax", "RMS", "s6/s1", "centre in parent frame (mm)");
+  // Column names say what they measure (docs/calibration.md, "Reading the feedback").
+  out += fmt::format("{:<8} {:<28} {:>11}  {:>17}  {:>11} {:>8} {:>9} {:>9}  {}\n", "joint", "verdict", "informative",
+                     "range of motion", "largest", "RMS", "centre", "weakest", "centre in parent frame");
+  out += fmt::format("{:<8} {:<28} {:>11}  {:>17}  {:>11} {:>8} {:>9} {:>9}  {}\n", "", "", "frames", "1 / 2 / 3 (deg)",
+                     "centre gap", "gap", "+/-", "direction", "(mm)");
   for (const JointCalibration& c : r.joints) {
-    const bool fitted = c.verdict == JointVerdict::kOk || c.verdict == JointVerdict::kHingeAxisUsed ||
-                        (c.verdict == JointVerdict::kFromLandmarks && c.frames_used > 0);
-    out += fmt::format("{:<8} {:<24} {:>6}  {:>5.0f} {:>5.0f} {:>5.0f}  {:>8} {:>8} {:>6}  {}\n", c.name, ToString(c.verdict),
+    const bool fitted = c.frames_used > 0 && c.verdict != JointVerdict::kTooLittleRotation && c.verdict != JointVerdict::kNotLocated;
+    out += fmt::format("{:<8} {:<28} {:>11}  {:>5.0f} {:>5.0f} {:>5.0f}  {:>11} {:>8} {:>9} {:>9}  {}\n", c.name, ToString(c.verdict),
                        c.frames_used, c.range_of_motion_deg.x(), c.range_of_motion_deg.y(), c.range_of_motion_deg.z(),
                        fitted ? fmt::format("{:.1f} mm", c.delta_max_m * 1e3) : "-",
                        fitted ? fmt::format("{:.1f} mm", c.rms_m * 1e3) : "-",
+                       c.centre_uncertainty_m > 0.0 ? fmt::format("{:.1f} mm", c.centre_uncertainty_m * 1e3) : "-",
                        c.singular_values(0) > 0.0 ? fmt::format("{:.3f}", SmallestRatio(c.singular_values)) : "-",
                        MmTriple(c.c_parent));
+  }
+  out += "\njoints:";
+  for (const JointCalibration& c : r.joints) {
+    out += fmt::format("\n  {:<8} {}", c.name, c.message);
     if (c.axis) {
       const Vec3& d = c.axis->direction_parent;
-      out += fmt::format("{:<8} axis direction in {} frame ({:.3f}, {:.3f}, {:.3f})\n", "", c.parent, d.x(), d.y(), d.z());
+      out += fmt::format("\n  {:<8} {} axis in the {} frame ({:.3f}, {:.3f}, {:.3f})", "",
+                         c.verdict == JointVerdict::kHingeAxisUsed ? "hinge" : "main rotation", c.parent, d.x(), d.y(), d.z());
     }
   }
-  out += "\nsegments:";
+  out += "\n\nsegments:";
   for (const SegmentCalibration& s : r.segments) {
-    out += fmt::format("\n  {:<10} {:>7.1f} mm{}  pose from {}", s.name, s.length_m * 1e3, s.length_calibrated ? "" : " (generic)", s.pose_source);
+    out += fmt::format("\n  {:<10} {:>7.1f} mm{}  pose from {}", s.name, s.length_m * 1e3, s.length_note.empty() ? "" : " (" + s.length_note + ")",
+                       s.pose_source);
   }
   out += "\n\nexercises:";
   for (const ExerciseSummary& e : r.exercises) {
-    out += fmt::format("\n  {} — {} frames, {:.1f} s, {} sensors matched; frames used:", e.name, e.frames, e.duration_s, e.sensors_matched);
+    out += fmt::format("\n  {} — {} frames, {:.1f} s, {} sensors matched; informative frames:", e.name, e.frames, e.duration_s,
+                       e.sensors_matched);
     for (std::size_t k = 0; k < e.frames_used_per_joint.size() && k < r.joints.size(); ++k) {
       out += fmt::format(" {} {}", r.joints[k].name, e.frames_used_per_joint[k]);
     }
@@ -146,16 +165,20 @@ std::string FormatCalibrationTable(const CalibrationResult& r) {
   const RefinementSummary& f = r.refinement;
   if (f.ran) {
     out += fmt::format(
-        "\n\nrefinement: {} iterations over {} frames, {} calibration parameters ({}); residual RMS: position {:.2f} → {:.2f} mm, "
+        "\n\nrefinement: {} after {} iterations over {} frames, {} calibration parameters; residual RMS: position {:.2f} → {:.2f} mm, "
         "orientation {:.2f} → {:.2f}°",
-        f.iterations, f.frames, f.parameters, f.note, f.rms_position_before_m * 1e3, f.rms_position_after_m * 1e3,
-        f.rms_orientation_before_deg, f.rms_orientation_after_deg);
+        f.converged ? f.note : "NOT CONVERGED (" + f.note + ")", f.iterations, f.frames, f.parameters, f.rms_position_before_m * 1e3,
+        f.rms_position_after_m * 1e3, f.rms_orientation_before_deg, f.rms_orientation_after_deg);
   } else {
     out += "\n\nrefinement: " + f.note;
   }
   if (!r.warnings.empty()) {
     out += "\n\nwarnings:";
     for (const std::string& w : r.warnings) out += "\n  - " + w;
+  }
+  if (!r.problems.empty()) {
+    out += "\n\nPROBLEMS — do not use this model as it is:";
+    for (const std::string& p : r.problems) out += "\n  - " + p;
   }
   return out + "\n";
 }

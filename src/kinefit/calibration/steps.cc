@@ -240,7 +240,7 @@ SourcePoses CalcAllSourcePoses(const std::vector<PoseSource>& src, const std::ve
   return sp;
 }
 
-Mat3 HeadingFrame(const Model& generic, const std::vector<Sample>& ref, const CalibrationOptions& o, std::vector<std::string>* warnings) {
+Heading HeadingFrame(const Model& generic, const std::vector<Sample>& ref, const CalibrationOptions& o, std::vector<std::string>* warnings) {
   const Vec3 up = o.up_world.normalized();
   KinematicsData generic_ref(generic);
   CalcForwardKinematics(generic, State::Reference(generic), generic_ref);
@@ -275,12 +275,12 @@ Mat3 HeadingFrame(const Model& generic, const std::vector<Sample>& ref, const Ca
     const Mat3 R_world_root = *R_world_base * generic_ref.X_world_segment[base].R.transpose();
     auto R = UprightFrame(R_world_root.col(0), up);
     if (!R) R = UprightFrame(R_world_root.col(1).cross(up), up);
-    if (R) R_lat0 = *R;
+    if (R) return {*R, true};
   } else {
     warnings->push_back("the heading cannot be taken from segment " + generic.segments()[base].name +
                         " (no orientation sensor and fewer than 3 markers in the reference posture); the world 1-axis is taken as lateral");
   }
-  return R_lat0;
+  return {R_lat0, false};
 }
 
 std::vector<std::optional<GivenCentre>> GivenCentres(const Model& generic, const CalibrationOptions& o,
@@ -679,6 +679,10 @@ std::vector<Vec3> FunctionalAxesWorld(const Model& generic, const std::vector<Jo
   return axis_world;
 }
 
+bool HeldInRefinement(const JointWork& w, const CalibrationOptions& o) {
+  return w.located && (w.given || (!w.hinge && !o.refine_centres));
+}
+
 std::vector<std::pair<std::size_t, std::size_t>> InformativeFrames(const std::vector<JointWork>& jw,
                                                                     const std::vector<ExerciseSamples>& ex) {
   std::vector<std::pair<std::size_t, std::size_t>> picks;
@@ -738,10 +742,10 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
   for (std::size_t j = 0; j < nj; ++j) {
     if (!jw[j].located) continue;
     prob.joint_basis[j] = Mat3::Identity();
-    // A given centre stays where the protocol put it relative to the reference posture's
-    // markers. (Held fixed on its parent segment instead, it would slide with the
+    // A held centre stays where the method put it relative to the reference posture's
+    // sensors. (Held fixed on its parent segment instead, it would slide with the
     // segment's working frame while the sensor placements move.)
-    if (jw[j].given) prob.point_constraints.push_back({static_cast<int>(j), jw[j].x_world_ref});
+    if (HeldInRefinement(jw[j], o)) prob.point_constraints.push_back({static_cast<int>(j), jw[j].x_world_ref});
     if (!jw[j].hinge) continue;
     HingeConstraint h;
     h.joint = static_cast<int>(j);
@@ -786,7 +790,7 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
   CalcForwardKinematics(rr.model, rr.states[0], d);
   ReferenceGeometry geo2 = *geo;
   for (std::size_t j = 0; j < nj; ++j) {
-    if (jw[j].located) geo2.x_joint_world[j] = jw[j].given ? jw[j].x_world_ref : JointCentre(d, static_cast<int>(j));
+    if (jw[j].located) geo2.x_joint_world[j] = HeldInRefinement(jw[j], o) ? jw[j].x_world_ref : JointCentre(d, static_cast<int>(j));
   }
   for (std::size_t s = 0; s < ns; ++s) {
     const Pose X = SensorPose(rr.model, d, static_cast<int>(s));
@@ -857,9 +861,21 @@ void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, cons
       jc.verdict = JointVerdict::kOk;
       jc.message = fmt::format("centre located from {} frames", jc.frames_used);
     }
-    if (w.located && rom[j].maxCoeff() < o.min_range_of_motion_deg) {
-      res->warnings.push_back(fmt::format("{}: range of motion only {} (< {:.0f}° about every axis); its centre is less certain — record larger motions",
-                                          joint.name, RomText(rom[j]), o.min_range_of_motion_deg));
+    if (w.located && !w.given && !w.hinge && w.fit.singular_values(5) > 0.0) {
+      // The residual per coordinate of (6.6) over the weakest singular value: the standard
+      // deviation of the solution along its least determined direction.
+      jc.centre_uncertainty_m = jc.rms_m / std::sqrt(3.0) / w.fit.singular_values(5);
+    }
+    if (w.located && !jc.axis && w.axis_sourceK.squaredNorm() > 0.0) {
+      // Every joint's principal rotation axis is reported, not only a hinge's.
+      JointAxis axis;
+      Vec3 d_world = axis_world[j].normalized();
+      if (d_world.dot(sm.X_world_segment[0].R.col(0)) < 0.0) d_world = -d_world;
+      axis.direction_world = d_world;
+      axis.point_world = sm.x_joint_world[j];
+      axis.direction_parent = sm.X_world_segment[joint.parent].R.transpose() * d_world;
+      axis.point_parent = joint.X_parent_jointP.p;
+      jc.axis = axis;
     }
     res->joints.push_back(std::move(jc));
   }
@@ -874,6 +890,18 @@ void ReportSegmentsSensorsExercises(const Model& generic, const SubjectModel& sm
     sc.name = model.segments()[g].name;
     sc.length_m = model.segments()[g].length_m;
     sc.length_calibrated = sm.length_calibrated[g] != 0;
+    const Segment& seg = generic.segments()[g];
+    std::vector<int> ends = seg.child_joints;
+    if (seg.parent_joint >= 0 && !ends.empty()) ends.insert(ends.begin(), seg.parent_joint);
+    std::vector<std::string> missing;
+    for (int j : ends) {
+      if (!jw[j].located) missing.push_back(generic.joints()[j].name);
+    }
+    if (ends.empty() || missing.size() == ends.size()) {
+      sc.length_note = "generic";
+    } else if (!missing.empty()) {
+      sc.length_note = "partly generic: " + Join(missing) + " not located";
+    }
     sc.pose_source = DescribeSource(generic, src[g]);
     res->segments.push_back(std::move(sc));
   }

@@ -55,8 +55,12 @@ SourcePoses CalcAllSourcePoses(const std::vector<PoseSource>& sources, const std
 // 5. The heading-aligned upright frame (1-axis lateral, 3-axis up) from the base segment's
 //    sensors with their generic placements, as OpenSense's IMU placer does; the world
 //    1-axis when they cannot say (with a warning).
-Mat3 HeadingFrame(const Model& generic, const std::vector<Sample>& reference, const CalibrationOptions& o,
-                  std::vector<std::string>* warnings);
+struct Heading {
+  Mat3 R_world = Mat3::Identity();
+  bool measured = false;  // false: the world 1-axis was taken
+};
+Heading HeadingFrame(const Model& generic, const std::vector<Sample>& reference, const CalibrationOptions& o,
+                     std::vector<std::string>* warnings);
 
 // Centres given by the protocol instead of the motion (CalibrationOptions::landmark_centres),
 // world, reference posture; per joint.
@@ -149,6 +153,10 @@ SubjectModel BuildSubjectModel(const Model& generic, const Model& placements, co
 // Functional axes in the world, reference posture, per joint (UnitX where none).
 std::vector<Vec3> FunctionalAxesWorld(const Model& generic, const std::vector<JointWork>& joints, const SourcePoses& poses);
 
+// Whether the refinement keeps a joint's centre where the per-joint step put it (given
+// centres always, functional point centres unless CalibrationOptions::refine_centres).
+bool HeldInRefinement(const JointWork& w, const CalibrationOptions& o);
+
 // The frames the refinement fits: per exercise, those that were informative for any
 // joint (so that a long static trial does not outweigh the motion), as (exercise, frame).
 std::vector<std::pair<std::size_t, std::size_t>> InformativeFrames(const std::vector<JointWork>& joints,
@@ -168,6 +176,32 @@ void ReportSegmentsSensorsExercises(const Model& generic, const SubjectModel& su
                                     const ReferenceGeometry& geo, const ReferencePosture& reference,
                                     const std::vector<JointWork>& joints, const std::vector<ExerciseSamples>& exercises,
                                     CalibrationResult* result);
+
+// A marker cluster that was not rigid in some frames of an exercise.
+struct ClusterDeformation {
+  int segment = -1;
+  std::size_t exercise = 0;
+  int frames = 0;
+  double first_s = 0.0, last_s = 0.0;
+  double largest_m = 0.0;  // the largest change of an inter-marker distance
+  std::string pair;        // the two markers of that change
+};
+// Finds, per cluster source and exercise, the frames whose inter-marker distances differ
+// from the reference layout by more than `limit_m`, and drops those source poses.
+std::vector<ClusterDeformation> DropDeformedClusterFrames(const Model& generic, const std::vector<PoseSource>& sources,
+                                                          const std::vector<ExerciseSamples>& exercises, double limit_m,
+                                                          SourcePoses* poses);
+
+// 13. The checks: downgrades the verdicts of result->joints (ReportJoints) that fail one:
+//     non-rigid clusters, left/right sides against the measured heading (when there is
+//     one), segment lengths, informative frames, range of motion and predicted
+//     uncertainty, gaps.
+void CheckJoints(const Model& generic, const SubjectModel& subject, const std::vector<JointWork>& joints,
+                 const std::vector<ClusterDeformation>& deformed, const std::optional<Mat3>& R_heading_measured,
+                 const CalibrationOptions& o, CalibrationResult* result);
+// 14. result->problems: untrusted verdicts (generic centres unless accepted by
+//     UnmovedJointPolicy::kKeepGeneric), nothing located, a refinement that did not converge.
+void CollectProblems(const std::vector<JointWork>& joints, const CalibrationOptions& o, CalibrationResult* result);
 
 std::string Mm(double m);
 std::string RomText(const Vec3& rom_deg);
