@@ -20,7 +20,8 @@ TEST(Unmoved, JointsThatDidNotRotateAreAnInputErrorNamingThem) {
       EXPECT_NE(msg.find(joint), std::string::npos) << joint << " in: " << msg;
     }
     EXPECT_NE(msg.find("range of motion seen 0.0°, 0.0°, 0.0° about axes 1, 2, 3"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("Record an exercise that rotates each of them"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("record a larger motion of this joint"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("A centre needs rotation through >= 30° about at least two axes"), std::string::npos) << msg;
     EXPECT_EQ(msg.find("LHip ("), std::string::npos) << "the hips moved: " << msg;
   }
 }

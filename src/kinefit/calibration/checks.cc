@@ -143,8 +143,8 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
     const bool functional = !jw[j].given;
     if (functional && jc.frames_used < o.min_informative_frames) {
       Downgrade(&jc, JointVerdict::kFewFrames,
-                fmt::format("only {} informative frames (at least {} needed); record the exercise longer or with larger motions",
-                            jc.frames_used, o.min_informative_frames));
+                fmt::format("only {} informative frames (at least {} needed){}", jc.frames_used, o.min_informative_frames,
+                            FewFramesAdvice(jw[j], jc.range_of_motion_deg, o)));
     }
     if (jc.verdict == JointVerdict::kOk && jc.range_of_motion_deg.maxCoeff() < o.min_range_of_motion_deg) {
       Downgrade(&jc, JointVerdict::kUncertain,

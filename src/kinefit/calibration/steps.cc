@@ -361,6 +361,11 @@ SelectionThresholds NoiseRaisedThresholds(int K, int L, const SourcePoses& poses
       noise_dist = std::max(noise_dist, std::abs(dists[a] - dists[b]));
     }
   }
+  if (!reference.still) {
+    // A moving "reference" shows the motion, not the noise: raising the thresholds by it
+    // would throw away the exercise (a hip trial without a still start kept 7 frames).
+    return {o.min_rotation_change_deg * kDeg, o.epsilon_k_m};
+  }
   return {std::max(o.min_rotation_change_deg * kDeg, 1.2 * noise_rot), std::max(o.epsilon_k_m, 1.2 * noise_dist)};
 }
 
@@ -462,6 +467,18 @@ JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<Pos
   return w;
 }
 
+std::string FewFramesAdvice(const JointWork& w, const Vec3& rom_deg, const CalibrationOptions& o) {
+  if (rom_deg.maxCoeff() < o.min_range_of_motion_deg) return "; record a larger motion of this joint";
+  // It did rotate: the frames were lost to the selection threshold, not to the motion.
+  return o.frame_selection == FrameSelection::kSensorDistance
+             ? fmt::format("; it rotated enough, but frames count only when the sensor distance changes by {} — lower the threshold "
+                           "(--epsilon-k) or use --frame-selection rotation",
+                           Mm(w.selection_threshold))
+             : fmt::format("; it rotated enough, but frames count only {:.1f}° apart — lower the threshold (--min-rotation-change) "
+                           "or use --frame-selection all",
+                           w.selection_threshold / kDeg);
+}
+
 void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& jw, const std::vector<Vec3>& rom_deg,
                          const CalibrationOptions& o, std::vector<std::string>* warnings) {
   std::vector<std::string> unmoved;
@@ -469,16 +486,16 @@ void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& jw,
     const JointWork& w = jw[j];
     if (!w.has_sources || w.located) continue;
     const Joint& joint = generic.joints()[j];
-    unmoved.push_back(fmt::format("{} ({}–{}): range of motion seen {} (largest rotation {:.1f}°), {} of {} frames informative",
+    unmoved.push_back(fmt::format("{} ({}–{}): range of motion seen {} (largest rotation {:.1f}°), {} of {} frames informative{}",
                                   joint.name, generic.segments()[joint.parent].name, generic.segments()[joint.child].name,
-                                  RomText(rom_deg[j]), w.largest_rotation_rad / kDeg, w.kept_total(), w.valid));
+                                  RomText(rom_deg[j]), w.largest_rotation_rad / kDeg, w.kept_total(), w.valid,
+                                  FewFramesAdvice(w, rom_deg[j], o)));
   }
   if (unmoved.empty()) return;
   if (o.unmoved_joint == UnmovedJointPolicy::kError) {
     throw InputError("too little rotation to locate the centre of " + std::to_string(unmoved.size()) + " joint(s): " +
-                     Join(unmoved, "; ") + ". Record an exercise that rotates each of them through >= " +
-                     fmt::format("{:.0f}", o.min_range_of_motion_deg) +
-                     "° about at least two axes (thesis 6.7), or keep their generic centres (UnmovedJointPolicy::kKeepGeneric)");
+                     Join(unmoved, "; ") + ". A centre needs rotation through >= " + fmt::format("{:.0f}", o.min_range_of_motion_deg) +
+                     "° about at least two axes (thesis 6.7); or keep the generic centres (UnmovedJointPolicy::kKeepGeneric)");
   }
   for (const std::string& u : unmoved) warnings->push_back("too little rotation: " + u + "; its generic centre is kept");
 }

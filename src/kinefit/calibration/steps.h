@@ -102,6 +102,10 @@ JointWork FitFunctionalCentre(const Model& generic, int joint, const std::vector
 std::vector<Vec3> RangeOfMotion(const Model& model, const std::vector<std::optional<Mat3>>& R_segment_source,
                                 const SourcePoses& poses);
 
+// What to do about a joint with few informative frames, from its range of motion: move
+// more, or (it did move) lower the frame-selection threshold. Starts with "; ".
+std::string FewFramesAdvice(const JointWork& w, const Vec3& rom_deg, const CalibrationOptions& o);
+
 // 7. Joints that did not rotate: an InputError naming them (UnmovedJointPolicy::kError),
 //    or a warning each.
 void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& joints, const std::vector<Vec3>& rom_deg,
