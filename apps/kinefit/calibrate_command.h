@@ -22,6 +22,10 @@ struct CalibrateArgs {
   bool keep_unmoved = false, no_refine = false, refine_centres = false, accept_problems = false;
   int refine_frames = 1000, refine_iterations = 100;
   std::vector<std::string> landmarks;  // JOINT=SENSOR[,SENSOR...]
+  std::vector<std::string> hip_regressions;  // JOINT=harrington|davis|bell
+  std::string pelvis_landmarks;              // LASI,RASI,PSIS[,PSIS]
+  double leg_length_mm = 0.0;
+  std::vector<std::string> time_ranges;      // T0:T1 (every file) or N=T0:T1 (file N, from 1)
   double hinge_tolerance = 0.02;       // CalibrationOptions::singular_ratio_tolerance
 };
 

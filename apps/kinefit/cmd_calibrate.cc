@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdio>
+#include <unistd.h>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -29,6 +31,70 @@ namespace kinefit::cli {
 
 namespace {
 
+
+std::vector<std::string> CommaList(const std::string& list) {
+  std::vector<std::string> out;
+  for (auto name : SplitAny(list, ",")) {
+    if (!Trim(name).empty()) out.emplace_back(Trim(name));
+  }
+  return out;
+}
+
+double ParseSeconds(const std::string& text, const std::string& option) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {
+  }
+  throw InputError(option + ": '" + text + "' is not a number of seconds");
+}
+
+// --time-range T0:T1 (every file) or N=T0:T1 (file N, counting from 1).
+void AddTimeRange(const std::string& spec, std::size_t files, CalibrationOptions* o) {
+  const std::string what = "--time-range '" + spec + "'";
+  const auto eq = spec.find('=');
+  const std::string range = eq == std::string::npos ? spec : spec.substr(eq + 1);
+  const auto colon = range.find(':');
+  if (colon == std::string::npos) throw InputError(what + ": expected T0:T1 or FILE=T0:T1 (seconds; FILE counts --data from 1)");
+  const CalibrationOptions::TimeRange r{ParseSeconds(range.substr(0, colon), what), ParseSeconds(range.substr(colon + 1), what)};
+  o->exercise_time_ranges.resize(files);
+  if (eq == std::string::npos) {
+    for (auto& x : o->exercise_time_ranges) x = r;
+    return;
+  }
+  const std::string file = spec.substr(0, eq);
+  std::size_t n = 0;
+  try {
+    n = std::stoul(file);
+  } catch (const std::exception&) {
+  }
+  if (n < 1 || n > files) throw InputError(fmt::format("{}: file number must be 1–{} (the --data files)", what, files));
+  o->exercise_time_ranges[n - 1] = r;
+}
+
+// --hip-regression JOINT=harrington|davis|bell with --pelvis-landmarks and --leg-length-mm.
+RegressionCentre ParseHipRegression(const std::string& spec, const CalibrateArgs& a) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0) throw InputError("--hip-regression '" + spec + "': expected JOINT=harrington|davis|bell, e.g. LHip=harrington");
+  RegressionCentre rc;
+  rc.joint = spec.substr(0, eq);
+  const std::string method = spec.substr(eq + 1);
+  if (method == "harrington") rc.method = HipRegression::kHarrington2007;
+  else if (method == "davis") rc.method = HipRegression::kDavis1991;
+  else if (method == "bell") rc.method = HipRegression::kBell1990;
+  else throw InputError("--hip-regression '" + spec + "': the method must be harrington, davis or bell");
+  const std::vector<std::string> pelvis = CommaList(a.pelvis_landmarks);
+  if (pelvis.size() < 3 || pelvis.size() > 4) {
+    throw InputError("--hip-regression needs --pelvis-landmarks LASI,RASI,PSIS[,PSIS] (the markers of the left and right ASIS and one "
+                     "sacral or two PSIS markers), got '" + a.pelvis_landmarks + "'");
+  }
+  rc.left_asis = pelvis[0];
+  rc.right_asis = pelvis[1];
+  rc.psis.assign(pelvis.begin() + 2, pelvis.end());
+  rc.leg_length_m = a.leg_length_mm * 1e-3;
+  return rc;
+}
 
 CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::string>& names) {
   CalibrationOptions o;
@@ -63,14 +129,10 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
     if (eq == std::string::npos || eq == 0 || eq + 1 == l.size()) {
       throw InputError("--landmark '" + l + "': expected JOINT=SENSOR[,SENSOR...], e.g. LKnee=LKneeLat,LKneeMed");
     }
-    LandmarkCentre c;
-    c.joint = l.substr(0, eq);
-    const std::string list = l.substr(eq + 1);  // the views below point into it
-    for (auto name : SplitAny(list, ",")) {
-      if (!Trim(name).empty()) c.sensors.emplace_back(Trim(name));
-    }
-    o.landmark_centres.push_back(std::move(c));
+    o.landmark_centres.push_back({l.substr(0, eq), CommaList(l.substr(eq + 1))});
   }
+  for (const std::string& h : a.hip_regressions) o.regression_centres.push_back(ParseHipRegression(h, a));
+  for (const std::string& t : a.time_ranges) AddTimeRange(t, a.data.size(), &o);
   o.Validate();
   return o;
 }
@@ -97,7 +159,17 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
     generic = WithSensors(generic, SensorSpecsFromMap(*map, generic, &exercises.front()));
   }
   if (print) for (const std::string& n : notes) fmt::print("note: {}\n", n);
-  CalibrationResult r = Calibrate(generic, exercises, ToOptions(a, names));
+  CalibrationOptions options = ToOptions(a, names);
+  // Progress on a terminal only: piped output (logs, tests) stays free of it.
+  const bool tty = print && ::isatty(::fileno(stderr)) != 0;
+  if (tty) {
+    options.refine_progress = [](int iteration, int max_iterations) {
+      std::fprintf(stderr, "\rrefinement: iteration %d (at most %d)   ", iteration, max_iterations);
+      std::fflush(stderr);
+    };
+  }
+  CalibrationResult r = Calibrate(generic, exercises, options);
+  if (tty && r.refinement.ran) std::fprintf(stderr, "\r%60s\r", "");
   if (!a.name.empty()) {
     ModelSpec spec = ToSpec(r.model);
     spec.name = a.name;
@@ -145,6 +217,14 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_option("--landmark", a.landmarks,
                 "JOINT=SENSOR[,SENSOR...]: that joint's centre is the mean of these markers in the reference posture "
                 "(e.g. knee epicondyles, malleoli) instead of the motion's (repeatable)");
+  c->add_option("--hip-regression", a.hip_regressions,
+                "JOINT=harrington|davis|bell: that hip's centre by a regression on the pelvic markers of the reference posture "
+                "(Harrington 2007, Davis 1991, Bell 1990; repeatable)");
+  c->add_option("--pelvis-landmarks", a.pelvis_landmarks, "LASI,RASI,PSIS[,PSIS]: the markers --hip-regression uses");
+  c->add_option("--leg-length-mm", a.leg_length_mm, "Leg length (ASIS to medial malleolus) for --hip-regression davis (and harrington's "
+                                                    "leg-length equations), mm");
+  c->add_option("--time-range", a.time_ranges,
+                "T0:T1 (every file) or FILE=T0:T1 (FILE counts --data from 1): use only these seconds of the file (repeatable)");
   c->add_option("--hinge-tolerance", a.hinge_tolerance,
                 "Smallest/largest singular-value ratio below which a joint counts as hinge-like (its axis is used)")
       ->capture_default_str();

@@ -114,6 +114,39 @@ TEST_F(CalibrateCommand, ErrorsAreReportedWithNonZeroExit) {
                "--min-rotation-change", "40", "-o", (dir_ / "z.yaml").string(), "--accept-problems"});
   EXPECT_EQ(r.code, 0) << r.error;
   EXPECT_TRUE(fs::exists(dir_ / "z.yaml"));
+  // Time ranges per file, and their mistakes.
+  const std::vector<std::string> three = {(dir_ / "calib-hips").string(), (dir_ / "calib-knees").string(), (dir_ / "calib-ankles").string()};
+  const auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args{"calibrate", "--sensors", "v2-combined", "--data"};
+    args.insert(args.end(), three.begin(), three.end());
+    args.insert(args.end(), {"-o", (dir_ / "t.yaml").string(), "--json", (dir_ / "t.json").string()});
+    args.insert(args.end(), extra.begin(), extra.end());
+    return Kinefit(args);
+  };
+  r = with({});
+  ASSERT_EQ(r.code, 0) << r.error;
+  const int ankle_frames = nlohmann::json::parse(ReadFile(dir_ / "t.json"))["exercises"][2]["frames"];
+  r = with({"--time-range", "3=0.5:1000"});
+  EXPECT_EQ(r.code, 0) << r.error;
+  const nlohmann::json t = nlohmann::json::parse(ReadFile(dir_ / "t.json"));
+  EXPECT_EQ(t["exercises"][2]["frames"].get<int>(), ankle_frames - 13) << "calib-ankles at 25 Hz without its first 0.5 s";
+  // Cut to its first 4.5 s, the knee exercise leaves the right knee 17 informative frames: refused.
+  r = with({"--time-range", "2=0:4.5"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("RKnee: too few informative frames"), std::string::npos) << r.error;
+  r = with({"--time-range", "2=50:60"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.error.find("calib-knees: the time range 50.000–60.000 s holds no frame"), std::string::npos) << r.error;
+  r = with({"--time-range", "4=0:1"});
+  EXPECT_NE(r.error.find("file number must be 1–3"), std::string::npos) << r.error;
+  r = with({"--time-range", "0-1"});
+  EXPECT_NE(r.error.find("expected T0:T1 or FILE=T0:T1"), std::string::npos) << r.error;
+  r = with({"--hip-regression", "LHip=harrington"});
+  EXPECT_NE(r.error.find("--hip-regression needs --pelvis-landmarks"), std::string::npos) << r.error;
+  r = with({"--hip-regression", "LHip=gauss", "--pelvis-landmarks", "A,B,C"});
+  EXPECT_NE(r.error.find("the method must be harrington, davis or bell"), std::string::npos) << r.error;
+  r = with({"--hip-regression", "LHip=bell", "--pelvis-landmarks", "LASI,RASI,SACR"});
+  EXPECT_NE(r.error.find("'LASI' is not a position sensor (marker)"), std::string::npos) << r.error;
   r = Kinefit({"calibrate", "--sensors", "v2-combined", "-o", (dir_ / "y.yaml").string()});
   EXPECT_EQ(r.code, 2) << "missing --data is a usage error";
   r = Kinefit({"calibrate", "--data", (dir_ / "calib-hips").string(), "-o", (dir_ / "y.yaml").string()});

@@ -53,7 +53,14 @@ TEST(RealFunctionalCalibration, JointCentresAndLengthsArePlausible) {
   for (const JointCalibration& c : r.joints) {
     EXPECT_EQ(c.verdict, JointVerdict::kOk) << c.name << ": " << c.message;
     EXPECT_GT(c.frames_used, 500) << c.name;
+    // The model carries the per-joint (SCoRE-type) solution: the refinement fits the
+    // marker placements around it (with --refine-centres it moved hips 8-10 mm, knees
+    // 31-37 mm).
+    EXPECT_LT(c.refinement_shift_m, 1e-6) << c.name;
+    EXPECT_LT(c.centre_uncertainty_m, 0.003) << c.name;  // measured 0.4-1.4 mm
   }
+  EXPECT_TRUE(r.problems.empty());
+  EXPECT_TRUE(r.refinement.converged) << r.refinement.note;
   // Adult segment lengths, and left and right within 2 cm.
   for (const char* thigh : {"LThigh", "RThigh"}) {
     EXPECT_GT(Length(m, thigh), 0.35) << thigh;

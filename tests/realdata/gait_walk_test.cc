@@ -31,17 +31,18 @@ const Subject01& Calibrated() {
     out.walk = testing::Mapped(kWalk, map);
     CalibrationOptions o;
     o.exercise_names = {"subject01_static.trc", "subject01_walk1.trc"};
-    // A walk turns knees and ankles about one axis (flexion) and the hips mostly so:
-    // knee and ankle centres come from the static trial's epicondyle and malleolus
-    // markers, the hips from the walk (thesis 9.5). The hips' weakest direction
-    // (s6/s1 ≈ 0.035, ≈ 4° of rotation spread about it) is below 0.04, so they count as
-    // hinge-like and their centre is put on the flexion axis nearest the knee centre:
-    // taken as a point, the lateral position comes out 16–17 cm from the midline.
-    o.singular_ratio_tolerance = 0.04;
+    // A walk turns knees and ankles about one axis (flexion) and the hips mostly so, too
+    // little for functional centres: knee and ankle centres come from the static trial's
+    // epicondyle and malleolus markers, the hips from Harrington's regression on the
+    // pelvic markers (a gait lab's default; the walk's hip motion, taken as hinge-like,
+    // gave thighs 0.475 / 0.455 m).
     o.landmark_centres = {{"LKnee", {"L.Knee.Lat", "L.Knee.Med"}},
                           {"RKnee", {"R.Knee.Lat", "R.Knee.Med"}},
                           {"LAnkle", {"L.Ankle.Lat", "L.Ankle.Med"}},
                           {"RAnkle", {"R.Ankle.Lat", "R.Ankle.Med"}}};
+    for (const char* hip : {"LHip", "RHip"}) {
+      o.regression_centres.push_back({hip, HipRegression::kHarrington2007, "L.ASIS", "R.ASIS", {"V.Sacral"}, 0.0, 0.007});
+    }
     o.refine_max_frames = 200;
     out.calibration = Calibrate(testing::LowerLimbWithMap(map, stat), {stat, out.walk}, o);
     out.model = out.calibration.model;
@@ -58,24 +59,25 @@ TEST(RealGait2354, CalibratedFromTheStaticTrialAndTheWalk) {
   SCOPED_TRACE(FormatCalibrationTable(s.calibration));
   const Model& m = s.model;
   for (const JointCalibration& c : s.calibration.joints) {
-    // Hips: the walk's flexion–extension is all they show (see Calibrated()); knees and
-    // ankles: the static trial's landmarks.
+    // Hips by regression, knees and ankles from the static trial's landmarks (see Calibrated()).
     const bool hip = c.name.find("Hip") != std::string::npos;
-    EXPECT_EQ(c.verdict, hip ? JointVerdict::kHingeAxisUsed : JointVerdict::kFromLandmarks) << c.name << ": " << c.message;
+    EXPECT_EQ(c.verdict, hip ? JointVerdict::kFromRegression : JointVerdict::kFromLandmarks) << c.name << ": " << c.message;
     // The walk's motion agrees with every centre about as well as real skin markers allow
     // (thesis: δmax ≈ 2–4 cm): 19–29 mm here.
     EXPECT_LT(c.delta_max_m, 0.035) << c.name;
     EXPECT_GT(c.frames_used, 60) << c.name;
-    // The refinement keeps landmark centres on the landmarks' midpoint (it moved them
-    // 18–144 mm before issue 13).
-    if (!hip) EXPECT_LT(c.refinement_shift_m, 1e-4) << c.name;
+    // The refinement keeps landmark and regression centres where they were put (it moved
+    // landmark centres 18–144 mm before issue 13).
+    EXPECT_LT(c.refinement_shift_m, 1e-4) << c.name;
   }
   // OpenSim's scaled model of this subject (MANIFEST): femur 0.45 m, tibia 0.43 m, hip
-  // centres 0.17 m apart. Shanks agree within 2.5 cm, thighs within 3 cm (0.475 / 0.455 m):
-  // the hips' position rests on the hinge rule, not on data (0.165 m apart).
-  for (const char* thigh : {"LThigh", "RThigh"}) EXPECT_NEAR(Length(m, thigh), 0.45, 0.03) << thigh;
+  // centres 0.17 m apart. Measured: thighs 0.457 / 0.453 m, shanks 0.425 / 0.443 m, hips
+  // 0.187 m apart.
+  for (const char* thigh : {"LThigh", "RThigh"}) EXPECT_NEAR(Length(m, thigh), 0.45, 0.015) << thigh;
   for (const char* shank : {"LLowerLeg", "RLowerLeg"}) EXPECT_NEAR(Length(m, shank), 0.43, 0.025) << shank;
-  EXPECT_NEAR(Length(m, "LThigh"), Length(m, "RThigh"), 0.025);
+  EXPECT_NEAR(Length(m, "LThigh"), Length(m, "RThigh"), 0.01);
+  EXPECT_NEAR(Length(m, "Pelvis"), 0.17, 0.025);
+  EXPECT_TRUE(s.calibration.problems.empty());
   EXPECT_NEAR(Length(m, "LLowerLeg"), Length(m, "RLowerLeg"), 0.02);
   EXPECT_GT(Length(m, "Pelvis"), 0.12);
   EXPECT_LT(Length(m, "Pelvis"), 0.22);

@@ -58,6 +58,12 @@ void CalibrationOptions::Validate() const {
   if (!(min_length_ratio > 0.0 && min_length_ratio < 1.0 && max_length_ratio > 1.0)) {
     BadOption("min_length_ratio/max_length_ratio", "must satisfy 0 < min < 1 < max", num(min_length_ratio) + "/" + num(max_length_ratio));
   }
+  for (std::size_t e = 0; e < exercise_time_ranges.size(); ++e) {
+    const auto& r = exercise_time_ranges[e];
+    if (r && !(r->begin_s < r->end_s)) {
+      BadOption("exercise_time_ranges[" + std::to_string(e) + "]", "must have begin < end", num(r->begin_s) + "–" + num(r->end_s));
+    }
+  }
   if (refine_max_iterations < 0) BadOption("refine_max_iterations", "must be >= 0", std::to_string(refine_max_iterations));
 }
 
@@ -68,6 +74,7 @@ std::string_view ToString(JointVerdict v) {
     case JointVerdict::kHingeAxisUsed: return "hinge-like: axis used";
     case JointVerdict::kNotLocated: return "not located: generic centre kept";
     case JointVerdict::kFromLandmarks: return "from landmarks";
+    case JointVerdict::kFromRegression: return "from regression";
     case JointVerdict::kFewFrames: return "too few informative frames";
     case JointVerdict::kUncertain: return "uncertain: small motion";
     case JointVerdict::kLargeGap: return "large gap: check markers";
@@ -78,7 +85,17 @@ std::string_view ToString(JointVerdict v) {
 }
 
 bool IsTrusted(JointVerdict v) {
-  return v == JointVerdict::kOk || v == JointVerdict::kHingeAxisUsed || v == JointVerdict::kFromLandmarks;
+  return v == JointVerdict::kOk || v == JointVerdict::kHingeAxisUsed || v == JointVerdict::kFromLandmarks ||
+         v == JointVerdict::kFromRegression;
+}
+
+std::string_view ToString(HipRegression m) {
+  switch (m) {
+    case HipRegression::kHarrington2007: return "Harrington 2007";
+    case HipRegression::kDavis1991: return "Davis 1991";
+    case HipRegression::kBell1990: return "Bell 1990";
+  }
+  return "?";
 }
 
 CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements>& exercises, const CalibrationOptions& o) {

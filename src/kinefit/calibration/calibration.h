@@ -17,6 +17,7 @@
 // generic model's geometry is kept there.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -61,6 +62,28 @@ enum class LateralAxis {
 struct LandmarkCentre {
   std::string joint;
   std::vector<std::string> sensors;  // position sensors of the model, seen in the reference posture
+};
+
+// Hip centres from pelvic landmarks by a published regression, for recordings without
+// functional hip exercises (gait labs' default). The pelvis frame is ISB's (Wu 2002):
+// origin midway between the ASIS, 3rd axis towards the right ASIS, 1st anterior in the
+// plane of the ASIS and the PSIS midpoint, 2nd up; PW = inter-ASIS distance, PD = distance
+// from the ASIS midpoint to the PSIS midpoint, LL = leg length.
+enum class HipRegression {
+  kHarrington2007,  // Harrington et al. 2007 (J Biomech 40:595): PW and PD; with LL when given
+  kDavis1991,       // Davis et al. 1991 (Plug-in Gait): LL (required), PW, marker radius
+  kBell1990,        // Bell et al. 1990: fractions of PW
+};
+std::string_view ToString(HipRegression m);
+
+struct RegressionCentre {
+  std::string joint;  // a hip: a joint of the model's root segment
+  HipRegression method = HipRegression::kHarrington2007;
+  // Position sensors of the model, seen in the reference posture.
+  std::string left_asis, right_asis;
+  std::vector<std::string> psis;   // one (a sacral marker) or two (their midpoint)
+  double leg_length_m = 0.0;       // 0: not given (Davis needs it)
+  double marker_radius_m = 0.007;  // Davis: the ASIS markers' radius
 };
 
 struct CalibrationOptions {
@@ -123,6 +146,10 @@ struct CalibrationOptions {
   // fit still runs for them, and its gap (6.12) with the landmark centre is reported.
   // The refinement keeps these centres fixed on their parent segment.
   std::vector<LandmarkCentre> landmark_centres;
+  // Hips whose centre comes from a regression on pelvic landmarks (verdict "from
+  // regression"); like landmark centres, the functional fit still runs for the gap and
+  // the refinement keeps them where the regression put them.
+  std::vector<RegressionCentre> regression_centres;
 
   // --- segment frames ---
   // Default kHipLine: it is method.md §2's rule, always defined, and the frames it gives
@@ -156,6 +183,13 @@ struct CalibrationOptions {
   // Called after each refinement iteration (progress output); optional.
   std::function<void(int iteration, int max_iterations)> refine_progress;
 
+  // Per exercise (same order; missing or empty entries: all of it): only its frames with
+  // begin ≤ t ≤ end (seconds, the exercise's own time) are used, e.g. a clipped exercise.
+  struct TimeRange {
+    double begin_s = -INFINITY, end_s = INFINITY;
+  };
+  std::vector<std::optional<TimeRange>> exercise_time_ranges;
+
   // Names of the exercises in reports (e.g. file names); missing ones: "exercise N".
   std::vector<std::string> exercise_names;
 
@@ -169,6 +203,7 @@ enum class JointVerdict {
   kHingeAxisUsed,      // "hinge-like: axis used"
   kNotLocated,         // "not located: generic centre kept" (orientation sensors only)
   kFromLandmarks,      // "from landmarks" (CalibrationOptions::landmark_centres)
+  kFromRegression,     // "from regression" (CalibrationOptions::regression_centres; the message names the method)
   // The centre was located, but a check failed (CalibrationOptions, "checks"):
   kFewFrames,          // "too few informative frames"
   kUncertain,          // "uncertain: small motion" (range of motion or predicted uncertainty)
@@ -176,7 +211,7 @@ enum class JointVerdict {
   kMarkersInconsistent,  // "markers inconsistent: labels swapped?" (a cluster not rigid)
   kImplausible,        // "implausible: ..." (left/right swapped, segment length out of bounds)
 };
-// Whether a verdict is a result to rely on: ok, hinge-like (axis used), from landmarks.
+// Whether a verdict is a result to rely on: ok, hinge-like (axis used), from landmarks or regression.
 bool IsTrusted(JointVerdict v);
 std::string_view ToString(JointVerdict v);
 
@@ -192,6 +227,7 @@ struct JointCalibration {
   std::string name, parent, child;
   JointVerdict verdict = JointVerdict::kOk;
   std::string message;                   // one line: why this verdict, what to do
+  std::string method;                    // what gave the centre: "functional", "landmarks ...", "regression Harrington 2007", "generic"
   // The centre in both segment frames (the child's frame has its origin there, §2) and in
   // the world in the reference posture.
   Vec3 c_parent = Vec3::Zero();

@@ -52,6 +52,7 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
     x["child"] = c.child;
     x["verdict"] = std::string(ToString(c.verdict));
     x["message"] = c.message;
+    x["method"] = c.method;
     x["centre_parent_m"] = Array(c.c_parent);
     x["centre_child_m"] = Array(c.c_child);
     x["centre_world_reference_m"] = Array(c.c_world_reference);

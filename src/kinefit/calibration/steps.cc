@@ -72,6 +72,24 @@ std::string RomText(const Vec3& rom_deg) {
   return fmt::format("{:.1f}°, {:.1f}°, {:.1f}° about axes 1, 2, 3", rom_deg.x(), rom_deg.y(), rom_deg.z());
 }
 
+void CropToTimeRange(const CalibrationOptions::TimeRange& range, ExerciseSamples* ex) {
+  std::vector<double> time_s;
+  std::vector<Sample> samples;
+  for (std::size_t f = 0; f < ex->num_frames(); ++f) {
+    if (ex->time_s[f] < range.begin_s - 1e-9 || ex->time_s[f] > range.end_s + 1e-9) continue;
+    time_s.push_back(ex->time_s[f]);
+    const auto fr = ex->frame(f);
+    samples.insert(samples.end(), fr.begin(), fr.end());
+  }
+  if (time_s.empty()) {
+    throw InputError(fmt::format("{}: the time range {:.3f}–{:.3f} s holds no frame (the exercise spans {:.3f}–{:.3f} s)", ex->name,
+                                 range.begin_s, range.end_s, ex->time_s.empty() ? 0.0 : ex->time_s.front(),
+                                 ex->time_s.empty() ? 0.0 : ex->time_s.back()));
+  }
+  ex->time_s = std::move(time_s);
+  ex->samples = std::move(samples);
+}
+
 std::vector<ExerciseSamples> MapExercises(const Model& generic, const std::vector<Measurements>& exercises,
                                           const CalibrationOptions& o, CalibrationResult* res) {
   const std::size_t ns = generic.sensors().size();
@@ -85,6 +103,11 @@ std::vector<ExerciseSamples> MapExercises(const Model& generic, const std::vecto
     sum.duration_s = exercises[e].duration_s();
     sum.rate_hz = exercises[e].rate_hz();
     ex.push_back(MapToModel(generic, exercises[e], sum.name, &sum.unknown_sensors, &sum.sensors_matched));
+    if (e < o.exercise_time_ranges.size() && o.exercise_time_ranges[e]) {
+      CropToTimeRange(*o.exercise_time_ranges[e], &ex.back());
+      sum.frames = ex.back().num_frames();
+      sum.duration_s = ex.back().time_s.back() - ex.back().time_s.front();
+    }
     total_matched += sum.sensors_matched;
     if (!sum.unknown_sensors.empty()) {
       res->warnings.push_back(sum.name + ": " + std::to_string(sum.unknown_sensors.size()) + " data column(s) are not sensors of model '" +
@@ -304,7 +327,13 @@ std::vector<std::optional<GivenCentre>> GivenCentres(const Model& generic, const
       }
       sum += reference.samples[s].p_world;
     }
-    given[j] = GivenCentre{sum / static_cast<double>(lc.sensors.size()), "landmarks " + Join(lc.sensors)};
+    given[j] = GivenCentre{sum / static_cast<double>(lc.sensors.size()), "landmarks " + Join(lc.sensors), false};
+  }
+  for (const RegressionCentre& rc : o.regression_centres) {
+    const GivenCentre g = HipCentreByRegression(generic, rc, reference, reference_text);
+    const int j = generic.FindJoint(rc.joint);
+    if (given[j]) throw InputError(rc.joint + ": both a landmark and a regression centre were given; choose one");
+    given[j] = g;
   }
   return given;
 }
@@ -386,6 +415,8 @@ JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<Pos
     w.message = Join(why, "; ");
     if (given) {  // the landmarks still place it; no motion to compare with
       w.located = w.given = true;
+      w.regression = given->regression;
+      w.given_description = given->description;
       w.x_world_ref = given->x_world;
       w.message = "centre from " + given->description + " in the reference posture (no functional check: " + w.message + ")";
     }
@@ -455,6 +486,8 @@ JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<Pos
                                    : w.hinge  ? "the motion alone is hinge-like"
                                               : fmt::format("the functional centre lies {} away", Mm((w.x_world_ref - given->x_world).norm()));
     w.located = w.given = true;
+    w.regression = given->regression;
+    w.given_description = given->description;
     w.hinge = false;
     w.x_world_ref = given->x_world;
     w.fit.c_sensorK = X_ref_src[K]->Inverse() * w.x_world_ref;
@@ -852,8 +885,9 @@ void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, cons
     jc.frames_used = w.kept_total();
     jc.range_of_motion_deg = rom[j];
     jc.refinement_shift_m = (sm.x_joint_world[j] - x_before[j]).norm();
+    jc.method = w.given ? w.given_description : !w.located ? "generic" : w.hinge ? "functional (hinge axis)" : "functional";
     if (w.given) {
-      jc.verdict = JointVerdict::kFromLandmarks;
+      jc.verdict = w.regression ? JointVerdict::kFromRegression : JointVerdict::kFromLandmarks;
       jc.message = w.message;
     } else if (!w.has_sources) {
       jc.verdict = JointVerdict::kNotLocated;

@@ -18,6 +18,10 @@ namespace kinefit::calib {
 
 inline constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
+// Keeps the frames of `ex` inside `range`; InputError (naming the exercise and its span)
+// when none is.
+void CropToTimeRange(const CalibrationOptions::TimeRange& range, ExerciseSamples* ex);
+
 // 1. Each exercise mapped to the model's sensors by name; fills result->exercises (names,
 //    sizes, unknown columns) and warns about sensors never seen. Throws InputError when
 //    no exercise holds a sensor of the model.
@@ -66,10 +70,23 @@ Heading HeadingFrame(const Model& generic, const std::vector<Sample>& reference,
 // world, reference posture; per joint.
 struct GivenCentre {
   Vec3 x_world = Vec3::Zero();
-  std::string description;  // "landmarks LKneeLat, LKneeMed"
+  std::string description;  // "landmarks LKneeLat, LKneeMed", "regression Harrington 2007 (...)"
+  bool regression = false;  // from CalibrationOptions::regression_centres
 };
 std::vector<std::optional<GivenCentre>> GivenCentres(const Model& generic, const CalibrationOptions& o,
                                                      const ReferencePosture& reference, const std::string& reference_text);
+
+// Regression hip centres (regression.cc). The ISB pelvis frame (Wu 2002) from the ASIS
+// and the PSIS midpoint: origin midway between the ASIS, 3rd axis to the right ASIS, 1st
+// anterior, 2nd up.
+Pose PelvisFrameIsb(const Vec3& left_asis, const Vec3& right_asis, const Vec3& psis_mid);
+// The centre in that frame (metres); side +1 right, −1 left; leg_length_m 0: not given.
+Vec3 HipCentreInPelvisIsb(HipRegression method, double side, double pelvis_width_m, double pelvis_depth_m, double leg_length_m,
+                          double marker_radius_m);
+// One hip's centre in the world, reference posture. Throws InputError for a joint that is
+// not a hip, markers the model or the reference posture lack, Davis without a leg length.
+GivenCentre HipCentreByRegression(const Model& generic, const RegressionCentre& rc, const ReferencePosture& reference,
+                                  const std::string& reference_text);
 
 // Per-joint working data.
 struct JointWork {
@@ -83,6 +100,8 @@ struct JointWork {
   Vec3 axis_sourceK = Vec3::Zero();            // unit: principal rotation axis, in K's source frame
   bool hinge = false, located = false;
   bool given = false;                          // centre from GivenCentres
+  bool regression = false;                     // ... by a regression
+  std::string given_description;               // GivenCentre::description
   std::string message;
   int kept_total() const {
     int n = 0;
