@@ -117,6 +117,19 @@ TEST(Checks, KneeWithoutPelvisGivesNoCalibratedThigh) {
   EXPECT_NE(r.segments[0].length_note, "");  // the pelvis: both hips generic
 }
 
+TEST(Checks, PelvisWithOneGenericHipIsPartlyGeneric) {
+  const Model truth = Subject("v3-clusters");
+  SynthOptions so = Noise();
+  so.without = {"RThigh1", "RThigh2", "RThigh3"};  // the right hip cannot be located
+  const VirtualSession v = Record(truth, ThreeExercises(), so);
+  const CalibrationResult r = Calibrate(Generic("v3-clusters"), v.exercises, Options(v.names));
+  SCOPED_TRACE(FormatCalibrationTable(r));
+  EXPECT_EQ(r.joints[r.model.FindJoint("RHip")].verdict, JointVerdict::kNotLocated);
+  EXPECT_EQ(r.segments[0].length_note, "partly generic: RHip not located");
+  EXPECT_NE(FormatCalibrationTable(r).find("(partly generic: RHip not located)"), std::string::npos);
+  EXPECT_EQ(r.segments[r.model.FindSegment("LThigh")].length_note, "");
+}
+
 TEST(Checks, NothingLocatedIsAProblemUnlessGenericCentresAreAccepted) {
   const Model truth = Subject("v2-orientation");
   const VirtualSession v = Record(truth, ThreeExercises(), {});

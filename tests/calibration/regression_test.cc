@@ -36,6 +36,22 @@ TEST(Regression, IsbPelvisFrame) {
   EXPECT_LT((X.R.col(2) - Vec3(1, 0, 0)).norm(), 1e-15);  // to the right
 }
 
+TEST(AnatomicalFrames, FemurAndTibiaIsb) {
+  // A right leg standing upright facing +y (world x to the right): epicondyles and
+  // malleoli lateral (+x) and medial (−x) of the knee and ankle centres.
+  const Vec3 hip(0.08, 0.0, 0.9), knee(0.08, 0.0, 0.45), ankle(0.08, 0.0, 0.05);
+  const Pose F = calib::FemurFrameIsb(hip, knee + Vec3(0.045, 0.0, 0.0), knee - Vec3(0.045, 0.0, 0.0), true);
+  EXPECT_LT((F.p - hip).norm(), 1e-15);
+  EXPECT_LT((F.R - Mat3((Mat3() << 0, 0, 1, 1, 0, 0, 0, 1, 0).finished())).norm(), 1e-12);  // columns: anterior, up, right
+  const Pose T = calib::TibiaFrameIsb(knee, ankle + Vec3(0.035, 0.0, 0.0), ankle - Vec3(0.035, 0.0, 0.0), true);
+  EXPECT_LT((T.p - ankle).norm(), 1e-15);
+  EXPECT_LT((T.R - F.R).norm(), 1e-12);
+  // The left leg: lateral is −x; its 3-axis still points to the subject's right.
+  const Pose L = calib::FemurFrameIsb(Vec3(-0.08, 0, 0.9), Vec3(-0.125, 0, 0.45), Vec3(-0.035, 0, 0.45), false);
+  EXPECT_LT((L.R - F.R).norm(), 1e-12);
+  EXPECT_NEAR(L.R.determinant(), 1.0, 1e-12);
+}
+
 TEST(Regression, CentresComeFromThePelvicMarkersAndStayThroughTheRefinement) {
   const Model truth = Subject("v3-clusters");
   const VirtualSession v = Record(truth, ThreeExercises(), {});

@@ -80,6 +80,13 @@ std::vector<std::optional<GivenCentre>> GivenCentres(const Model& generic, const
 // and the PSIS midpoint: origin midway between the ASIS, 3rd axis to the right ASIS, 1st
 // anterior, 2nd up.
 Pose PelvisFrameIsb(const Vec3& left_asis, const Vec3& right_asis, const Vec3& psis_mid);
+// ISB (Wu 2002) femur frame: origin at the hip centre, 2-axis from the epicondyles'
+// midpoint to the hip, 3-axis in the plane of the epicondyles pointing to the subject's
+// right, 1-axis anterior. Tibia frame: origin midway between the malleoli, 2-axis to the
+// knee centre, 3-axis in the malleoli's plane to the right. (anatomical.cc; for the
+// conventions issue, not yet the model's segment frames.)
+Pose FemurFrameIsb(const Vec3& hip_centre, const Vec3& lateral_epicondyle, const Vec3& medial_epicondyle, bool right);
+Pose TibiaFrameIsb(const Vec3& knee_centre, const Vec3& lateral_malleolus, const Vec3& medial_malleolus, bool right);
 // The centre in that frame (metres); side +1 right, −1 left; leg_length_m 0: not given.
 Vec3 HipCentreInPelvisIsb(HipRegression method, double side, double pelvis_width_m, double pelvis_depth_m, double leg_length_m,
                           double marker_radius_m);
