@@ -17,7 +17,9 @@
 // generic model's geometry is kept there.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -62,6 +64,28 @@ struct LandmarkCentre {
   std::vector<std::string> sensors;  // position sensors of the model, seen in the reference posture
 };
 
+// Hip centres from pelvic landmarks by a published regression, for recordings without
+// functional hip exercises (gait labs' default). The pelvis frame is ISB's (Wu 2002):
+// origin midway between the ASIS, 3rd axis towards the right ASIS, 1st anterior in the
+// plane of the ASIS and the PSIS midpoint, 2nd up; PW = inter-ASIS distance, PD = distance
+// from the ASIS midpoint to the PSIS midpoint, LL = leg length.
+enum class HipRegression {
+  kHarrington2007,  // Harrington et al. 2007 (J Biomech 40:595): PW and PD; with LL when given
+  kDavis1991,       // Davis et al. 1991 (Plug-in Gait): LL (required), PW, marker radius
+  kBell1990,        // Bell et al. 1990: fractions of PW
+};
+std::string_view ToString(HipRegression m);
+
+struct RegressionCentre {
+  std::string joint;  // a hip: a joint of the model's root segment
+  HipRegression method = HipRegression::kHarrington2007;
+  // Position sensors of the model, seen in the reference posture.
+  std::string left_asis, right_asis;
+  std::vector<std::string> psis;   // one (a sacral marker) or two (their midpoint)
+  double leg_length_m = 0.0;       // 0: not given (Davis needs it)
+  double marker_radius_m = 0.007;  // Davis: the ASIS markers' radius
+};
+
 struct CalibrationOptions {
   // --- reference posture (segment frames, sensor placement, IMU placer) ---
   // The exercise that starts with (or is) the reference posture.
@@ -96,10 +120,36 @@ struct CalibrationOptions {
   // (the centre is located, but less accurately); the thesis (6.7) asks for large rotations.
   double min_range_of_motion_deg = 30.0;
   UnmovedJointPolicy unmoved_joint = UnmovedJointPolicy::kError;
+  // --- checks: a joint that fails one gets a verdict other than "ok" (and the result a
+  //     problem, which makes `kinefit calibrate` exit non-zero) ---
+  // Fewer informative frames than this do not locate a centre reliably (15 frames of
+  // motion put hips 6–11 cm off).
+  int min_informative_frames = 30;
+  // The centre's standard uncertainty predicted from the gap and the weakest singular
+  // value, (RMS gap / √3) / s6; above this the motion did not determine the centre.
+  double max_centre_uncertainty_m = 0.005;
+  // Gaps beyond what skin markers give (the thesis saw δmax ≈ 4 cm at the hip; RMS
+  // 12 mm on the public functional hips): a slipped marker or a wrong label.
+  double max_gap_rms_m = 0.02;
+  double max_gap_m = 0.07;
+  // A marker cluster whose inter-marker distances change by more than this from the
+  // reference posture in some frame is not rigid there: a swapped or wrong label. Those
+  // frames are left out of the joint fits, and the joints get "markers inconsistent".
+  // Skin changes them by up to 36 mm on the public recordings (a knee marker over 140°
+  // of flexion, a midfoot pair in walking).
+  double max_cluster_deformation_m = 0.05;
+  // Calibrated segment lengths outside [min, max] × the generic model's are implausible
+  // (a knee centre without a located hip gave a 1.17 m thigh).
+  double min_length_ratio = 0.6, max_length_ratio = 1.6;
+
   // Joints whose centre comes from landmarks (verdict "from landmarks"); the functional
   // fit still runs for them, and its gap (6.12) with the landmark centre is reported.
   // The refinement keeps these centres fixed on their parent segment.
   std::vector<LandmarkCentre> landmark_centres;
+  // Hips whose centre comes from a regression on pelvic landmarks (verdict "from
+  // regression"); like landmark centres, the functional fit still runs for the gap and
+  // the refinement keeps them where the regression put them.
+  std::vector<RegressionCentre> regression_centres;
 
   // --- segment frames ---
   // Default kHipLine: it is method.md §2's rule, always defined, and the frames it gives
@@ -113,13 +163,32 @@ struct CalibrationOptions {
   // calibration frames jointly to all measurements (Levenberg–Marquardt on the sparse
   // block structure), starting from the per-joint solution.
   bool refine = true;
+  // Whether the refinement may move functional centres that are points (ball joints). Off
+  // by default: the per-joint solution is what the method determines (and what other
+  // tools report); the refinement then fits the sensor placements (and hinge-like centres
+  // along their axis) around it. On: the joint fit may move them too, which removes the
+  // per-joint solution's bias from noisy sensor orientations on virtual data, but on real
+  // skin markers it trades the centre for soft-tissue motion (knees: 3 cm).
+  bool refine_centres = false;
   // Measurement noise the residuals are divided by; only their ratio matters.
   double position_sigma_m = 1e-3;
   double orientation_sigma_deg = 0.5;
   // At most this many frames (all exercises, evenly thinned in time) enter the refinement;
   // its cost grows linearly with them. 1000 frames: ≈ 1 s for 7 segments and 21 markers.
   int refine_max_frames = 1000;
-  int refine_max_iterations = 50;
+  // The refinement stops when no calibration parameter moves by more than 0.01 mm (or
+  // 0.0006°) in an iteration; if it reaches this cap first, the result says "not
+  // converged" (warning, RefinementSummary::converged).
+  int refine_max_iterations = 100;
+  // Called after each refinement iteration (progress output); optional.
+  std::function<void(int iteration, int max_iterations)> refine_progress;
+
+  // Per exercise (same order; missing or empty entries: all of it): only its frames with
+  // begin ≤ t ≤ end (seconds, the exercise's own time) are used, e.g. a clipped exercise.
+  struct TimeRange {
+    double begin_s = -INFINITY, end_s = INFINITY;
+  };
+  std::vector<std::optional<TimeRange>> exercise_time_ranges;
 
   // Names of the exercises in reports (e.g. file names); missing ones: "exercise N".
   std::vector<std::string> exercise_names;
@@ -134,7 +203,16 @@ enum class JointVerdict {
   kHingeAxisUsed,      // "hinge-like: axis used"
   kNotLocated,         // "not located: generic centre kept" (orientation sensors only)
   kFromLandmarks,      // "from landmarks" (CalibrationOptions::landmark_centres)
+  kFromRegression,     // "from regression" (CalibrationOptions::regression_centres; the message names the method)
+  // The centre was located, but a check failed (CalibrationOptions, "checks"):
+  kFewFrames,          // "too few informative frames"
+  kUncertain,          // "uncertain: small motion" (range of motion or predicted uncertainty)
+  kLargeGap,           // "large gap: check markers"
+  kMarkersInconsistent,  // "markers inconsistent: labels swapped?" (a cluster not rigid)
+  kImplausible,        // "implausible: ..." (left/right swapped, segment length out of bounds)
 };
+// Whether a verdict is a result to rely on: ok, hinge-like (axis used), from landmarks or regression.
+bool IsTrusted(JointVerdict v);
 std::string_view ToString(JointVerdict v);
 
 // A hinge-like joint's axis.
@@ -149,6 +227,7 @@ struct JointCalibration {
   std::string name, parent, child;
   JointVerdict verdict = JointVerdict::kOk;
   std::string message;                   // one line: why this verdict, what to do
+  std::string method;                    // what gave the centre: "functional", "landmarks ...", "regression Harrington 2007", "generic"
   // The centre in both segment frames (the child's frame has its origin there, §2) and in
   // the world in the reference posture.
   Vec3 c_parent = Vec3::Zero();
@@ -163,14 +242,16 @@ struct JointCalibration {
   std::vector<int> frames_used_per_exercise;
   int frames_valid = 0;                  // frames where both segments had a pose
   Vec3 range_of_motion_deg = Vec3::Zero();  // max − min of the Bryant angles, per joint axis
-  std::optional<JointAxis> axis;         // hinge-like joints
+  double centre_uncertainty_m = 0.0;     // predicted standard uncertainty (ball joints located from motion)
+  std::optional<JointAxis> axis;         // the principal rotation axis (hinge-like: its axis)
   double refinement_shift_m = 0.0;       // how far the refinement moved the centre
 };
 
 struct SegmentCalibration {
   std::string name;
   double length_m = 0.0;
-  bool length_calibrated = false;        // false: taken from the generic model (feet)
+  bool length_calibrated = false;        // false: taken from the generic model (feet), or partly
+  std::string length_note;               // "", "generic", "partly generic: RHip not located"
   std::string pose_source;               // "combined sensor LThigh", "cluster LThigh1, LThigh2, LThigh3", ...
 };
 
@@ -196,6 +277,7 @@ struct ExerciseSummary {
 struct RefinementSummary {
   bool ran = false;
   std::string note;                      // why it did not run, or how it ended
+  bool converged = true;                 // false: it stopped at the iteration cap
   int iterations = 0;
   int frames = 0;
   int parameters = 0;                    // calibration parameters (without the postures)
@@ -216,6 +298,9 @@ struct CalibrationResult {
   RefinementSummary refinement;
   std::string reference;                 // "exercise 1, 0–0.5 s (26 frames)"
   std::vector<std::string> warnings;
+  // Why the result must not be trusted as it is: joints with a failed check, nothing
+  // located, a refinement that did not converge. Empty: every verdict can be relied on.
+  std::vector<std::string> problems;
 };
 
 // Calibrates `generic_model` (segments, joints, sensors; the sensors name what the data
