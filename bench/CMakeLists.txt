@@ -1,7 +1,11 @@
 # Google Benchmark programs. Run them pinned to one CPU: see bench/RESULTS.md.
 # The default solver (issue 3): µs per frame, iterations, heap allocations per frame.
 add_executable(ik_benchmark ik_benchmark.cc)
-target_link_libraries(ik_benchmark PRIVATE kinefit_ik kinefit_synth benchmark::benchmark)
+target_link_libraries(ik_benchmark PRIVATE kinefit_ik kinefit_synth kinefit_opensim benchmark::benchmark)
+# The gait2354 scenarios read ../shared when it is there (bench_scenarios.h); the
+# agreement test gets the same path from kinefit_test, which reads this variable.
+get_filename_component(KINEFIT_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+target_compile_definitions(ik_benchmark PRIVATE KINEFIT_SHARED_DIR="${KINEFIT_SHARED_DIR}")
 # The thesis's penalty solver (issue 4): faithful vs robust mode, µs per frame.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/penalty_benchmark.cc AND EXISTS ${PROJECT_SOURCE_DIR}/src/kinefit/ik/penalty_solver.cc)
   add_executable(penalty_benchmark penalty_benchmark.cc)
@@ -30,12 +34,14 @@ if(KINEFIT_SIMBODY_BASELINE)
   set_target_properties(kinefit_simbody_baseline PROPERTIES CXX_STANDARD 17)
 
   add_executable(simbody_benchmark simbody_benchmark.cc)
-  target_link_libraries(simbody_benchmark PRIVATE kinefit_simbody_baseline kinefit_ik kinefit_synth benchmark::benchmark)
+  target_link_libraries(simbody_benchmark PRIVATE kinefit_simbody_baseline kinefit_ik kinefit_synth kinefit_opensim
+                        benchmark::benchmark)
+  target_compile_definitions(simbody_benchmark PRIVATE KINEFIT_SHARED_DIR="${KINEFIT_SHARED_DIR}")
 
   if(COMMAND kinefit_test)  # defined by tests/ when KINEFIT_BUILD_TESTS is ON
     find_package(GTest REQUIRED)  # its imported targets are local to tests/: import them here too
     include(GoogleTest)
     kinefit_test(simbody_agreement_test SOURCES simbody_agreement_test.cc
-                 DEPS kinefit_simbody_baseline kinefit_ik kinefit_synth)
+                 DEPS kinefit_simbody_baseline kinefit_ik kinefit_synth kinefit_opensim)
   endif()
 endif()

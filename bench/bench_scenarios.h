@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
@@ -12,6 +13,9 @@
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/ik_setup.h"
+#include "kinefit/opensim/osim_model.h"
+#include "kinefit/synth/motion.h"
 #include "kinefit/synth/synth.h"
 
 namespace kinefit::bench {
@@ -63,13 +67,11 @@ inline std::vector<SensorSpec> RingMarkers(const Model& model, int per_segment) 
 
 // Virtual data for `model` at 50 Hz: the built-in sit-down motion for the lower-limb
 // model's joints, GenericMotion otherwise.
-inline Scenario MakeScenario(Model model, double noise_m, double noise_rad, bool sit_down = true) {
+// Virtual data for `model` along `motion` (its sample rate `rate_hz`).
+inline Scenario MakeScenario(Model model, const MotionCurves& motion, double rate_hz, double noise_m, double noise_rad) {
   SynthOptions o;
   o.noise_position_m = noise_m;
   o.noise_orientation_rad = noise_rad;
-  const double rate_hz = 50.0;
-  const MotionCurves motion =
-      sit_down ? SampleBuiltinMotion("sit-down", model, rate_hz) : GenericMotion(model, rate_hz, 6.0);
   Scenario sc{model, Synthesize(model, motion, o), {}, {}, rate_hz};
   for (std::size_t f = 0; f < sc.data.measurements.num_frames(); ++f) {
     std::vector<Sample> x(sc.model.sensors().size());
@@ -78,6 +80,39 @@ inline Scenario MakeScenario(Model model, double noise_m, double noise_rad, bool
   }
   sc.initial = StateFromCurves(sc.model, sc.data.truth, 0);
   return sc;
+}
+
+inline Scenario MakeScenario(Model model, double noise_m, double noise_rad, bool sit_down = true) {
+  const double rate_hz = 50.0;
+  const MotionCurves motion =
+      sit_down ? SampleBuiltinMotion("sit-down", model, rate_hz) : GenericMotion(model, rate_hz, 6.0);
+  return MakeScenario(std::move(model), motion, rate_hz, noise_m, noise_rad);
+}
+
+// OpenSim's gait2354 subject in ../shared (MANIFEST), when it is there.
+inline std::filesystem::path Gait2354Dir() {
+  return std::filesystem::path(KINEFIT_SHARED_DIR) / "data" / "gait" / "opensim-gait2354";
+}
+inline bool HaveGait2354() { return std::filesystem::exists(Gait2354Dir() / "subject01_simbody.osim"); }
+
+// The gait2354 subject (23 coordinates: custom hips, knees with spline translations,
+// pins, locked subtalar and mtp angles) with the markers of the IK setup's weighted tasks
+// (31, all in the TRC: tests/opensim), moving along OpenSim's own IK result of the walk.
+inline Scenario Gait2354Scenario(double noise_m) {
+  const std::filesystem::path dir = Gait2354Dir();
+  ModelSpec spec = opensim::ReadOsim((dir / "subject01_simbody.osim").string()).spec;
+  const opensim::IkSetup setup = opensim::ReadIkSetup((dir / "subject01_Setup_IK.xml").string());
+  std::vector<SensorSpec> used;
+  for (const auto& task : setup.marker_tasks) {
+    if (!task.apply || task.weight <= 0) continue;
+    for (const SensorSpec& s : spec.sensors)
+      if (s.name == task.name) used.push_back(s);
+  }
+  spec.sensors = used;
+  Model model = BuildModel(spec);
+  const MotionCurves motion = ReadMotion(dir / "subject01_walk1_ik.mot", model);
+  const double rate_hz = 1.0 / (motion.time_s[1] - motion.time_s[0]);
+  return MakeScenario(std::move(model), motion, rate_hz, noise_m, 0.0);
 }
 
 inline Scenario MakeScenario(const std::string& model_name, const std::string& sensors, double noise_m,

@@ -43,9 +43,14 @@ struct SimbodyFrameReport {
 
 class SimbodyBaseline {
  public:
-  // Builds the multibody system: the root as MobilizedBody::Free on Ground, every ball
-  // joint as MobilizedBody::Ball (inboard frame X_parent_jointP, outboard X_child_jointC),
-  // each position-measuring sensor a Markers station, each orientation-measuring one an
+  // Builds the multibody system: every joint (the root's included) as a mobilizer with
+  // inboard frame X_parent_jointP and outboard X_child_jointC, each turned so that
+  // Simbody's axes are the joint's: Weld, Pin (z), Slider (x), Universal (x, y), Gimbal
+  // (x-y-z), Ball, Free; planar, custom and any spatial transform that is not exactly one
+  // of these as FunctionBased with kinefit's functions. Locked coordinates are locked in
+  // the Assembler, clamped ones restricted to their range. Throws std::runtime_error for a
+  // model with couplers (not supported). Then
+  // every position-measuring sensor a Markers station, each orientation-measuring one an
   // OrientationSensors sensor at X_segment_sensor (a combined sensor is both). Keeps a
   // reference to `model`, which must outlive it.
   SimbodyBaseline(const Model& model, const SimbodyBaselineOptions& options = {});
@@ -61,6 +66,10 @@ class SimbodyBaseline {
   // Simbody as NaN). Fills X_world_segment (one per segment) from the Assembler's
   // solution. Quality in (0, 1] does not scale the weights (all 1 in the benchmarks).
   SimbodyFrameReport Solve(double time_s, const std::vector<Sample>& samples, std::vector<Pose>& X_world_segment);
+
+  // The last Solve's posture as kinefit coordinates: every independent coordinate and
+  // ball/free rotation of `state` (sized for the model) is overwritten.
+  void SolvedState(State& state) const;
 
  private:
   struct Impl;
