@@ -89,6 +89,95 @@ inline Scenario MakeScenario(Model model, double noise_m, double noise_rad, bool
   return MakeScenario(std::move(model), motion, rate_hz, noise_m, noise_rad);
 }
 
+// Holds every locked coordinate's column of `motion` at its default value, as the solvers
+// hold it, so that virtual data of a model with locks stay consistent.
+inline void HoldLocked(const Model& model, MotionCurves& motion) {
+  for (const Coordinate& c : model.coordinates()) {
+    if (!c.locked) continue;
+    for (std::size_t k = 0; k < motion.labels.size(); ++k)
+      if (motion.labels[k] == c.name) motion.values.col(static_cast<Eigen::Index>(k)).setConstant(c.default_value);
+  }
+}
+
+// A gait2354-like model built here, so the gait benchmark runs without ../shared: the same
+// topology and coordinate count (23: free pelvis 6, hips 3 rotations each and the lumbar
+// joint as custom joints, knees custom with spline translations of the angle, ankle,
+// subtalar and mtp pins with subtalar and mtp locked), 12 bodies, 31 markers. Segment
+// sizes are an adult's; y is up, as in OpenSim.
+inline Model GaitLikeModel() {
+  std::string y = "kinefit_model: 1\nname: gait2354-like\nsegments:\n  - {name: pelvis}\n  - {name: torso}\n";
+  const char* sides[] = {"r", "l"};
+  for (const char* sd : sides)
+    for (const char* seg : {"femur_", "tibia_", "talus_", "calcn_", "toes_"}) y += std::string("  - {name: ") + seg + sd + "}\n";
+  auto rotations3 = [](const std::string& a, const std::string& b, const std::string& c) {
+    return "    transform:\n      - {axis: [0, 0, 1], coordinates: [" + a + "]}\n      - {axis: [1, 0, 0], coordinates: [" + b +
+           "]}\n      - {axis: [0, 1, 0], coordinates: [" + c +
+           "]}\n      - {axis: [1, 0, 0]}\n      - {axis: [0, 1, 0]}\n      - {axis: [0, 0, 1]}\n";
+  };
+  y += "joints:\n  - name: back\n    type: custom\n    parent: pelvis\n    child: torso\n"
+       "    parent_frame: {position: [-0.1007, 0.0815, 0]}\n    coordinates: [{name: lumbar_extension}, {name: lumbar_bending}, {name: lumbar_rotation}]\n" +
+       rotations3("lumbar_extension", "lumbar_bending", "lumbar_rotation");
+  for (const char* sd : sides) {
+    const std::string s = sd, z = s == "r" ? "0.0835" : "-0.0835", m = s == "r" ? "" : "-";
+    y += "  - name: hip_" + s + "\n    type: custom\n    parent: pelvis\n    child: femur_" + s +
+         "\n    parent_frame: {position: [-0.0707, -0.0661, " + z + "]}\n    coordinates: [{name: hip_flexion_" + s +
+         "}, {name: hip_adduction_" + s + "}, {name: hip_rotation_" + s + "}]\n" +
+         rotations3("hip_flexion_" + s, "hip_adduction_" + s, "hip_rotation_" + s);
+    // OpenSim's knee: flexion about z, the tibia's origin sliding along splines of it.
+    y += "  - name: knee_" + s + "\n    type: custom\n    parent: femur_" + s + "\n    child: tibia_" + s +
+         "\n    coordinates: [{name: knee_angle_" + s + ", range_deg: [-120, 10]}]\n    transform:\n"
+         "      - {axis: [0, 0, 1], coordinates: [knee_angle_" + s + "]}\n      - {axis: [0, 1, 0]}\n      - {axis: [1, 0, 0]}\n"
+         "      - {axis: [1, 0, 0], coordinates: [knee_angle_" + s + "], function: {type: natural_cubic_spline, "
+         "x: [-2.094, -1.745, -1.396, -1.047, -0.698, -0.349, -0.175, 0.197, 0.337, 0.489, 0.663, 1.0, 2.094], "
+         "y: [-0.0032, 0.00179, 0.00411, 0.0041, 0.00212, -0.001, -0.0031, -0.005227, -0.005435, -0.005574, -0.005435, -0.005253, -0.0025]}}\n"
+         "      - {axis: [0, 1, 0], coordinates: [knee_angle_" + s + "], function: {type: natural_cubic_spline, "
+         "x: [-2.094, -1.222, -0.524, -0.349, -0.175, 0.159, 2.094], y: [-0.4226, -0.4082, -0.399, -0.3976, -0.3966, -0.395264, -0.396]}}\n"
+         "      - {axis: [0, 0, 1]}\n";
+    y += "  - {name: ankle_" + s + ", type: revolute, parent: tibia_" + s + ", child: talus_" + s +
+         ", parent_frame: {position: [0, -0.43, 0]}, axes: [[" + m + "0.1048, " + m + "0.1741, 0.9791]], coordinates: [{name: ankle_angle_" + s + "}]}\n";
+    y += "  - {name: subtalar_" + s + ", type: revolute, parent: talus_" + s + ", child: calcn_" + s +
+         ", parent_frame: {position: [-0.0488, -0.0419, " + m + "0.00792]}, axes: [[0.7879, 0.6047, " + m +
+         "0.1168]], coordinates: [{name: subtalar_angle_" + s + ", locked: true}]}\n";
+    y += "  - {name: mtp_" + s + ", type: revolute, parent: calcn_" + s + ", child: toes_" + s +
+         ", parent_frame: {position: [0.1788, -0.002, " + m + "0.00108]}, axes: [[" + m + "0.5809, 0, 0.8139]], coordinates: [{name: mtp_angle_" + s +
+         ", locked: true}]}\n";
+  }
+  // Markers: 4 pelvis, 5 torso, per side 3 femur, 3 tibia, 3 calcaneus, 2 toes.
+  struct M { std::string seg; double x, y, z; bool mirror; };
+  std::vector<M> markers = {{"pelvis", 0.01, 0.02, 0.128, false}, {"pelvis", 0.01, 0.02, -0.128, false},
+                            {"pelvis", -0.155, 0.035, 0.0, false}, {"pelvis", -0.12, 0.05, 0.05, false},
+                            {"torso", -0.03, 0.42, 0.0, false}, {"torso", 0.03, 0.35, 0.17, false},
+                            {"torso", 0.03, 0.35, -0.17, false}, {"torso", -0.1, 0.3, 0.0, false},
+                            {"torso", 0.08, 0.2, 0.0, false}};
+  for (const M& per_side : std::vector<M>{{"femur_", 0.0, -0.2, 0.08, true}, {"femur_", 0.03, -0.35, 0.05, true},
+                                          {"femur_", -0.01, -0.4, 0.05, true}, {"tibia_", 0.0, -0.04, 0.06, true},
+                                          {"tibia_", 0.02, -0.2, 0.06, true}, {"tibia_", 0.0, -0.4, 0.05, true},
+                                          {"calcn_", -0.02, 0.03, 0.0, true}, {"calcn_", 0.1, 0.01, 0.04, true},
+                                          {"calcn_", 0.1, 0.01, -0.03, true}, {"toes_", 0.05, 0.0, 0.01, true},
+                                          {"toes_", 0.03, 0.01, -0.03, true}}) {
+    for (const char* sd : sides) {
+      M m = per_side;
+      m.seg += sd;
+      if (sd[0] == 'l') m.z = -m.z;
+      markers.push_back(m);
+    }
+  }
+  y += "sensors:\n";
+  for (std::size_t k = 0; k < markers.size(); ++k) {
+    y += "  - {name: m" + std::to_string(k) + ", type: position, segment: " + markers[k].seg + ", position: [" +
+         std::to_string(markers[k].x) + ", " + std::to_string(markers[k].y) + ", " + std::to_string(markers[k].z) + "]}\n";
+  }
+  return BuildModel(ParseModelYaml(y, "gait2354-like.yaml"));
+}
+
+// Virtual data of GaitLikeModel on GenericMotion (locked coordinates held), 100 frames.
+inline Scenario GaitLikeScenario(double noise_m) {
+  Model model = GaitLikeModel();
+  MotionCurves motion = GenericMotion(model, 50.0, 2.0);
+  HoldLocked(model, motion);
+  return MakeScenario(std::move(model), motion, 50.0, noise_m, 0.0);
+}
+
 // OpenSim's gait2354 subject in ../shared (MANIFEST), when it is there.
 inline std::filesystem::path Gait2354Dir() {
   return std::filesystem::path(KINEFIT_SHARED_DIR) / "data" / "gait" / "opensim-gait2354";

@@ -12,6 +12,7 @@
 #include "bench_scenarios.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/osim_model.h"
 #include "kinefit/synth/synth.h"
 
 // Counts every heap allocation of the process, so a benchmark can assert the frame loop
@@ -56,7 +57,9 @@ Scenario MakeScenario(const std::string& sensors, double noise_m, double noise_r
   return sc;
 }
 
-void RunTrial(benchmark::State& bs, const Scenario& sc, const LmOptions& options = {}) {
+// Any scenario with model, data and frames (this file's and bench_scenarios.h's).
+template <class AnyScenario>
+void RunTrial(benchmark::State& bs, const AnyScenario& sc, const LmOptions& options = {}) {
   LmSolver solver(sc.model, options);
   std::vector<Pose> X(sc.model.segments().size());
   State state = StateFromCurves(sc.model, sc.data.truth, 0);
@@ -127,6 +130,36 @@ void BM_ModelSize(benchmark::State& s) {
   s.counters["dof"] = sc.model.num_dof();
 }
 
+// The gait2354 subject from ../shared on OpenSim's own walk (bench_scenarios.h), and the
+// gait2354-like model built in code, which runs without ../shared (issues 11, 12).
+void BM_Gait2354Consistent(benchmark::State& s) {
+  if (!bench::HaveGait2354()) return s.SkipWithError("../shared not found");
+  static const bench::Scenario sc = bench::Gait2354Scenario(0.0);
+  RunTrial(s, sc);
+}
+void BM_Gait2354Noise1mm(benchmark::State& s) {
+  if (!bench::HaveGait2354()) return s.SkipWithError("../shared not found");
+  static const bench::Scenario sc = bench::Gait2354Scenario(1e-3);
+  RunTrial(s, sc);
+}
+void BM_GaitLikeConsistent(benchmark::State& s) {
+  static const bench::Scenario sc = bench::GaitLikeScenario(0.0);
+  RunTrial(s, sc);
+}
+void BM_GaitLikeNoise1mm(benchmark::State& s) {
+  static const bench::Scenario sc = bench::GaitLikeScenario(1e-3);
+  RunTrial(s, sc);
+}
+// Start-up: reading the gait2354 .osim and building the model (issue 12: ≤ 50 ms).
+void BM_StartupGait2354(benchmark::State& s) {
+  if (!bench::HaveGait2354()) return s.SkipWithError("../shared not found");
+  const std::string path = (bench::Gait2354Dir() / "subject01_simbody.osim").string();
+  for (auto _ : s) {
+    Model m = BuildModel(opensim::ReadOsim(path).spec);
+    benchmark::DoNotOptimize(m);
+  }
+}
+
 BENCHMARK(BM_V1Consistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V1Noise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V2Consistent)->Unit(benchmark::kMicrosecond);
@@ -135,6 +168,11 @@ BENCHMARK(BM_V1Noise1mm_StepRuleOnly)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_V2Noise_StepRuleOnly)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MarkersPerSegment)->Arg(3)->Arg(5)->Arg(9)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ModelSize)->Arg(7)->Arg(15)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Gait2354Consistent)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Gait2354Noise1mm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GaitLikeConsistent)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GaitLikeNoise1mm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StartupGait2354)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace kinefit

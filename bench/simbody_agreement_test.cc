@@ -220,15 +220,7 @@ TEST(SimbodyAgreement, AllJointsLocked) {
   yaml.erase(yaml.find("couplers:"));
   const Model model = BuildModel(ParseModelYaml(kinefit::testing::WithMarkers(yaml), "all-joints.yaml"));
   MotionCurves motion = GenericMotion(model, 50.0, 6.0);
-  int locked = 0;
-  for (const Coordinate& c : model.coordinates()) {
-    if (!c.locked) continue;
-    const auto col = std::find(motion.labels.begin(), motion.labels.end(), c.name) - motion.labels.begin();
-    ASSERT_LT(col, static_cast<long>(motion.labels.size())) << c.name;
-    motion.values.col(col).setConstant(c.default_value);
-    ++locked;
-  }
-  ASSERT_EQ(locked, 1);
+  HoldLocked(model, motion);
   for (const double noise_m : {0.0, 1e-3}) {
     SCOPED_TRACE(noise_m == 0 ? "consistent" : "1 mm noise");
     const Agreement a = Compare(MakeScenario(model, motion, 50.0, noise_m, 0.0), kTightAccuracy, ToOptimum());
@@ -243,6 +235,22 @@ TEST(SimbodyAgreement, AllJointsLocked) {
 TEST(SimbodyAgreement, CouplersRefused) {
   const Model model = kinefit::testing::AllJoints();
   EXPECT_THROW(SimbodyBaseline{model}, std::runtime_error);
+}
+
+// The benchmark's gait2354-like model built in code (bench_scenarios.h).
+TEST(SimbodyAgreement, GaitLike) {
+  for (const double noise_m : {0.0, 1e-3}) {
+    SCOPED_TRACE(noise_m == 0 ? "consistent" : "1 mm noise");
+    const Scenario sc = GaitLikeScenario(noise_m);
+    ASSERT_EQ(sc.model.sensors().size(), 31u);
+    ASSERT_EQ(sc.model.num_dof(), 23);
+    const Agreement a = Compare(sc, kTightAccuracy, ToOptimum());
+    Report(a);
+    EXPECT_LT(a.max_angle_rad, kOptimumTol);
+    EXPECT_LT(a.max_position_m, kOptimumTol);
+    EXPECT_LT(a.max_coordinate, kOptimumTol);
+    if (noise_m == 0) EXPECT_LT(a.lm_rms_m, 1e-9);
+  }
 }
 
 // The imported gait2354 subject on OpenSim's own walk (bench_scenarios.h).

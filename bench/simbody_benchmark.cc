@@ -57,6 +57,10 @@ const Prepared& Get(const std::string& key) {
   else if (key.rfind("ring", 0) == 0) sc = MakeScenario("lower-limb", "", mm, 0.0, std::stoi(key.substr(4)));
   else if (key == "full_body") sc = MakeScenario("full-body", "", mm, 0.0, 3);
   else if (key == "lower_limb") sc = MakeScenario("lower-limb", "", mm, 0.0, 3);
+  else if (key == "gait2354_consistent") sc = Gait2354Scenario(0.0);
+  else if (key == "gait2354_noise") sc = Gait2354Scenario(mm);
+  else if (key == "gaitlike_consistent") sc = GaitLikeScenario(0.0);
+  else if (key == "gaitlike_noise") sc = GaitLikeScenario(mm);
   else std::abort();
   slot = std::make_unique<Prepared>();
   slot->sc = std::move(sc);
@@ -166,6 +170,26 @@ void BM_ModelSize(benchmark::State& bs) {
 BENCHMARK(BM_ModelSize)
     ->ArgNames({"segments", "solver"})
     ->ArgsProduct({{7, 15}, {kLm, kPenalty, kSimbodyMatched, kSimbodyOpenSim}})
+    ->Unit(benchmark::kMicrosecond);
+
+// The gait2354 subject imported from ../shared (OpenSim's own walk, its 31 weighted IK
+// markers; FunctionBased mobilizers for its custom joints) and the gait2354-like model
+// built in code (always available), consistent and 1 mm noise (issues 11, 12).
+// Args: {case, solver}.
+const char* const kGaitCases[] = {"gait2354_consistent", "gait2354_noise", "gaitlike_consistent", "gaitlike_noise"};
+void BM_Gait(benchmark::State& bs) {
+  if (bs.range(0) < 2 && !HaveGait2354()) {
+    bs.SkipWithError(("../shared not found: " + Gait2354Dir().string()).c_str());
+    return;
+  }
+  const Solver solver = static_cast<Solver>(bs.range(1));
+  const Prepared& p = Get(kGaitCases[bs.range(0)]);
+  RunTrials(bs, p, solver, AccuracyOf(solver));
+  bs.counters["dof"] = p.sc.model.num_dof();
+}
+BENCHMARK(BM_Gait)
+    ->ArgNames({"case", "solver"})
+    ->ArgsProduct({{0, 1, 2, 3}, {kLm, kSimbodyMatched, kSimbodyOpenSim}})
     ->Unit(benchmark::kMicrosecond);
 
 // Simbody's cost and convergence against its accuracy setting (how kMatchedAccuracy was
