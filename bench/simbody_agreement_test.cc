@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -163,16 +164,21 @@ Model OneJointModel(const std::string& joint, const std::string& root = "") {
   return BuildModel(ParseModelYaml(yaml, "one-joint.yaml"));
 }
 
-void ExpectSameOptimum(const Model& model) {
+// Consistent and 1 mm noisy data from `make(noise_m)`: the same optimum from both solvers.
+void ExpectSameOptimum(const std::function<Scenario(double)>& make) {
   for (const double noise_m : {0.0, 1e-3}) {
     SCOPED_TRACE(noise_m == 0 ? "consistent" : "1 mm noise");
-    const Agreement a = Compare(MakeScenario(model, noise_m, 0.0, false), kTightAccuracy, ToOptimum());
+    const Agreement a = Compare(make(noise_m), kTightAccuracy, ToOptimum());
     Report(a);
     EXPECT_LT(a.max_angle_rad, kOptimumTol);
     EXPECT_LT(a.max_position_m, kOptimumTol);
     EXPECT_LT(a.max_coordinate, kOptimumTol);
     if (noise_m == 0) EXPECT_LT(a.lm_rms_m, 1e-9);  // consistent data: the truth is the optimum
   }
+}
+// GenericMotion on `model`.
+void ExpectSameOptimum(const Model& model) {
+  ExpectSameOptimum([&](double noise_m) { return MakeScenario(model, noise_m, 0.0, false); });
 }
 
 struct JointCase {
@@ -221,15 +227,7 @@ TEST(SimbodyAgreement, AllJointsLocked) {
   const Model model = BuildModel(ParseModelYaml(kinefit::testing::WithMarkers(yaml), "all-joints.yaml"));
   MotionCurves motion = GenericMotion(model, 50.0, 6.0);
   HoldLocked(model, motion);
-  for (const double noise_m : {0.0, 1e-3}) {
-    SCOPED_TRACE(noise_m == 0 ? "consistent" : "1 mm noise");
-    const Agreement a = Compare(MakeScenario(model, motion, 50.0, noise_m, 0.0), kTightAccuracy, ToOptimum());
-    Report(a);
-    EXPECT_LT(a.max_angle_rad, kOptimumTol);
-    EXPECT_LT(a.max_position_m, kOptimumTol);
-    EXPECT_LT(a.max_coordinate, kOptimumTol);
-    if (noise_m == 0) EXPECT_LT(a.lm_rms_m, 1e-9);
-  }
+  ExpectSameOptimum([&](double noise_m) { return MakeScenario(model, motion, 50.0, noise_m, 0.0); });
 }
 
 TEST(SimbodyAgreement, CouplersRefused) {
@@ -239,32 +237,16 @@ TEST(SimbodyAgreement, CouplersRefused) {
 
 // The benchmark's gait2354-like model built in code (bench_scenarios.h).
 TEST(SimbodyAgreement, GaitLike) {
-  for (const double noise_m : {0.0, 1e-3}) {
-    SCOPED_TRACE(noise_m == 0 ? "consistent" : "1 mm noise");
-    const Scenario sc = GaitLikeScenario(noise_m);
-    ASSERT_EQ(sc.model.sensors().size(), 31u);
-    ASSERT_EQ(sc.model.num_dof(), 23);
-    const Agreement a = Compare(sc, kTightAccuracy, ToOptimum());
-    Report(a);
-    EXPECT_LT(a.max_angle_rad, kOptimumTol);
-    EXPECT_LT(a.max_position_m, kOptimumTol);
-    EXPECT_LT(a.max_coordinate, kOptimumTol);
-    if (noise_m == 0) EXPECT_LT(a.lm_rms_m, 1e-9);
-  }
+  const Scenario sc = GaitLikeScenario(0.0);
+  ASSERT_EQ(sc.model.sensors().size(), 31u);
+  ASSERT_EQ(sc.model.num_dof(), 23);
+  ExpectSameOptimum(GaitLikeScenario);
 }
 
 // The imported gait2354 subject on OpenSim's own walk (bench_scenarios.h).
 TEST(SimbodyAgreement, Gait2354) {
   if (!HaveGait2354()) GTEST_SKIP() << "../shared not found: " << Gait2354Dir().string();
-  for (const double noise_m : {0.0, 1e-3}) {
-    SCOPED_TRACE(noise_m == 0 ? "consistent" : "1 mm noise");
-    const Agreement a = Compare(Gait2354Scenario(noise_m), kTightAccuracy, ToOptimum());
-    Report(a);
-    EXPECT_LT(a.max_angle_rad, kOptimumTol);
-    EXPECT_LT(a.max_position_m, kOptimumTol);
-    EXPECT_LT(a.max_coordinate, kOptimumTol);
-    if (noise_m == 0) EXPECT_LT(a.lm_rms_m, 1e-9);
-  }
+  ExpectSameOptimum(Gait2354Scenario);
 }
 
 }  // namespace
