@@ -1,4 +1,4 @@
-// OpenSim's IK engine as a baseline for kinefit's solvers (issue 8): the same kinefit
+// OpenSim's IK engine as a baseline for kinefit's solvers (issues 8, 11): the same kinefit
 // Model built as a Simbody multibody tree and solved frame by frame with
 // SimTK::Assembler (Markers + OrientationSensors goals, track() warm-started from the
 // previous frame), the way OpenSim's InverseKinematicsSolver uses it.
@@ -49,8 +49,8 @@ class SimbodyBaseline {
   // (x-y-z), Ball, Free; planar, custom and any spatial transform that is not exactly one
   // of these as FunctionBased with kinefit's functions. Locked coordinates are locked in
   // the Assembler, clamped ones restricted to their range. Throws std::runtime_error for a
-  // model with couplers (not supported). Then
-  // every position-measuring sensor a Markers station, each orientation-measuring one an
+  // model with couplers (not supported). Every position-measuring sensor is a Markers
+  // station, each orientation-measuring one an
   // OrientationSensors sensor at X_segment_sensor (a combined sensor is both). Keeps a
   // reference to `model`, which must outlive it.
   SimbodyBaseline(const Model& model, const SimbodyBaselineOptions& options = {});
