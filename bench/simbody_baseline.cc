@@ -37,9 +37,10 @@ Pose ToPose(const SimTK::Transform& X) {
 }
 
 // A kinefit Function as a SimTK::Function of the mobilizer's q (FunctionBased axes).
-// The Assembler realizes positions only, which need values and first derivatives; the
-// mobilizer still asks for order 2 (velocity-level terms), given here by central
-// differences of the exact first derivative so that nothing Simbody calls is wrong.
+// The Assembler realizes positions only, which need values and first derivatives: it
+// never asked for order 2 in the agreement tests (checked by aborting in that branch,
+// 2026-12-18). FunctionBased still declares order 2 for velocity-level terms, so it is
+// given by central differences of the exact first derivative rather than left wrong.
 class WrappedFunction : public SimTK::Function {
  public:
   WrappedFunction(const Function& f, int n) : f_(f), n_(n) {
