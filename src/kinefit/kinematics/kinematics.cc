@@ -279,12 +279,14 @@ void FitJointTransform(const Model& model, int j, const Pose& X_jointP_jointC, S
       for (int b = 0; b < nv; ++b) H(a, b) = cols[a].dot(cols[b]);
       H(a, a) += 1e-9 + 1e-6 * H(a, a);
     }
-    const Vec6 step = -H.topLeftCorner(nv, nv).ldlt().solve(g.head(nv));
+    // nv ≤ 6 entries: a fixed-capacity dynamic vector (no heap), sized to the joint.
+    using Step = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+    const Step step = -H.topLeftCorner(nv, nv).ldlt().solve(g.head(nv));
     if (!step.allFinite()) return;
-    Eigen::Matrix<double, 6, 1> dq = Eigen::Matrix<double, 6, 1>::Zero();
-    dq.head(nv) = step.head(nv);
+    Vec6 dq = Vec6::Zero();
+    dq.head(nv) = step;
     IntegrateJoint(model, joint, j, dq.data(), state);
-    if (step.head(nv).cwiseAbs().maxCoeff() < 1e-12) break;
+    if (step.cwiseAbs().maxCoeff() < 1e-12) break;
   }
 }
 
