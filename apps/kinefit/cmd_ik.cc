@@ -14,6 +14,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
+#include "kinefit/opensim/ik_tool.h"
 
 namespace kinefit::cli {
 
@@ -139,6 +140,38 @@ IkRun RunIk(const IkArgs& a, bool print) {
   return run;
 }
 
+namespace {
+
+bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem::path(a.model).extension() == ".osim"; }
+
+// `ik --setup` or `ik --model X.osim`: OpenSim's IK tool, OpenSim's outputs.
+void RunOpenSimIk(const IkArgs& a) {
+  opensim::IkToolOverrides o;
+  if (a.model != IkArgs{}.model) o.model_file = a.model;
+  o.marker_file = a.data;
+  if (!a.time_range_s.empty()) {
+    if (a.time_range_s.size() != 2 || !(a.time_range_s[0] <= a.time_range_s[1])) {
+      throw InputError("--time-range takes two times in seconds, start ≤ end, e.g. --time-range 0.4 1.6");
+    }
+    o.time_range_s = std::array<double, 2>{a.time_range_s[0], a.time_range_s[1]};
+  }
+  const opensim::IkToolRun run = opensim::RunIkTool(a.setup, o, a.out);
+  for (const auto& w : run.problem.warnings) fmt::print("note: {}\n", w);
+  const auto& r = run.result;
+  double us = 0, objective = 0;
+  for (std::size_t f = 0; f < r.states.size(); ++f) {
+    us += r.solve_us[f];
+    objective += r.objective[f];
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, r.states.size()));
+  fmt::print("{} frames, {} markers, {} coordinate tasks: mean objective {:.6g}, {:.1f} µs per frame, {} not converged\n",
+             r.states.size(), run.problem.data.num_sensors(), run.problem.coordinate_targets.size(), objective / n, us / n,
+             r.not_converged);
+  fmt::print("wrote {} files to {}\n", run.written.size(), a.out);
+}
+
+}  // namespace
+
 void AddTrackingOptions(CLI::App* c, IkArgs& a) {
   c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)");
@@ -161,11 +194,17 @@ void RegisterIkCommand(CLI::App& app) {
   auto* c = app.add_subcommand("ik", "Track measured motion: inverse kinematics for every frame");
   c->add_option("--model", a.model, "Built-in model or model file (e.g. a calibrated subject)")->capture_default_str();
   c->add_option("--sensors", a.sensors, "Sensor set (built-in or file); default: the model file's own sensors");
-  c->add_option("--data", a.data, "Measurements: .c3d, .trc, OpenSense .sto, kinefit .tsv, or a 'kinefit synth' directory")->required();
+  c->add_option("--data", a.data, "Measurements: .c3d, .trc, OpenSense .sto, kinefit .tsv, or a 'kinefit synth' directory");
+  c->add_option("--setup", a.setup, "OpenSim IK setup (Setup_IK.xml): run it as OpenSim's IK tool does; --model, --data, --time-range override its fields");
+  c->add_option("--time-range", a.time_range_s, "T0 T1: the frames to solve, seconds (OpenSim runs)")->expected(2);
   c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
   c->add_option("-o,--out", a.out, "Output directory")->required();
   AddTrackingOptions(c, a);
-  c->callback([] { RunIk(a, true); });
+  c->callback([] {
+    if (IsOpenSimRun(a)) return RunOpenSimIk(a);
+    if (a.data.empty()) throw InputError("ik: give --data (measurements), or --setup (an OpenSim IK setup)");
+    RunIk(a, true);
+  });
 }
 
 }  // namespace kinefit::cli

@@ -31,6 +31,9 @@ struct IkArgs {
   double smooth_deg = 0.0;  // > 0: constant-velocity prior on every frame with this σ
   bool realtime = false, allow_underdetermined = false;
   bool no_report = false;  // skip OUT/report.html
+  // OpenSim's IK tool (opensim/ik_tool.h): a Setup_IK.xml, or an .osim --model.
+  std::string setup;
+  std::vector<double> time_range_s;  // --time-range T0 T1
 };
 struct IkRun {
   Model model;

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -163,3 +164,47 @@ TEST(Cli, RunCalibratesThenTracksEveryTrial) {
 
 }  // namespace
 
+
+namespace {
+
+// The drop-in command on OpenSim's own setup: OpenSim's files come out, and the .mot has
+// OpenSim's header and columns (those of OpenSim's result for the same setup).
+TEST(Cli, IkRunsAnOpenSimSetup) {
+  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const auto out = Temp("osim_ik");
+  const Result r = RunKinefit("ik --setup " + (shared / "subject01_Setup_IK.xml").string() + " -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("73 frames, 31 markers, 4 coordinate tasks"));
+  const std::string ours = kinefit::ReadFile(out / "subject01_walk1_ik.mot");
+  const std::string theirs = kinefit::ReadFile(shared / "subject01_walk1_ik.mot");
+  auto header = [](const std::string& text) {  // up to and including the column labels
+    const auto end = text.find('\n', text.find("endheader\n") + 10);
+    std::string h = text.substr(0, end);
+    h.erase(std::remove(h.begin(), h.end(), '\r'), h.end());
+    // blank lines aside (OpenSim writes some), the header lines must match
+    std::string compact;
+    for (std::size_t a = 0, b; a < h.size(); a = b + 1) {
+      b = h.find('\n', a);
+      if (b == std::string::npos) b = h.size();
+      if (b > a) compact += h.substr(a, b - a) + "\n";
+    }
+    return compact;
+  };
+  EXPECT_EQ(header(ours), header(theirs));
+  EXPECT_TRUE(std::filesystem::exists(out / "subject01_ik_marker_errors.sto"));
+  EXPECT_FALSE(std::filesystem::exists(out / "subject01_ik_model_marker_locations.sto"));  // report_marker_locations false
+  const auto summary = nlohmann::json::parse(kinefit::ReadFile(out / "summary.json"));
+  EXPECT_NEAR(summary["marker_rms_mean_m"].get<double>(), 0.0219, 0.0002);
+}
+
+TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
+  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const Result r = RunKinefit("ik --setup " + (shared / "subject01_Setup_IK.xml").string() + " --data nowhere.trc -o " +
+                              Temp("osim_ik_bad").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("marker file 'nowhere.trc' does not exist"));
+}
+
+}  // namespace

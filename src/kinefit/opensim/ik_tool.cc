@@ -1,0 +1,262 @@
+#include "kinefit/opensim/ik_tool.h"
+
+#include <chrono>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <nlohmann/json.hpp>
+
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+#include "kinefit/ik/lm_solver.h"
+#include "kinefit/ik/tracking.h"
+#include "kinefit/io/sto.h"
+#include "kinefit/io/trc.h"
+#include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/opensim/ik_outputs.h"
+
+namespace kinefit::opensim {
+namespace {
+
+// σ0 of the LM cost: any scale works (the optimum does not depend on it); 1 mm keeps the
+// solver's convergence tests in their documented units.
+constexpr double kSigma0M = 1e-3;
+constexpr double kTimeSlackS = 1e-9;  // frame times are printed decimals
+
+void RequireFile(const std::filesystem::path& p, const std::string& what, const IkSetup* setup, const std::string& field) {
+  if (std::filesystem::is_regular_file(p)) return;
+  std::string where;
+  if (setup != nullptr) {
+    const auto line = setup->lines.find(field);
+    where = setup->file + ":" + (line != setup->lines.end() ? std::to_string(line->second) : "?") + ": <" + field + ">: ";
+  }
+  throw InputError(where + what + " '" + p.string() + "' does not exist: check the path (relative paths are taken from " +
+                   (setup != nullptr ? "the setup file's folder" : "the current folder") + ")");
+}
+
+// A used marker: name and OpenSim weight.
+struct MarkerUse {
+  std::string name;
+  double weight;
+};
+
+// The model with only the markers in use as sensors, and each coordinate task as a soft
+// lock (stiffness w·reference: the solver's lock weight is then √w/σ0).
+IkProblem Assemble(OsimModel om, const io::MarkerTable& trc, const std::vector<MarkerUse>& markers,
+                   const std::vector<IkCoordinateTask>& tasks, double t0, double t1, const std::string& trc_file) {
+  IkProblem p;
+  p.warnings = om.warnings;
+  ModelSpec spec = om.spec;
+  spec.sensors.clear();
+  std::vector<int> columns;
+  for (const MarkerUse& m : markers) {
+    const auto it = std::find_if(om.spec.sensors.begin(), om.spec.sensors.end(), [&](const SensorSpec& s) { return s.name == m.name; });
+    const int c = trc.MarkerIndex(m.name);
+    if (it == om.spec.sensors.end() || c < 0 || !(m.weight > 0.0)) continue;
+    spec.sensors.push_back(*it);
+    columns.push_back(c);
+    p.marker_weight.push_back(m.weight);
+  }
+  if (spec.sensors.empty()) throw InputError::InFile(trc_file, "no marker of the model has data in this file: the IK has nothing to fit");
+  const Model plain = BuildModel(spec);
+  LmOptions reference;
+  for (const IkCoordinateTask& t : tasks) {
+    if (!t.apply || !(t.weight > 0.0)) continue;
+    const int c = plain.FindCoordinate(t.name);
+    if (c < 0) {
+      p.warnings.push_back("coordinate task '" + t.name + "' names no coordinate of the model: ignored");
+      continue;
+    }
+    const Coordinate& coord = plain.coordinates()[static_cast<std::size_t>(c)];
+    if (coord.locked) continue;  // OpenSim holds a locked coordinate; its task has no effect
+    if (t.value_type == CoordinateValueType::kFromFile) {
+      throw InputError("coordinate task '" + t.name + "' (line " + std::to_string(t.line) +
+                       "): value_type from_file is not supported yet; use default_value or manual_value");
+    }
+    const double value = t.value_type == CoordinateValueType::kManualValue ? t.value : coord.default_value;
+    LockSpec lock;
+    lock.coordinate = t.name;
+    lock.stiffness = t.weight * reference.lock_reference_stiffness;
+    lock.angle_rad = value;
+    spec.locks.push_back(lock);
+    p.coordinate_targets.push_back({c, t.weight, value});
+  }
+  p.model = BuildModel(spec);
+  p.osim = std::move(om);
+
+  Measurements& d = p.data;
+  for (const SensorSpec& s : spec.sensors) {
+    d.sensor_names.push_back(s.name);
+    d.kinds.push_back(SensorKind::kPosition);
+  }
+  for (int f = 0; f < trc.num_frames(); ++f) {
+    // OpenSim times frames by the data rate (the file's times are rounded: 0.017, ...).
+    const double t = trc.data_rate_hz > 0 ? trc.time_s[0] + f / trc.data_rate_hz : trc.time_s[static_cast<std::size_t>(f)];
+    if (t < t0 - kTimeSlackS || t > t1 + kTimeSlackS) continue;
+    d.time_s.push_back(t);
+    for (int c : columns) {
+      Sample s;
+      s.p_world = trc.xyz_m.row(f).segment<3>(3 * c).transpose();
+      s.quality = s.p_world.allFinite() ? 1.0 : 0.0;  // OpenSim drops a missing marker from that frame
+      if (!s.p_world.allFinite()) s.p_world.setZero();
+      d.samples.push_back(s);
+    }
+  }
+  if (d.time_s.empty()) {
+    throw InputError::InFile(trc_file, "no frame lies in the time range [" + std::to_string(t0) + ", " + std::to_string(t1) +
+                                           "] s: give a range within the data's times");
+  }
+  return p;
+}
+
+}  // namespace
+
+IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& o) {
+  const bool model_given = !o.model_file.empty(), data_given = !o.marker_file.empty();
+  const auto model_file = model_given ? o.model_file : setup.model_file;
+  const auto marker_file = data_given ? o.marker_file : setup.marker_file;
+  if (model_file.empty()) throw InputError(setup.file + ": the setup has no <model_file>: give one, or --model");
+  if (marker_file.empty()) throw InputError(setup.file + ": the setup has no <marker_file>: give one, or --data");
+  RequireFile(model_file, "model file", model_given ? nullptr : &setup, "model_file");
+  RequireFile(marker_file, "marker file", data_given ? nullptr : &setup, "marker_file");
+  std::vector<MarkerUse> markers;
+  for (const IkMarkerTask& t : setup.marker_tasks) {
+    if (t.apply) markers.push_back({t.name, t.weight});
+  }
+  const auto range = o.time_range_s.value_or(std::array<double, 2>{setup.t_begin_s, setup.t_end_s});
+  return Assemble(ReadOsim(model_file.string()), io::ReadTrc(marker_file), markers, setup.coordinate_tasks, range[0], range[1],
+                  marker_file.string());
+}
+
+IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::filesystem::path& marker_file,
+                         std::optional<std::array<double, 2>> time_range_s) {
+  RequireFile(model_file, "model file", nullptr, "");
+  RequireFile(marker_file, "marker file", nullptr, "");
+  OsimModel om = ReadOsim(model_file.string());
+  std::vector<MarkerUse> markers;
+  for (const SensorSpec& s : om.spec.sensors) markers.push_back({s.name, 1.0});
+  const auto range = time_range_s.value_or(std::array<double, 2>{-INFINITY, INFINITY});
+  return Assemble(std::move(om), io::ReadTrc(marker_file), markers, {}, range[0], range[1], marker_file.string());
+}
+
+double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& state) {
+  KinematicsData kd(p.model);
+  CalcForwardKinematics(p.model, state, kd);
+  double cost = 0.0;
+  for (std::size_t s = 0; s < p.marker_weight.size(); ++s) {
+    const Sample& sample = p.data.at(frame, s);
+    if (!sample.valid()) continue;
+    cost += p.marker_weight[s] * (SensorPose(p.model, kd, static_cast<int>(s)).p - sample.p_world).squaredNorm();
+  }
+  for (const IkCoordinateTarget& t : p.coordinate_targets) {
+    const double e = CoordinateValue(p.model, state, t.coordinate) - t.value;
+    cost += t.weight * e * e;
+  }
+  return cost;
+}
+
+IkToolResult SolveIkProblem(const IkProblem& p, double step_tolerance) {
+  LmOptions o;
+  for (double w : p.marker_weight) o.position_sigma_m.push_back(kSigma0M / std::sqrt(w));
+  o.default_position_sigma_m = kSigma0M;
+  o.step_tolerance = step_tolerance;
+  o.cost_tolerance = 0.0;
+  o.predicted_tolerance = 0.0;
+  o.max_iterations = 100;
+  o.prior_sigma = 1e12;  // OpenSim has no prior: a missing marker only drops out
+  LmSolver solver(p.model, o);
+  const std::size_t nf = p.data.num_frames(), ns = p.data.num_sensors();
+  IkToolResult r;
+  r.states.reserve(nf);
+  std::vector<Pose> X(p.model.segments().size());
+  State state = InitialPostureFromSensors(p.model, std::span(p.data.samples).first(ns), State::Reference(p.model));
+  solver.Reset(state);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto t_start = std::chrono::steady_clock::now();
+    const FrameReport rep = solver.Solve({p.data.time_s[f], std::span(p.data.samples).subspan(f * ns, ns)}, state, X);
+    r.solve_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start).count());
+    if (rep.termination != Termination::kConverged) ++r.not_converged;
+    r.states.push_back(state);
+    r.objective.push_back(OpenSimObjective(p, f, state));
+  }
+  return r;
+}
+
+Eigen::MatrixXd OsimCoordinateValues(const IkProblem& p, const IkToolResult& r) {
+  Eigen::MatrixXd q(static_cast<Eigen::Index>(r.states.size()), static_cast<Eigen::Index>(p.osim.coordinates.size()));
+  for (std::size_t c = 0; c < p.osim.coordinates.size(); ++c) {
+    const int mc = p.model.FindCoordinate(p.osim.coordinates[c].name);
+    for (std::size_t f = 0; f < r.states.size(); ++f) {
+      q(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c)) = CoordinateValue(p.model, r.states[f], mc);
+    }
+  }
+  return q;
+}
+
+std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const IkToolResult& r, const IkToolOutputs& out,
+                                                      const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  std::vector<std::filesystem::path> written;
+  const std::size_t nf = r.states.size(), ns = p.data.num_sensors();
+  written.push_back(dir / out.motion_file);
+  io::WriteSto(written.back(), IkMotionTable(p.data.time_s, p.osim.coordinates, OsimCoordinateValues(p, r)));
+
+  Eigen::MatrixXd sq(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns)), loc(sq.rows(), 3 * sq.cols());
+  KinematicsData kd(p.model);
+  double sum_rms = 0.0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    CalcForwardKinematics(p.model, r.states[f], kd);
+    for (std::size_t s = 0; s < ns; ++s) {
+      const Vec3 x = SensorPose(p.model, kd, static_cast<int>(s)).p;
+      const Sample& m = p.data.at(f, s);
+      const auto row = static_cast<Eigen::Index>(f), col = static_cast<Eigen::Index>(s);
+      sq(row, col) = m.valid() ? (x - m.p_world).squaredNorm() : 0.0;
+      loc.row(row).segment<3>(3 * col) = x.transpose();
+    }
+    sum_rms += std::sqrt(sq.row(static_cast<Eigen::Index>(f)).mean());
+  }
+  if (out.report_errors) {
+    written.push_back(dir / IkMarkerErrorsFileName(out.tool_name));
+    io::WriteSto(written.back(), IkMarkerErrorsTable(p.data.time_s, sq));
+  }
+  if (out.report_marker_locations) {
+    written.push_back(dir / IkMarkerLocationsFileName(out.tool_name));
+    io::WriteSto(written.back(), IkMarkerLocationsTable(p.data.time_s, p.data.sensor_names, loc));
+  }
+  nlohmann::json j;
+  j["model"] = p.osim.file;
+  j["frames"] = nf;
+  j["markers"] = ns;
+  j["coordinate_tasks"] = p.coordinate_targets.size();
+  j["objective_mean"] = nf > 0 ? std::accumulate(r.objective.begin(), r.objective.end(), 0.0) / static_cast<double>(nf) : 0.0;
+  j["marker_rms_mean_m"] = nf > 0 ? sum_rms / static_cast<double>(nf) : 0.0;
+  j["solve_us_mean"] = nf > 0 ? std::accumulate(r.solve_us.begin(), r.solve_us.end(), 0.0) / static_cast<double>(nf) : 0.0;
+  j["frames_not_converged"] = r.not_converged;
+  j["warnings"] = p.warnings;
+  written.push_back(dir / "summary.json");
+  WriteFileAtomic(written.back(), j.dump(2) + "\n");
+  return written;
+}
+
+IkToolRun RunIkTool(const std::filesystem::path& setup_file, const IkToolOverrides& o, const std::filesystem::path& out_dir) {
+  IkToolOutputs outputs;
+  std::optional<IkSetup> setup;
+  if (!setup_file.empty()) {
+    RequireFile(setup_file, "setup file", nullptr, "");
+    setup = ReadIkSetup(setup_file.string());
+    if (!setup->name.empty()) outputs.tool_name = setup->name;
+    if (!setup->output_motion_file.empty()) outputs.motion_file = setup->output_motion_file.filename();
+    outputs.report_errors = setup->report_errors;
+    outputs.report_marker_locations = setup->report_marker_locations;
+  } else {
+    if (o.model_file.empty() || o.marker_file.empty()) throw InputError("without a setup, give both --model (.osim) and --data (.trc)");
+    outputs.tool_name = o.marker_file.stem().string();
+    outputs.motion_file = outputs.tool_name + "_ik.mot";
+  }
+  IkToolRun run{setup ? BuildIkProblem(*setup, o) : BuildIkProblem(o.model_file, o.marker_file, o.time_range_s), {}, {}};
+  run.result = SolveIkProblem(run.problem);
+  run.written = WriteIkToolOutputs(run.problem, run.result, outputs, out_dir);
+  return run;
+}
+
+}  // namespace kinefit::opensim
