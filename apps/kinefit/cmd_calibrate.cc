@@ -21,6 +21,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/osim_model.h"
 #include "kinefit/model/model_spec.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
@@ -76,7 +77,7 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
 }  // namespace
 
 CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
-  Model generic = LoadModel(a.model, a.sensors);
+  Model generic = opensim::LoadAnyModel(a.model, a.sensors);
   std::vector<Measurements> exercises;
   std::vector<std::string> names, notes;
   std::optional<SensorMap> map;

@@ -11,6 +11,7 @@
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/osim_model.h"
 #include "kinefit/common/files.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
@@ -72,7 +73,7 @@ std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args) {
 }
 
 IkRun RunIk(const IkArgs& a, bool print) {
-  Model model = LoadModel(a.model, a.sensors);
+  Model model = opensim::LoadAnyModel(a.model, a.sensors);
   if (model.sensors().empty() && a.map.empty()) {
     throw InputError("model '" + model.name() + "' has no sensors: give --sensors (a built-in set such as v1-markers, or a file), or --map");
   }

@@ -1,10 +1,32 @@
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "commands.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/osim_model.h"
 
 namespace kinefit::cli {
+
+namespace {
+
+// Name, unit, default, range and flags: rotations in degrees, translations in metres.
+void PrintCoordinates(const Model& m) {
+  fmt::print("\ncoordinates:\n");
+  for (const Coordinate& c : m.coordinates()) {
+    const bool rad = c.unit == CoordinateUnit::kRadian;
+    const double k = rad ? 180.0 / M_PI : 1.0;
+    std::string flags = c.locked ? " locked" : "";
+    if (c.clamped) flags += " clamped";
+    if (c.coupler >= 0) flags += " coupled";
+    if (c.derived) flags += " (ball angle)";
+    fmt::print("  {:<22} {:<3} of {:<10} default {:>9.4f}  range [{:.4g}, {:.4g}]{}\n", c.name, rad ? "deg" : "m",
+               m.joint(c.joint).name, k * c.default_value, k * c.range_min, k * c.range_max, flags);
+  }
+}
+
+}  // namespace
 
 void RegisterModelCommand(CLI::App& app) {
   auto* model = app.add_subcommand("model", "Inspect models");
@@ -15,7 +37,9 @@ void RegisterModelCommand(CLI::App& app) {
   show->add_option("--sensors", sensors, "Built-in sensor set (v1-markers, v2-combined, ...) or sensor-set file");
   show->add_flag_callback("--yaml", [] { yaml_out = "yes"; }, "Print the model as a model file instead");
   show->callback([] {
-    const Model m = LoadModel(name, sensors);
+    std::vector<std::string> notes;
+    const Model m = opensim::LoadAnyModel(name, sensors, &notes);
+    for (const auto& n : notes) fmt::print("note: {}\n", n);
     if (!yaml_out.empty()) {
       fmt::print("{}", ModelToYaml(m));
       return;
@@ -31,15 +55,16 @@ void RegisterModelCommand(CLI::App& app) {
       const bool root = seg.parent_joint < 0;
       fmt::print("{:<12} {:<12} {:<8} {:>9.4f} {:>8}  {}\n", seg.name,
                  root ? "(world)" : m.segments()[m.joints()[seg.parent_joint].parent].name,
-                 root ? "free" : std::string(ToString(m.joints()[seg.parent_joint].type)), seg.length_m,
+                 root ? std::string(ToString(m.root_joint().type)) : std::string(ToString(m.joints()[seg.parent_joint].type)), seg.length_m,
                  m.SensorsOn(static_cast<int>(s)).size(), obs.segment_observable[s] ? "yes" : "NO");
     }
     fmt::print("\njoints:\n");
     for (const Joint& j : m.joints()) {
       const Vec3& p = j.X_parent_jointP.p;
-      fmt::print("  {:<8} {:<5} {} -> {}  at [{:.4f}, {:.4f}, {:.4f}] in {}\n", j.name, ToString(j.type),
+      fmt::print("  {:<12} {:<6} {} -> {}  at [{:.4f}, {:.4f}, {:.4f}] in {}\n", j.name, ToString(j.type),
                  m.segments()[j.parent].name, m.segments()[j.child].name, p.x(), p.y(), p.z(), m.segments()[j.parent].name);
     }
+    PrintCoordinates(m);
     if (!m.sensors().empty()) {
       fmt::print("\nsensors:\n");
       for (const Sensor& s : m.sensors()) {

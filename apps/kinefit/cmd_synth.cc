@@ -2,6 +2,7 @@
 
 #include "commands.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/osim_model.h"
 #include "kinefit/synth/synth.h"
 
 namespace kinefit::cli {
@@ -17,10 +18,10 @@ struct SynthArgs {
 void RunSynth(const SynthArgs& a) {
   // Without --sensors: the model file's own sensors (a calibrated or virtual subject), or
   // the thesis's 15 markers for a model that has none.
-  Model model = LoadModel(a.model, a.sensors);
+  Model model = opensim::LoadAnyModel(a.model, a.sensors);
   std::string sensors = a.sensors.empty() ? "the model's own sensors" : a.sensors;
   if (model.sensors().empty() && a.sensors.empty()) {
-    model = LoadModel(a.model, "v1-markers");
+    model = opensim::LoadAnyModel(a.model, "v1-markers");
     sensors = "v1-markers";
   }
   const MotionCurves motion = LoadMotion(a.motion, model, a.rate_hz);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "kinefit/common/files.h"
+#include "kinefit/io/sto.h"
 
 namespace {
 
@@ -205,6 +206,34 @@ TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
                               Temp("osim_ik_bad").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.output, HasSubstr("marker file 'nowhere.trc' does not exist"));
+}
+
+}  // namespace
+
+namespace {
+
+// synth on an .osim and an OpenSim motion, then ik on its markers without a setup: the
+// motion comes back (consistent data, so OpenSim's objective is 0 at the truth).
+TEST(Cli, SynthAnOpenSimMotionThenIkRecoversIt) {
+  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const auto syn = Temp("osim_synth"), out = Temp("osim_synth_ik");
+  const std::string model = (shared / "subject01_simbody.osim").string();
+  Result r = RunKinefit("synth --model " + model + " --motion " + (shared / "subject01_walk1_ik.mot").string() + " -o " + syn.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunKinefit("ik --model " + model + " --data " + (syn / "markers.trc").string() + " -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const kinefit::io::NumericTable truth = kinefit::io::ReadSto(syn / "truth.mot");
+  const kinefit::io::NumericTable ik = kinefit::io::ReadSto(out / "markers_ik.mot");
+  ASSERT_EQ(ik.time_s.size(), truth.time_s.size());
+  ASSERT_EQ(ik.labels.size(), 23u);
+  for (std::size_t k = 0; k < ik.labels.size(); ++k) {
+    const int c = truth.Column(ik.labels[k]);
+    ASSERT_GE(c, 0) << ik.labels[k];
+    const bool metres = ik.labels[k] == "pelvis_tx" || ik.labels[k] == "pelvis_ty" || ik.labels[k] == "pelvis_tz";
+    const double worst = (ik.values.col(static_cast<Eigen::Index>(k)) - truth.values.col(c)).cwiseAbs().maxCoeff();
+    EXPECT_LT(worst, metres ? 1e-9 : 1e-6) << ik.labels[k];  // issue 12: 1e-9 m, 1e-6°
+  }
 }
 
 }  // namespace

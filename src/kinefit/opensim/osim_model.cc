@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <set>
@@ -11,6 +12,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/model/model_file.h"
 #include "kinefit/opensim/functions.h"
 #include "kinefit/opensim/xml.h"
 
@@ -668,5 +670,13 @@ OsimModel ParseOsim(std::string text, const std::string& name_for_errors) {
 }
 
 OsimModel ReadOsim(const std::string& path) { return ParseOsim(ReadFile(path), path); }
+
+Model LoadAnyModel(const std::string& model, const std::string& sensors, std::vector<std::string>* warnings) {
+  if (std::filesystem::path(model).extension() != ".osim") return LoadModel(model, sensors);
+  OsimModel om = ReadOsim(model);
+  if (!sensors.empty()) om.spec.sensors = LoadSensorSet(sensors);
+  if (warnings != nullptr) warnings->insert(warnings->end(), om.warnings.begin(), om.warnings.end());
+  return BuildModel(om.spec);
+}
 
 }  // namespace kinefit::opensim

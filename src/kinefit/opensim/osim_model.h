@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "kinefit/model/model_spec.h"
+#include "kinefit/model/model.h"
 
 namespace kinefit::opensim {
 
@@ -72,5 +73,10 @@ struct OsimModel {
 OsimModel ReadOsim(const std::string& path);
 // Same, from text in memory; `name_for_errors` stands for the file in messages.
 OsimModel ParseOsim(std::string text, const std::string& name_for_errors);
+
+// The one model loader of the CLI: a .osim file through ReadOsim (its markers as sensors,
+// unless `sensors` names a set), anything else through kinefit's LoadModel (built-in
+// names and model files). Warnings of the .osim reader go to `warnings` when given.
+Model LoadAnyModel(const std::string& model, const std::string& sensors = "", std::vector<std::string>* warnings = nullptr);
 
 }  // namespace kinefit::opensim
