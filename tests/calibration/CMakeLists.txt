@@ -5,7 +5,7 @@ foreach(src ${calibration_tests})
   get_filename_component(name ${src} NAME_WE)
   if(name STREQUAL "cli_test")
     kinefit_test(calibration_${name} SOURCES ${src} ${PROJECT_SOURCE_DIR}/apps/kinefit/cmd_calibrate.cc
-                 DEPS kinefit_calibration kinefit_synth kinefit_motion CLI11::CLI11 fmt::fmt)
+                 DEPS kinefit_calibration kinefit_synth kinefit_motion kinefit_opensim CLI11::CLI11 fmt::fmt)
   else()
     kinefit_test(calibration_${name} SOURCES ${src} DEPS kinefit_calibration kinefit_synth kinefit_ik)
   endif()

@@ -165,13 +165,15 @@ TEST(Cli, RunCalibratesThenTracksEveryTrial) {
 
 }  // namespace
 
-
 namespace {
+
+// OpenSim's gait2354 example (setup, model, walk, OpenSim's result) in ../shared/data.
+const std::filesystem::path kGait2354 = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
 
 // The drop-in command on OpenSim's own setup: OpenSim's files come out, and the .mot has
 // OpenSim's header and columns (those of OpenSim's result for the same setup).
 TEST(Cli, IkRunsAnOpenSimSetup) {
-  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+  const auto& shared = kGait2354;
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
   const auto out = Temp("osim_ik");
   const Result r = RunKinefit("ik --setup " + (shared / "subject01_Setup_IK.xml").string() + " -o " + out.string());
@@ -200,7 +202,7 @@ TEST(Cli, IkRunsAnOpenSimSetup) {
 }
 
 TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
-  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+  const auto& shared = kGait2354;
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
   const Result r = RunKinefit("ik --setup " + (shared / "subject01_Setup_IK.xml").string() + " --data nowhere.trc -o " +
                               Temp("osim_ik_bad").string());
@@ -208,14 +210,10 @@ TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
   EXPECT_THAT(r.output, HasSubstr("marker file 'nowhere.trc' does not exist"));
 }
 
-}  // namespace
-
-namespace {
-
 // synth on an .osim and an OpenSim motion, then ik on its markers without a setup: the
 // motion comes back (consistent data, so OpenSim's objective is 0 at the truth).
 TEST(Cli, SynthAnOpenSimMotionThenIkRecoversIt) {
-  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+  const auto& shared = kGait2354;
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
   const auto syn = Temp("osim_synth"), out = Temp("osim_synth_ik");
   const std::string model = (shared / "subject01_simbody.osim").string();

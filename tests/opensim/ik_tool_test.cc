@@ -67,8 +67,9 @@ Comparison CompareWithOpenSim(const std::string& dir, const IkToolOverrides& ove
   }
   EXPECT_EQ(r.not_converged, 0);
   Comparison c;
+  KinematicsData kd(p.model);
   for (Eigen::Index f = 0; f < ours.rows(); ++f) {
-    const double at_opensim = OpenSimObjective(p, static_cast<std::size_t>(f), StateFromOsimRow(p, theirs.row(f)));
+    const double at_opensim = OpenSimObjective(p, static_cast<std::size_t>(f), StateFromOsimRow(p, theirs.row(f)), kd);
     c.worst_objective_excess = std::max(c.worst_objective_excess, r.objective[static_cast<std::size_t>(f)] - at_opensim);
   }
   const Eigen::MatrixXd diff = ours - theirs;

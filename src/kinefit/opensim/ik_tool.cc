@@ -139,8 +139,7 @@ IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::fil
   return Assemble(std::move(om), io::ReadTrc(marker_file), markers, {}, range[0], range[1], marker_file.string());
 }
 
-double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& state) {
-  KinematicsData kd(p.model);
+double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& state, KinematicsData& kd) {
   CalcForwardKinematics(p.model, state, kd);
   double cost = 0.0;
   for (std::size_t s = 0; s < p.marker_weight.size(); ++s) {
@@ -166,18 +165,18 @@ IkToolResult SolveIkProblem(const IkProblem& p, double step_tolerance) {
   o.prior_sigma = 1e12;  // OpenSim has no prior: a missing marker only drops out
   LmSolver solver(p.model, o);
   const std::size_t nf = p.data.num_frames(), ns = p.data.num_sensors();
-  IkToolResult r;
-  r.states.reserve(nf);
   std::vector<Pose> X(p.model.segments().size());
+  KinematicsData kd(p.model);
   State state = InitialPostureFromSensors(p.model, std::span(p.data.samples).first(ns), State::Reference(p.model));
   solver.Reset(state);
+  IkToolResult r{std::vector<State>(nf, state), std::vector<double>(nf), std::vector<double>(nf), 0};  // no allocation below
   for (std::size_t f = 0; f < nf; ++f) {
     const auto t_start = std::chrono::steady_clock::now();
     const FrameReport rep = solver.Solve({p.data.time_s[f], std::span(p.data.samples).subspan(f * ns, ns)}, state, X);
-    r.solve_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start).count());
+    r.solve_us[f] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start).count();
     if (rep.termination != Termination::kConverged) ++r.not_converged;
-    r.states.push_back(state);
-    r.objective.push_back(OpenSimObjective(p, f, state));
+    r.states[f] = state;
+    r.objective[f] = OpenSimObjective(p, f, state, kd);
   }
   return r;
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model.h"
 #include "kinefit/motion/measurements.h"
@@ -50,8 +51,9 @@ IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& overrides)
 IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::filesystem::path& marker_file,
                          std::optional<std::array<double, 2>> time_range_s);
 
-// OpenSim's objective at `state` for `frame` (m², with weights as written).
-double OpenSimObjective(const IkProblem& problem, std::size_t frame, const State& state);
+// OpenSim's objective at `state` for `frame` (m², with weights as written); `kd` is
+// scratch for the problem's model. No allocation.
+double OpenSimObjective(const IkProblem& problem, std::size_t frame, const State& state, KinematicsData& kd);
 
 struct IkToolResult {
   std::vector<State> states;     // per frame
