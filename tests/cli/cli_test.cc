@@ -201,6 +201,18 @@ TEST(Cli, IkRunsAnOpenSimSetup) {
   EXPECT_NEAR(summary["marker_rms_mean_m"].get<double>(), 0.0219, 0.0002);
 }
 
+TEST(Cli, IkTimeRangeOverridesTheSetups) {
+  const auto& shared = kGait2354;
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const auto setup = (shared / "subject01_Setup_IK.xml").string();
+  const Result r = RunKinefit("ik --setup " + setup + " --time-range 0.5 0.6 -o " + Temp("osim_ik_range").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("7 frames, 31 markers"));  // 60 Hz: frames 30..36
+  const Result bad = RunKinefit("ik --setup " + setup + " --time-range 0.7 0.6 -o " + Temp("osim_ik_range").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.output, HasSubstr("--time-range takes two times in seconds, start ≤ end"));
+}
+
 TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
   const auto& shared = kGait2354;
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
