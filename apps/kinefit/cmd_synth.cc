@@ -3,6 +3,7 @@
 #include "commands.h"
 #include "kinefit/common/output_set.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/osim_model.h"
 #include "kinefit/synth/synth.h"
 
 namespace kinefit::cli {
@@ -19,10 +20,10 @@ void RunSynth(const SynthArgs& a) {
   OutputSet set(a.out, "synth");  // an unusable location fails here, before the work
   // Without --sensors: the model file's own sensors (a calibrated or virtual subject), or
   // the thesis's 15 markers for a model that has none.
-  Model model = LoadModel(a.model, a.sensors);
+  Model model = opensim::LoadAnyModel(a.model, a.sensors);
   std::string sensors = a.sensors.empty() ? "the model's own sensors" : a.sensors;
   if (model.sensors().empty() && a.sensors.empty()) {
-    model = LoadModel(a.model, "v1-markers");
+    model = opensim::LoadAnyModel(a.model, "v1-markers");
     sensors = "v1-markers";
   }
   const MotionCurves motion = LoadMotion(a.motion, model, a.rate_hz);

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -183,3 +184,85 @@ TEST(Cli, GeneralCoreReproducesTheBallJointGoldenOutput) {
   ASSERT_EQ(mine.values.rows(), gold.values.rows());
   EXPECT_LT((mine.values - gold.values).cwiseAbs().maxCoeff(), 1e-8);
 }
+namespace {
+
+// OpenSim's gait2354 example (setup, model, walk, OpenSim's result) in ../shared/data.
+const std::filesystem::path kGait2354 = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/gait/opensim-gait2354";
+
+// The drop-in command on OpenSim's own setup: OpenSim's files come out, and the .mot has
+// OpenSim's header and columns (those of OpenSim's result for the same setup).
+TEST(Cli, IkRunsAnOpenSimSetup) {
+  const auto& shared = kGait2354;
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const auto out = Temp("osim_ik");
+  const Result r = RunKinefit("ik --setup " + (shared / "subject01_Setup_IK.xml").string() + " -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("73 frames, 31 markers, 4 coordinate tasks"));
+  const std::string ours = kinefit::ReadFile(out / "subject01_walk1_ik.mot");
+  const std::string theirs = kinefit::ReadFile(shared / "subject01_walk1_ik.mot");
+  auto header = [](const std::string& text) {  // up to and including the column labels
+    const auto end = text.find('\n', text.find("endheader\n") + 10);
+    std::string h = text.substr(0, end);
+    h.erase(std::remove(h.begin(), h.end(), '\r'), h.end());
+    // blank lines aside (OpenSim writes some), the header lines must match
+    std::string compact;
+    for (std::size_t a = 0, b; a < h.size(); a = b + 1) {
+      b = h.find('\n', a);
+      if (b == std::string::npos) b = h.size();
+      if (b > a) compact += h.substr(a, b - a) + "\n";
+    }
+    return compact;
+  };
+  EXPECT_EQ(header(ours), header(theirs));
+  EXPECT_TRUE(std::filesystem::exists(out / "subject01_ik_marker_errors.sto"));
+  EXPECT_FALSE(std::filesystem::exists(out / "subject01_ik_model_marker_locations.sto"));  // report_marker_locations false
+  const auto summary = nlohmann::json::parse(kinefit::ReadFile(out / "summary.json"));
+  EXPECT_NEAR(summary["marker_rms_mean_m"].get<double>(), 0.0219, 0.0002);
+}
+
+TEST(Cli, IkTimeRangeOverridesTheSetups) {
+  const auto& shared = kGait2354;
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const auto setup = (shared / "subject01_Setup_IK.xml").string();
+  const Result r = RunKinefit("ik --setup " + setup + " --time-range 0.5 0.6 -o " + Temp("osim_ik_range").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("7 frames, 31 markers"));  // 60 Hz: frames 30..36
+  const Result bad = RunKinefit("ik --setup " + setup + " --time-range 0.7 0.6 -o " + Temp("osim_ik_range").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.output, HasSubstr("--time-range takes two times in seconds, start ≤ end"));
+}
+
+TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
+  const auto& shared = kGait2354;
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const Result r = RunKinefit("ik --setup " + (shared / "subject01_Setup_IK.xml").string() + " --data nowhere.trc -o " +
+                              Temp("osim_ik_bad").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("marker file 'nowhere.trc' does not exist"));
+}
+
+// synth on an .osim and an OpenSim motion, then ik on its markers without a setup: the
+// motion comes back (consistent data, so OpenSim's objective is 0 at the truth).
+TEST(Cli, SynthAnOpenSimMotionThenIkRecoversIt) {
+  const auto& shared = kGait2354;
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  const auto syn = Temp("osim_synth"), out = Temp("osim_synth_ik");
+  const std::string model = (shared / "subject01_simbody.osim").string();
+  Result r = RunKinefit("synth --model " + model + " --motion " + (shared / "subject01_walk1_ik.mot").string() + " -o " + syn.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunKinefit("ik --model " + model + " --data " + (syn / "markers.trc").string() + " -o " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const kinefit::io::NumericTable truth = kinefit::io::ReadSto(syn / "truth.mot");
+  const kinefit::io::NumericTable ik = kinefit::io::ReadSto(out / "markers_ik.mot");
+  ASSERT_EQ(ik.time_s.size(), truth.time_s.size());
+  ASSERT_EQ(ik.labels.size(), 23u);
+  for (std::size_t k = 0; k < ik.labels.size(); ++k) {
+    const int c = truth.Column(ik.labels[k]);
+    ASSERT_GE(c, 0) << ik.labels[k];
+    const bool metres = ik.labels[k] == "pelvis_tx" || ik.labels[k] == "pelvis_ty" || ik.labels[k] == "pelvis_tz";
+    const double worst = (ik.values.col(static_cast<Eigen::Index>(k)) - truth.values.col(c)).cwiseAbs().maxCoeff();
+    EXPECT_LT(worst, metres ? 1e-9 : 1e-6) << ik.labels[k];  // issue 12: 1e-9 m, 1e-6°
+  }
+}
+
+}  // namespace
