@@ -9,7 +9,7 @@
 
 #include "calibrate_command.h"
 #include "kinefit/common/output_set.h"
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "kinefit/report/report.h"
 #include "kinefit/model/model_spec.h"
 

@@ -7,6 +7,6 @@ foreach(src ${calibration_tests})
     kinefit_test(calibration_${name} SOURCES ${src} ${PROJECT_SOURCE_DIR}/apps/kinefit/cmd_calibrate.cc
                  DEPS kinefit_calibration kinefit_synth kinefit_motion kinefit_opensim CLI11::CLI11 fmt::fmt)
   else()
-    kinefit_test(calibration_${name} SOURCES ${src} DEPS kinefit_calibration kinefit_synth kinefit_ik)
+    kinefit_test(calibration_${name} SOURCES ${src} DEPS kinefit_calibration kinefit_synth kinefit_results)
   endif()
 endforeach()

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "calib_test_util.h"
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "kinefit/ik/tracking.h"
 
 namespace kinefit::test {

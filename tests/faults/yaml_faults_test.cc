@@ -14,7 +14,7 @@
 
 #include "faults/fault_util.h"
 #include "kinefit/common/error.h"
-#include "kinefit/ik/weights_file.h"
+#include "kinefit/results/weights_file.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/motion/sensor_map.h"
 

@@ -2,5 +2,5 @@
 file(GLOB ik_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 foreach(src ${ik_tests})
   get_filename_component(name ${src} NAME_WE)
-  kinefit_test(ik_${name} SOURCES ${src} DEPS kinefit_ik kinefit_synth)
+  kinefit_test(ik_${name} SOURCES ${src} DEPS kinefit_ik kinefit_results kinefit_synth)
 endforeach()

@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "kinefit/common/error.h"
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/model/model_file.h"

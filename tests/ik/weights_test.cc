@@ -10,9 +10,9 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "kinefit/ik/tracking.h"
-#include "kinefit/ik/weights_file.h"
+#include "kinefit/results/weights_file.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "kinefit/ik/tracking.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/math/so3.h"

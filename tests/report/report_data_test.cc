@@ -10,7 +10,7 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
 

@@ -1,7 +1,6 @@
 # Each solver is its own file family (lm_solver, penalty_solver, ...) plus the tracker.
 file(GLOB ik_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 kinefit_module(ik SOURCES ${ik_sources} DEPS kinefit_kinematics kinefit_motion kinefit_model fmt::fmt)
-target_link_libraries(kinefit_ik PUBLIC kinefit_io nlohmann_json::nlohmann_json yaml-cpp)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/penalty_solver.cc)
   target_compile_definitions(kinefit_ik PUBLIC KINEFIT_HAS_PENALTY=1)
 endif()

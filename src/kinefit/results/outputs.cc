@@ -1,4 +1,4 @@
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 
 #include <fmt/format.h>
 

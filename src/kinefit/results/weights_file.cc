@@ -1,4 +1,4 @@
-#include "kinefit/ik/weights_file.h"
+#include "kinefit/results/weights_file.h"
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
