@@ -12,6 +12,7 @@
 #include "bench_scenarios.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/math/units.h"
 #include "kinefit/opensim/osim_model.h"
 #include "kinefit/synth/synth.h"
 
@@ -105,7 +106,7 @@ void BM_V1Noise1mm_StepRuleOnly(benchmark::State& s) {
   RunTrial(s, sc, StepRuleOnly());
 }
 void BM_V2Noise_StepRuleOnly(benchmark::State& s) {
-  static const Scenario sc = MakeScenario("v2-combined", 1e-3, 0.5 * M_PI / 180.0);
+  static const Scenario sc = MakeScenario("v2-combined", 1e-3, 0.5 * kRadPerDeg);
   RunTrial(s, sc, StepRuleOnly());
 }
 void BM_V2Consistent(benchmark::State& s) {
@@ -113,7 +114,7 @@ void BM_V2Consistent(benchmark::State& s) {
   RunTrial(s, sc);
 }
 void BM_V2Noise(benchmark::State& s) {
-  static const Scenario sc = MakeScenario("v2-combined", 1e-3, 0.5 * M_PI / 180.0);
+  static const Scenario sc = MakeScenario("v2-combined", 1e-3, 0.5 * kRadPerDeg);
   RunTrial(s, sc);
 }
 // Cost against markers per segment (1 mm noise).

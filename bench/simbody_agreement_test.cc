@@ -15,6 +15,7 @@
 #include "general_model.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model_spec.h"
+#include "kinefit/math/units.h"
 #include "simbody_baseline.h"
 
 namespace kinefit::bench {
@@ -123,7 +124,7 @@ TEST(SimbodyAgreement, RotatedJointFrames) {
 // reproduce kinefit's cost (σp = 1 mm, σo = 1°): twice the orientation weight already
 // moves segments by ≈ 0.01 rad.
 TEST(SimbodyAgreement, Variant2NoisyWeightsMatch) {
-  const Agreement a = Compare(MakeScenario("lower-limb", "v2-combined", 1e-3, 0.5 * M_PI / 180.0), kAccuracy);
+  const Agreement a = Compare(MakeScenario("lower-limb", "v2-combined", 1e-3, 0.5 * kRadPerDeg), kAccuracy);
   Report(a);
   EXPECT_LT(a.max_angle_rad, kAngleTol);
   EXPECT_LT(a.max_position_m, kPositionTol);

@@ -16,6 +16,7 @@
 
 #include "kinefit/kinematics/state.h"
 #include "kinefit/motion/measurements.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit::bench {
 
@@ -32,7 +33,7 @@ struct SimbodyBaselineOptions {
   // The same σ as kinefit's LmOptions defaults, so that both minimise the same cost
   // Σ |Δp|²/σp² + Σ angle²/σo² (see simbody_baseline.cc for how the weights get there).
   double position_sigma_m = 1e-3;
-  double orientation_sigma_rad = 1.0 * M_PI / 180.0;
+  double orientation_sigma_rad = 1.0 * kRadPerDeg;
 };
 
 struct SimbodyFrameReport {

@@ -28,6 +28,7 @@
 #include "bench_scenarios.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/ik/penalty_solver.h"
+#include "kinefit/math/units.h"
 #include "simbody_baseline.h"
 
 namespace kinefit::bench {
@@ -48,7 +49,7 @@ const Prepared& Get(const std::string& key) {
   static std::map<std::string, std::unique_ptr<Prepared>> cache;
   auto& slot = cache[key];
   if (slot) return *slot;
-  const double mm = 1e-3, half_deg = 0.5 * M_PI / 180.0;
+  const double mm = 1e-3, half_deg = 0.5 * kRadPerDeg;
   Scenario sc;
   if (key == "v1_consistent") sc = MakeScenario("lower-limb", "v1-markers", 0.0, 0.0);
   else if (key == "v1_noise") sc = MakeScenario("lower-limb", "v1-markers", mm, 0.0);
@@ -126,7 +127,7 @@ void RunTrials(benchmark::State& bs, const Prepared& p, Solver solver, double ac
       benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   bs.counters["iterations"] = static_cast<double>(iterations) / static_cast<double>(frames);
   bs.counters["marker_rms_m"] = res.position_rms_m();
-  if (res.orientations) bs.counters["orient_rms_deg"] = res.orientation_rms_rad() * 180.0 / M_PI;
+  if (res.orientations) bs.counters["orient_rms_deg"] = res.orientation_rms_rad() * kDegPerRad;
   bs.counters["opt_dev_rad"] = dev;
   bs.counters["sensors"] = static_cast<double>(sc.model.sensors().size());
   bs.counters["x_realtime"] = benchmark::Counter(static_cast<double>(frames) / sc.rate_hz, benchmark::Counter::kIsRate);

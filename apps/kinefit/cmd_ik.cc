@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
+#include "kinefit/math/units.h"
 #include "kinefit/results/outputs.h"
 #include "kinefit/results/weights_file.h"
 #include "kinefit/io/sto.h"
@@ -150,7 +151,7 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   if (a.smooth_deg < 0.0 || !std::isfinite(a.smooth_deg)) throw InputError("--smooth must be a positive number of degrees per frame");
   if (a.smooth_deg > 0.0) {
     o.lm.prior_always = true;
-    o.lm.prior_sigma = a.smooth_deg * M_PI / 180.0;
+    o.lm.prior_sigma = a.smooth_deg * kRadPerDeg;
   }
 
   std::filesystem::path reference;

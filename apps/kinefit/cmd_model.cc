@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/math/units.h"
 #include "kinefit/opensim/osim_model.h"
 
 namespace kinefit::cli {
@@ -16,7 +17,7 @@ void PrintCoordinates(const Model& m) {
   fmt::print("\ncoordinates:\n");
   for (const Coordinate& c : m.coordinates()) {
     const bool rad = c.unit == CoordinateUnit::kRadian;
-    const double k = rad ? 180.0 / M_PI : 1.0;
+    const double k = rad ? kDegPerRad : 1.0;
     std::string flags = c.locked ? " locked" : "";
     if (c.clamped) flags += " clamped";
     if (c.coupler >= 0) flags += " coupled";

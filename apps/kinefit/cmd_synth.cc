@@ -3,6 +3,7 @@
 #include "commands.h"
 #include "kinefit/common/output_set.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/math/units.h"
 #include "kinefit/opensim/osim_model.h"
 #include "kinefit/synth/synth.h"
 
@@ -29,7 +30,7 @@ void RunSynth(const SynthArgs& a) {
   const MotionCurves motion = LoadMotion(a.motion, model, a.rate_hz);
   SynthOptions o;
   o.noise_position_m = a.noise_mm * 1e-3;
-  o.noise_orientation_rad = a.noise_deg * M_PI / 180.0;
+  o.noise_orientation_rad = a.noise_deg * kRadPerDeg;
   o.seed = a.seed;
   for (const auto& d : a.dropouts) {
     const DropoutArg x = ParseDropoutArg(d);
@@ -38,7 +39,7 @@ void RunSynth(const SynthArgs& a) {
   for (const auto& m : a.misplacements) {
     const MisplaceArg x = ParseMisplaceArg(m);
     o.misplacements.push_back({x.sensor, Vec3(x.d_mm[0], x.d_mm[1], x.d_mm[2]) * 1e-3,
-                               Vec3(x.r_deg[0], x.r_deg[1], x.r_deg[2]) * M_PI / 180.0});
+                               Vec3(x.r_deg[0], x.r_deg[1], x.r_deg[2]) * kRadPerDeg});
   }
   for (const auto& w : a.without) {
     for (const auto& name : SplitList(w)) o.without.push_back(name);

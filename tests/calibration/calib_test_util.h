@@ -10,13 +10,12 @@
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/model/model_spec.h"
 #include "kinefit/synth/synth.h"
 
 namespace kinefit::test {
-
-constexpr double kDeg = M_PI / 180.0;
 
 inline Model Generic(const std::string& sensors) { return LoadModel("lower-limb", sensors); }
 
@@ -30,7 +29,7 @@ inline Model Subject(const std::string& sensors) {
     spec.sensors[s].X_segment_sensor.p += Vec3(0.012 * std::sin(1.3 * k), 0.015 * std::cos(0.7 * k), 0.02 * std::sin(2.1 * k + 0.4));
     if (spec.sensors[s].kind != "position") {
       spec.sensors[s].X_segment_sensor.R =
-          spec.sensors[s].X_segment_sensor.R * MatrixFromBryant123(Vec3(8.0 * std::sin(k), -6.0 * std::cos(1.7 * k), 12.0 * std::sin(0.9 * k + 1.0)) * kDeg);
+          spec.sensors[s].X_segment_sensor.R * MatrixFromBryant123(Vec3(8.0 * std::sin(k), -6.0 * std::cos(1.7 * k), 12.0 * std::sin(0.9 * k + 1.0)) * kRadPerDeg);
     }
   }
   const Model misplaced = BuildModel(spec);
@@ -71,7 +70,7 @@ inline const std::vector<std::string>& ThreeExercises() {
   return m;
 }
 
-inline double AngleDeg(const Mat3& A, const Mat3& B) { return LogSO3(A.transpose() * B).norm() / kDeg; }
+inline double AngleDeg(const Mat3& A, const Mat3& B) { return LogSO3(A.transpose() * B).norm() * kDegPerRad; }
 
 // Largest differences between a calibrated model and the truth it was made from.
 struct ModelErrors {

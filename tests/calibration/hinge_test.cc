@@ -45,7 +45,7 @@ void ExpectHinge(const CalibrationResult& r, const VirtualSession& v, double cen
     EXPECT_EQ(knee.verdict, JointVerdict::kHingeAxisUsed) << knee.name;
     ASSERT_TRUE(knee.axis.has_value()) << knee.name;
     // The true flexion axis is the thigh's 1-axis, lateral in the reference posture.
-    EXPECT_LT(std::acos(std::min(1.0, knee.axis->direction_world.dot(Vec3::UnitX()))) / kDeg, kAxis_deg) << knee.name;
+    EXPECT_LT(std::acos(std::min(1.0, knee.axis->direction_world.dot(Vec3::UnitX()))) * kDegPerRad, kAxis_deg) << knee.name;
     EXPECT_NEAR(knee.axis->direction_world.norm(), 1.0, 1e-12);
     EXPECT_LT((knee.axis->point_world - knee.c_world_reference).norm(), 1e-12);
     EXPECT_LT(OffHipAnkleRule(r, side), rule_bound_m) << knee.name;
@@ -72,7 +72,7 @@ TEST(Hinge, NoisyDataStillGiveTheAxisWithinADegree) {
   const Model truth = Subject("v2-combined");
   SynthOptions so;
   so.noise_position_m = 1e-3;
-  so.noise_orientation_rad = 0.5 * kDeg;
+  so.noise_orientation_rad = 0.5 * kRadPerDeg;
   so.seed = 5;
   const VirtualSession v = HingeSession(truth, so);
   CalibrationOptions o;

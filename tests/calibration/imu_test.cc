@@ -43,7 +43,7 @@ TEST(Imu, HeadingComesFromTheBaseSensor) {
   truth = WithSensors(Generic("v2-orientation"), ToSpec(truth).sensors);
   const VirtualSession v = Record(truth, ThreeExercises(), {});
   std::vector<Measurements> turned;
-  for (const Measurements& m : v.exercises) turned.push_back(TurnWorld(m, 40.0 * kDeg, Vec3(1.0, -2.0, 0.0)));
+  for (const Measurements& m : v.exercises) turned.push_back(TurnWorld(m, 40.0 * kRadPerDeg, Vec3(1.0, -2.0, 0.0)));
   const CalibrationResult r = Calibrate(Generic("v2-orientation"), turned);
   // The pelvis sensor is turned on its segment in the truth, so the heading taken with
   // its generic placement is off by its yaw; the IMUs' placements inherit that yaw, and
@@ -63,7 +63,7 @@ TEST(Imu, MarkerSubjectTurnedInTheWorldGivesTheSameModel) {
   const Model truth = Subject("v3-clusters");
   const VirtualSession v = Record(truth, ThreeExercises(), {});
   std::vector<Measurements> turned;
-  for (const Measurements& m : v.exercises) turned.push_back(TurnWorld(m, -75.0 * kDeg, Vec3(3.0, 0.5, 0.1)));
+  for (const Measurements& m : v.exercises) turned.push_back(TurnWorld(m, -75.0 * kRadPerDeg, Vec3(3.0, 0.5, 0.1)));
   CalibrationOptions o;
   o.refine = false;
   const ModelErrors e = Compare(Calibrate(Generic("v3-clusters"), turned, o).model, truth);

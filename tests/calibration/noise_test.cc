@@ -43,7 +43,7 @@ double TrackingCentreRms(const Model& model, const SynthResult& trial) {
                         m.samples.begin() + static_cast<std::ptrdiff_t>((f + 1) * m.num_sensors()));
     states.push_back(EstimatePosture(model, m, f));
   }
-  states = calib::FitPostures(model, frames, std::move(states), 1e-3, 0.5 * kDeg, 30);
+  states = calib::FitPostures(model, frames, std::move(states), 1e-3, 0.5 * kRadPerDeg, 30);
   KinematicsData d(model);
   double sq = 0.0;
   int n = 0;
@@ -66,7 +66,7 @@ Outcome CalibrateBoth(const std::string& sensors, double noise_m, double noise_d
   const Model truth = Subject(sensors);
   SynthOptions so;
   so.noise_position_m = noise_m;
-  so.noise_orientation_rad = noise_deg * kDeg;
+  so.noise_orientation_rad = noise_deg * kRadPerDeg;
   so.seed = 3;
   Outcome out{{}, {}, {}, Record(truth, ThreeExercises(), so)};
   CalibrationOptions o;
@@ -124,7 +124,7 @@ TEST(CalibrateNoise, CombinedSensorsWithOneMillimetreAndHalfADegree) {
   EXPECT_LT(e.sensor_rotation_deg, 1.0);
   SynthOptions trial_noise;
   trial_noise.noise_position_m = 1e-3;
-  trial_noise.noise_orientation_rad = 0.5 * kDeg;
+  trial_noise.noise_orientation_rad = 0.5 * kRadPerDeg;
   ExpectRefinementHelps(out, truth, trial_noise);
 }
 

@@ -13,7 +13,7 @@ namespace {
 calib::RefineProblem MakeProblem(const Model& model, const std::string& motion) {
   SynthOptions so;
   so.noise_position_m = 0.002;
-  so.noise_orientation_rad = 1.0 * kDeg;
+  so.noise_orientation_rad = 1.0 * kRadPerDeg;
   const MotionCurves curves = SampleBuiltinMotion(motion, model, 10.0);
   const SynthResult r = Synthesize(model, curves, so);
   calib::RefineProblem p;

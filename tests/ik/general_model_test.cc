@@ -8,6 +8,7 @@
 #include "general_model.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 namespace {
@@ -69,13 +70,13 @@ TEST(GeneralModelTracking, ConsistentDataAreMetExactly) {
     worst_rad = std::max(worst_rad, MaxCoordinateError(m, state, truth, true));
     worst_m = std::max(worst_m, MaxCoordinateError(m, state, truth, false));
   }
-  EXPECT_LT(worst_rad * 180 / M_PI, 1e-6);  // issue 11: within 1e-6°
+  EXPECT_LT(worst_rad * kDegPerRad, 1e-6);  // issue 11: within 1e-6°
   EXPECT_LT(worst_m, 1e-9);                 // and 1e-9 m
   // The coupled and locked coordinates hold exactly, not approximately.
   const int pat = m.FindCoordinate("pat_angle"), knee = m.FindCoordinate("knee_angle");
   const double knee_q = CoordinateValue(m, state, knee);
   EXPECT_EQ(CoordinateValue(m, state, pat), m.couplers()[0].function.Evaluate(knee_q));
-  EXPECT_EQ(CoordinateValue(m, state, m.FindCoordinate("pat_lock")), 7 * M_PI / 180);
+  EXPECT_EQ(CoordinateValue(m, state, m.FindCoordinate("pat_lock")), 7 * kRadPerDeg);
 }
 
 TEST(GeneralModelTracking, StartsFarAwayAndStillConverges) {

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
 
@@ -13,7 +14,6 @@ namespace {
 
 // Central differences with h = 1e-7 on residuals scaled by 1/σ = 1e3: O(h²·1e3) + O(eps·1e3/h).
 constexpr double kFiniteDiff = 1e-4;
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 std::vector<Sample> FrameSamples(const Model& model, const Measurements& m, std::size_t f) {
   std::vector<Sample> out(model.sensors().size());
@@ -25,7 +25,7 @@ double MaxAngleErrorDeg(const Model& model, const State& a, const State& b) {
   double worst = 0.0;
   for (std::size_t j = 0; j < model.joints().size(); ++j) {
     const Vec3 d = Bryant123FromMatrix(a.R_jointP_jointC[j]) - Bryant123FromMatrix(b.R_jointP_jointC[j]);
-    worst = std::max(worst, d.cwiseAbs().maxCoeff() * kRadToDeg);
+    worst = std::max(worst, d.cwiseAbs().maxCoeff() * kDegPerRad);
   }
   return worst;
 }

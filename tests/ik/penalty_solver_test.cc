@@ -12,6 +12,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/model/model_spec.h"
 #include "kinefit/synth/synth.h"
@@ -618,7 +619,7 @@ TEST(ThesisVariant1, MissingShankSensorsCompensatedByAKneeLock) {
   EXPECT_LE(robust.max_steps, 15) << robust;  // measured: 12
   EXPECT_LT(robust.max_sensor_mean_error_m, kTable91Error_m) << robust;
   EXPECT_LT(robust.total_energy, 1e-12) << robust;
-  EXPECT_LT(robust.max_angle_error_rad, 6.5 * M_PI / 180) << robust;
+  EXPECT_LT(robust.max_angle_error_rad, 6.5 * kRadPerDeg) << robust;
   // Faithful: converges every frame too, but in some frames to a different equilibrium
   // that does not meet the lock, with U > 0 (measured: Σ U = 33 J, left hip off by 0.5°,
   // ankle by 12.5°): Newton on f = 0 does not tell minima from other equilibria.

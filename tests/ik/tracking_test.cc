@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "kinefit/common/error.h"
+#include "kinefit/math/units.h"
 #include "kinefit/results/outputs.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/so3.h"
@@ -18,7 +19,6 @@ namespace kinefit {
 namespace {
 
 using ::testing::HasSubstr;
-constexpr double kDeg = 180.0 / M_PI;
 
 struct ScenarioRun {
   Model model;
@@ -74,7 +74,7 @@ double MaxJointStepDeg(const ScenarioRun& r) {
   for (std::size_t f = 1; f < r.result.states.size(); ++f) {
     for (std::size_t j = 0; j < r.model.joints().size(); ++j) {
       worst = std::max(worst, LogSO3(r.result.states[f - 1].R_jointP_jointC[j].transpose() *
-                                     r.result.states[f].R_jointP_jointC[j]).norm() * kDeg);
+                                     r.result.states[f].R_jointP_jointC[j]).norm() * kDegPerRad);
     }
   }
   return worst;
@@ -292,7 +292,7 @@ TEST(ThesisV2, MissingShankSensorWithKneeLongAxisLock) {
 TEST(ThesisV2, ShiftedAndRotatedFootSensor) {
   SynthOptions shifted, rotated;
   shifted.misplacements = {{"RFoot", Vec3(0.03, 0, 0), Vec3::Zero()}};
-  rotated.misplacements = {{"RFoot", Vec3::Zero(), Vec3(10.0 / kDeg, 0, 0)}};
+  rotated.misplacements = {{"RFoot", Vec3::Zero(), Vec3(10.0 * kRadPerDeg, 0, 0)}};
   const Model model = LoadModel("lower-limb", "v2-combined");
   const ScenarioRun a = TrackScenario(model, shifted, {});
   const ScenarioRun b = TrackScenario(model, rotated, {});
@@ -422,9 +422,9 @@ TEST(Locks, HardLockHoldsTheAngleExactlySoftLockNearly) {
     hard_max = std::max(hard_max, std::abs(JointAngles(h.result.states[f], knee).z()));
     soft_max = std::max(soft_max, std::abs(JointAngles(s.result.states[f], knee).z()));
   }
-  EXPECT_LT(hard_max * kDeg, 1e-9);  // the DOF is removed: exactly the target
-  EXPECT_LT(soft_max * kDeg, 1.0);   // cGE/cT = 10 against the data's 6.5° of knee rotation
-  EXPECT_GT(soft_max * kDeg, 1e-6);
+  EXPECT_LT(hard_max * kDegPerRad, 1e-9);  // the DOF is removed: exactly the target
+  EXPECT_LT(soft_max * kDegPerRad, 1.0);   // cGE/cT = 10 against the data's 6.5° of knee rotation
+  EXPECT_GT(soft_max * kDegPerRad, 1e-6);
 }
 
 TEST(Locks, LockSwitchedOnForAnInterval) {
@@ -449,13 +449,13 @@ TEST(Limits, KneeFlexionLimitIsRespected) {
   JointLimit lim;
   lim.joint = LoadModel("lower-limb").FindJoint("LKnee");
   lim.axis = 0;
-  lim.lower_rad = -60.0 / kDeg;  // the data flex to −92°
-  lim.upper_rad = 5.0 / kDeg;
+  lim.lower_rad = -60.0 * kRadPerDeg;  // the data flex to −92°
+  lim.upper_rad = 5.0 * kRadPerDeg;
   o.lm.limits = {lim};
   const ScenarioRun r = TrackScenario(LoadModel("lower-limb", "v1-markers"), {}, o);
   ExpectRanThrough(r);
   double min_flexion = 0.0;
-  for (const State& s : r.result.states) min_flexion = std::min(min_flexion, JointAngles(s, lim.joint).x() * kDeg);
+  for (const State& s : r.result.states) min_flexion = std::min(min_flexion, JointAngles(s, lim.joint).x() * kDegPerRad);
   EXPECT_GT(min_flexion, -62.0);  // a stiff limit (σ 0.1°) against 30 markers pulling
   EXPECT_LT(min_flexion, -55.0);
 }
@@ -471,7 +471,7 @@ TEST(ThesisV1, TemporalPriorTamesTheWeakAnkleAxis) {
   s.noise_position_m = 1e-3;
   TrackingOptions smooth;
   smooth.lm.prior_always = true;
-  smooth.lm.prior_sigma = 0.5 / kDeg;
+  smooth.lm.prior_sigma = 0.5 * kRadPerDeg;
   const Model model = LoadModel("lower-limb", "v1-markers");
   const ScenarioRun plain = TrackScenario(model, s, {});
   const ScenarioRun prior = TrackScenario(model, s, smooth);

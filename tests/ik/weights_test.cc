@@ -10,6 +10,7 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "kinefit/math/units.h"
 #include "kinefit/results/outputs.h"
 #include "kinefit/ik/tracking.h"
 #include "kinefit/results/weights_file.h"
@@ -20,7 +21,6 @@ namespace kinefit {
 namespace {
 
 using ::testing::HasSubstr;
-constexpr double kDeg = M_PI / 180.0;
 
 std::filesystem::path WriteWeights(const std::string& name, const std::string& text) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -52,13 +52,13 @@ TEST(WeightsFile, SetsDefaultsPerSensorSigmasAndTheRobustLoss) {
                                 "  Pelvis: {orientation_sigma_deg: 3}\n"),
                    model, o);
   EXPECT_DOUBLE_EQ(o.default_position_sigma_m, 2e-3);
-  EXPECT_DOUBLE_EQ(o.default_orientation_sigma_rad, 0.5 * kDeg);
+  EXPECT_DOUBLE_EQ(o.default_orientation_sigma_rad, 0.5 * kRadPerDeg);
   ASSERT_EQ(o.position_sigma_m.size(), model.sensors().size());
   const int lfoot = model.FindSensor("LFoot"), pelvis = model.FindSensor("Pelvis"), rfoot = model.FindSensor("RFoot");
   EXPECT_DOUBLE_EQ(o.position_sigma_m[lfoot], 5e-3);
   EXPECT_DOUBLE_EQ(o.position_sigma_m[pelvis], 2e-3);  // the file's default, not the built-in one
-  EXPECT_DOUBLE_EQ(o.orientation_sigma_rad[pelvis], 3.0 * kDeg);
-  EXPECT_DOUBLE_EQ(o.orientation_sigma_rad[lfoot], 0.5 * kDeg);
+  EXPECT_DOUBLE_EQ(o.orientation_sigma_rad[pelvis], 3.0 * kRadPerDeg);
+  EXPECT_DOUBLE_EQ(o.orientation_sigma_rad[lfoot], 0.5 * kRadPerDeg);
   EXPECT_EQ(o.robust_loss, RobustLoss::kCauchy);
   EXPECT_DOUBLE_EQ(o.robust_scale_sigmas, 4.0);
   ASSERT_EQ(o.robust_sensors.size(), model.sensors().size());
@@ -129,7 +129,7 @@ TEST(NoisyWorstCase, WhatRobustLossWeightsAndThePriorDoToFootInversion) {
   ApplyWeightsFile(WriteWeights("feet.yaml", "sensors:\n  LFoot1: {position_sigma_mm: 0.3}\n  LFoot2: {position_sigma_mm: 0.3}\n"),
                    model, foot_heavy.lm);
   prior.lm.prior_always = true;
-  prior.lm.prior_sigma = 0.5 * kDeg;
+  prior.lm.prior_sigma = 0.5 * kRadPerDeg;
   const Errors e_plain = TrackAndCompare(model, data, {}), e_robust = TrackAndCompare(model, data, robust),
                e_feet = TrackAndCompare(model, data, foot_heavy), e_prior = TrackAndCompare(model, data, prior);
   std::printf("LAnkle_2 RMS: plain %.2f°, huber %.2f°, feet weighted ×11 %.2f°, prior %.2f°\n", e_plain.ankle_inversion_rms_deg,

@@ -9,6 +9,7 @@
 #include "kinefit/kinematics/jacobian.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/model/model_spec.h"
 #include "general_model.h"
@@ -30,7 +31,7 @@ TEST(GeneralJoints, ModelHasEveryTypeWithItsCoordinates) {
   EXPECT_EQ(m.num_dof(), 6 + 1 + 1 + 2 + 3 + 3 + 1 + 0 + 3 + 2);
   const Coordinate& knee = m.coordinates()[static_cast<std::size_t>(m.FindCoordinate("knee_angle"))];
   EXPECT_EQ(knee.unit, CoordinateUnit::kRadian);
-  EXPECT_NEAR(knee.range_min, -120 * M_PI / 180, 1e-15);
+  EXPECT_NEAR(knee.range_min, -120 * kRadPerDeg, 1e-15);
   EXPECT_EQ(m.coordinates()[static_cast<std::size_t>(m.FindCoordinate("slide_1"))].unit, CoordinateUnit::kMetre);
   EXPECT_EQ(m.coordinates()[static_cast<std::size_t>(m.FindCoordinate("pla_2"))].unit, CoordinateUnit::kMetre);
   EXPECT_GE(m.coordinates()[static_cast<std::size_t>(m.FindCoordinate("pat_angle"))].coupler, 0);
@@ -41,7 +42,7 @@ TEST(GeneralJoints, ModelHasEveryTypeWithItsCoordinates) {
 TEST(GeneralJoints, ReferenceHoldsDefaultsAndCouplers) {
   const Model m = AllJoints();
   const State s = State::Reference(m);
-  EXPECT_NEAR(CoordinateValue(m, s, m.FindCoordinate("pat_lock")), 7 * M_PI / 180, 1e-15);
+  EXPECT_NEAR(CoordinateValue(m, s, m.FindCoordinate("pat_lock")), 7 * kRadPerDeg, 1e-15);
   // Coupler: knee 0 → pat 0.1 (piecewise linear through (0, 0.1)).
   EXPECT_NEAR(CoordinateValue(m, s, m.FindCoordinate("pat_angle")), 0.1, 1e-15);
 }

@@ -9,6 +9,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/math/units.h"
 #include "kinefit/opensim/ik_outputs.h"
 #include "kinefit/opensim/ik_tool.h"
 #include "test_util.h"
@@ -76,7 +77,7 @@ Comparison CompareWithOpenSim(const std::string& dir, const IkToolOverrides& ove
   for (std::size_t k = 0; k < p.osim.coordinates.size(); ++k) {
     c.names.push_back(p.osim.coordinates[k].name);
     const bool rot = p.osim.coordinates[k].motion == MotionType::kRotational;
-    c.rms_deg.push_back(rot ? std::sqrt(diff.col(static_cast<Eigen::Index>(k)).squaredNorm() / diff.rows()) * 180 / M_PI : NAN);
+    c.rms_deg.push_back(rot ? std::sqrt(diff.col(static_cast<Eigen::Index>(k)).squaredNorm() / diff.rows()) * kDegPerRad : NAN);
   }
   for (Eigen::Index f = 0; f < theirs.rows(); ++f) {
     c.mean_marker_rms_m += MarkerRms(p, static_cast<std::size_t>(f), r.states[static_cast<std::size_t>(f)]) / theirs.rows();

@@ -9,6 +9,7 @@
 #include "kinefit/io/sto.h"
 #include "kinefit/io/trc.h"
 #include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/math/units.h"
 #include "kinefit/opensim/ik_outputs.h"
 #include "kinefit/opensim/ik_setup.h"
 #include "kinefit/opensim/osim_model.h"
@@ -106,7 +107,7 @@ TEST(OsimCore, Gait2354ConsistentVirtualDataAreRecoveredExactly) {
       (c.unit == CoordinateUnit::kRadian ? worst_rad : worst_m) = std::max(c.unit == CoordinateUnit::kRadian ? worst_rad : worst_m, e);
     }
   }
-  EXPECT_LT(worst_rad * 180 / M_PI, 1e-6);  // issue 12: within 1e-6°
+  EXPECT_LT(worst_rad * kDegPerRad, 1e-6);  // issue 12: within 1e-6°
   EXPECT_LT(worst_m, 1e-9);                 // and 1e-9 m
 }
 

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "kinefit/calibration/calibration.h"
+#include "kinefit/math/units.h"
 #include "realdata_util.h"
 
 namespace kinefit {
@@ -57,7 +58,7 @@ TEST(RealOpenSense, ImusPlacedFromStandingThenOrientationOnlyIk) {
   EXPECT_LT((r.states.front().q.head<3>() - r.states.back().q.head<3>()).norm(), 1e-9);
   // 7 IMUs, 7 segments with 3 rotational DOF each: every orientation is met exactly.
   for (Eigen::Index f = 0; f < r.orientation_error_rad.rows(); ++f) {
-    for (Eigen::Index s = 0; s < r.orientation_error_rad.cols(); ++s) ASSERT_LT(r.orientation_error_rad(f, s), 1e-4 * testing::kDeg);
+    for (Eigen::Index s = 0; s < r.orientation_error_rad.cols(); ++s) ASSERT_LT(r.orientation_error_rad(f, s), 1e-4 * kRadPerDeg);
   }
   // Walking (Bryant 1-angle: knee flexion −, hip flexion +). Measured: knees flex to
   // 70° (left) and 63° (right) and extend 6–8° beyond standing (the subject's knees were

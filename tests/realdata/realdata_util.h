@@ -14,14 +14,13 @@
 #include "kinefit/ik/tracking.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
 #include "motion/lab_test_util.h"
 
 namespace kinefit::testing {
-
-constexpr double kDeg = M_PI / 180.0;
 
 // A lab file as the map's sensors.
 inline Measurements Mapped(const std::string& relative, const SensorMap& map) {
@@ -79,7 +78,7 @@ inline std::vector<double> JointAngleDeg(const Model& model, const TrackingResul
   const int j = model.FindJoint(name);
   EXPECT_GE(j, 0) << name;
   std::vector<double> out;
-  for (const State& s : r.states) out.push_back(Bryant123FromMatrix(s.R_jointP_jointC[static_cast<std::size_t>(j)])[axis] / kDeg);
+  for (const State& s : r.states) out.push_back(Bryant123FromMatrix(s.R_jointP_jointC[static_cast<std::size_t>(j)])[axis] * kDegPerRad);
   return out;
 }
 

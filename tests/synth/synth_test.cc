@@ -9,6 +9,7 @@
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 
 namespace kinefit {
@@ -67,7 +68,7 @@ TEST(Synth, SitDownHasTheDescribedRanges) {
     const auto it = std::find(c.labels.begin(), c.labels.end(), label);
     return c.values.col(it - c.labels.begin());
   };
-  const double deg = 180.0 / M_PI;
+  const double deg = kDegPerRad;
   EXPECT_NEAR(col("Pelvis_tz")(0) - col("Pelvis_tz")(300), 0.40, 1e-9);
   EXPECT_LT(col("Pelvis_ty")(300), -0.1);  // moves back
   EXPECT_NEAR(col("LHip_1").maxCoeff() * deg, 90.0, 8.0);
@@ -82,7 +83,7 @@ TEST(Synth, NoiseHasTheRequestedSigmaAndIsDeterministic) {
   const MotionCurves motion = SampleBuiltinMotion("sit-down", model, 50.0);
   SynthOptions o;
   o.noise_position_m = 1e-3;
-  o.noise_orientation_rad = 0.5 * M_PI / 180.0;
+  o.noise_orientation_rad = 0.5 * kRadPerDeg;
   o.seed = 42;
   const SynthResult exact = Synthesize(model, motion, {});
   const SynthResult a = Synthesize(model, motion, o);
@@ -99,7 +100,7 @@ TEST(Synth, NoiseHasTheRequestedSigmaAndIsDeterministic) {
   }
   // 3·n draws per quantity: the sample σ is within a few percent of the requested σ.
   EXPECT_NEAR(std::sqrt(sp / (3.0 * n)), 1e-3, 0.05e-3);
-  EXPECT_NEAR(std::sqrt(sr / (3.0 * n)), 0.5 * M_PI / 180.0, 0.05 * 0.5 * M_PI / 180.0);
+  EXPECT_NEAR(std::sqrt(sr / (3.0 * n)), 0.5 * kRadPerDeg, 0.05 * 0.5 * kRadPerDeg);
   o.seed = 43;
   EXPECT_NE(Synthesize(model, motion, o).measurements.samples[0].p_world, a.measurements.samples[0].p_world);
 }
@@ -155,7 +156,7 @@ TEST(Synth, CalibrationExercisesStartInTheReferencePosture) {
     const MotionCurves c = SampleBuiltinMotion(name, model, 50.0);
     // First second: all joint angles zero.
     for (std::size_t f = 0; f < 50; ++f) EXPECT_LT(c.values.row(static_cast<Eigen::Index>(f)).tail(18).norm(), 1e-15) << name;
-    EXPECT_GT(c.values.rightCols(18).cwiseAbs().maxCoeff() * 180.0 / M_PI, 15.0) << name;
+    EXPECT_GT(c.values.rightCols(18).cwiseAbs().maxCoeff() * kDegPerRad, 15.0) << name;
   }
 }
 

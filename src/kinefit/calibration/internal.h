@@ -10,6 +10,7 @@
 
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model.h"
+#include "kinefit/math/units.h"
 #include "kinefit/motion/measurements.h"
 
 namespace kinefit::calib {
@@ -100,14 +101,14 @@ struct RefineProblem {
   std::vector<char> sensor_position_free;   // per sensor
   std::vector<char> sensor_rotation_free;   // per sensor
   double sigma_position_m = 1e-3;
-  double sigma_orientation_rad = 0.5 * 3.14159265358979323846 / 180.0;
+  double sigma_orientation_rad = 0.5 * kRadPerDeg;
   std::vector<HingeConstraint> hinge_constraints;
   double hinge_sigma_m = 1e-4;
   std::vector<PointConstraint> point_constraints;
   double point_sigma_m = 1e-5;
   // A weak prior on every calibration parameter, towards its start value.
   double prior_sigma_position_m = 0.05;
-  double prior_sigma_rotation_rad = 10.0 * 3.14159265358979323846 / 180.0;
+  double prior_sigma_rotation_rad = 10.0 * kRadPerDeg;
   int max_iterations = 50;
   // Converged when no calibration parameter moves by more than this in an iteration (m or rad).
   double step_tolerance = 1e-5;

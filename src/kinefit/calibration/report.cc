@@ -7,12 +7,11 @@
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/common/files.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 
 namespace {
-
-constexpr double kDeg = M_PI / 180.0;
 
 nlohmann::json Array(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 
@@ -94,7 +93,7 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
     sensors.push_back({{"name", s.name},
                        {"segment", s.segment},
                        {"position_m", Array(s.X_segment_sensor.p)},
-                       {"bryant_deg", Array(Bryant123FromMatrix(s.X_segment_sensor.R) / kDeg)},
+                       {"bryant_deg", Array(Bryant123FromMatrix(s.X_segment_sensor.R) * kDegPerRad)},
                        {"position_calibrated", s.position_calibrated},
                        {"orientation_calibrated", s.orientation_calibrated},
                        {"reference_frames", s.reference_frames}});

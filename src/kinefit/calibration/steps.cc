@@ -12,6 +12,7 @@
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/rigid_fit.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_spec.h"
 
 namespace kinefit::calib {
@@ -178,8 +179,8 @@ ReferencePosture AverageReferencePosture(const Model& generic, const ExerciseSam
       da = std::max(da, LogSO3(mean.R.transpose() * X.R).norm());
     }
     const SensorKind kind = generic.sensors()[s].kind;
-    if ((MeasuresPosition(kind) && dp > o.still_position_m) || (MeasuresOrientation(kind) && da > o.still_angle_deg * kDeg)) {
-      moved.push_back(fmt::format("{} ({}, {:.1f}°)", generic.sensors()[s].name, Mm(MeasuresPosition(kind) ? dp : 0.0), da / kDeg));
+    if ((MeasuresPosition(kind) && dp > o.still_position_m) || (MeasuresOrientation(kind) && da > o.still_angle_deg * kRadPerDeg)) {
+      moved.push_back(fmt::format("{} ({}, {:.1f}°)", generic.sensors()[s].name, Mm(MeasuresPosition(kind) ? dp : 0.0), da * kDegPerRad));
     }
   }
   if (!moved.empty()) {
@@ -355,7 +356,7 @@ std::vector<Vec3> RangeOfMotion(const Model& model, const std::vector<std::optio
         hi = hi.cwiseMax(a);
       }
     }
-    if (lo.allFinite()) rom[j] = (hi - lo) / kDeg;
+    if (lo.allFinite()) rom[j] = (hi - lo) * kDegPerRad;
   }
   return rom;
 }
@@ -393,9 +394,9 @@ SelectionThresholds NoiseRaisedThresholds(int K, int L, const SourcePoses& poses
   if (!reference.still) {
     // A moving "reference" shows the motion, not the noise: raising the thresholds by it
     // would throw away the exercise (a hip trial without a still start kept 7 frames).
-    return {o.min_rotation_change_deg * kDeg, o.epsilon_k_m};
+    return {o.min_rotation_change_deg * kRadPerDeg, o.epsilon_k_m};
   }
-  return {std::max(o.min_rotation_change_deg * kDeg, 1.2 * noise_rot), std::max(o.epsilon_k_m, 1.2 * noise_dist)};
+  return {std::max(o.min_rotation_change_deg * kRadPerDeg, 1.2 * noise_rot), std::max(o.epsilon_k_m, 1.2 * noise_dist)};
 }
 
 }  // namespace
@@ -509,7 +510,7 @@ std::string FewFramesAdvice(const JointWork& w, const Vec3& rom_deg, const Calib
                            Mm(w.selection_threshold))
              : fmt::format("; it rotated enough, but frames count only {:.1f}° apart — lower the threshold (--min-rotation-change) "
                            "or use --frame-selection all",
-                           w.selection_threshold / kDeg);
+                           w.selection_threshold * kDegPerRad);
 }
 
 void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& jw, const std::vector<Vec3>& rom_deg,
@@ -521,7 +522,7 @@ void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& jw,
     const Joint& joint = generic.joints()[j];
     unmoved.push_back(fmt::format("{} ({}–{}): range of motion seen {} (largest rotation {:.1f}°), {} of {} frames informative{}",
                                   joint.name, generic.segments()[joint.parent].name, generic.segments()[joint.child].name,
-                                  RomText(rom_deg[j]), w.largest_rotation_rad / kDeg, w.kept_total(), w.valid,
+                                  RomText(rom_deg[j]), w.largest_rotation_rad * kDegPerRad, w.kept_total(), w.valid,
                                   FewFramesAdvice(w, rom_deg[j], o)));
   }
   if (unmoved.empty()) return;
@@ -772,7 +773,7 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
     const auto sp = ex[picks[i].first].frame(picks[i].second);
     frames.emplace_back(sp.begin(), sp.end());
   }
-  const double sigma_R = o.orientation_sigma_deg * kDeg;
+  const double sigma_R = o.orientation_sigma_deg * kRadPerDeg;
   std::vector<State> start;
   for (const auto& fr : frames) start.push_back(EstimatePostureFromSamples(sm->model, fr));
   start = FitPostures(sm->model, frames, std::move(start), o.position_sigma_m, sigma_R, o.refine_max_iterations);
@@ -824,8 +825,8 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
   rs.cost_after = rr.cost_after;
   rs.rms_position_before_m = before.rms_position_m;
   rs.rms_position_after_m = after.rms_position_m;
-  rs.rms_orientation_before_deg = before.rms_orientation_rad / kDeg;
-  rs.rms_orientation_after_deg = after.rms_orientation_rad / kDeg;
+  rs.rms_orientation_before_deg = before.rms_orientation_rad * kDegPerRad;
+  rs.rms_orientation_after_deg = after.rms_orientation_rad * kDegPerRad;
   rs.note = rr.termination;
   rs.converged = rr.converged;
   if (!rr.converged) {
@@ -895,7 +896,7 @@ void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, cons
       res->warnings.push_back(joint.name + " not located, generic centre kept: " + w.message);
     } else if (!w.located) {
       jc.verdict = JointVerdict::kTooLittleRotation;
-      jc.message = fmt::format("largest rotation seen {:.1f}°; record a larger motion of {}", w.largest_rotation_rad / kDeg, joint.name);
+      jc.message = fmt::format("largest rotation seen {:.1f}°; record a larger motion of {}", w.largest_rotation_rad * kDegPerRad, joint.name);
     } else if (w.hinge) {
       jc.verdict = JointVerdict::kHingeAxisUsed;
       jc.message = w.message;

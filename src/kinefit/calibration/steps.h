@@ -16,8 +16,6 @@
 
 namespace kinefit::calib {
 
-inline constexpr double kDeg = 3.14159265358979323846 / 180.0;
-
 // Keeps the frames of `ex` inside `range`; InputError (naming the exercise and its span)
 // when none is.
 void CropToTimeRange(const CalibrationOptions::TimeRange& range, ExerciseSamples* ex);

@@ -7,12 +7,13 @@
 #include "kinefit/ik/small_cholesky.h"
 #include "kinefit/kinematics/jacobian.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 
 namespace {
 
-double WrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
+double WrapAngle(double a) { return std::remainder(a, 2.0 * kPi); }
 
 // d(Bryant angles)/dδ for R ← R exp(δ) (δ in the child joint frame): with
 // E = [e1, R1(a1) e2, R1(a1) R2(a2) e3] the parent-frame angular velocity is E ȧ and

@@ -23,6 +23,7 @@
 #include "kinefit/ik/frame_solver.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/jacobian.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 
@@ -31,7 +32,7 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 struct JointLimit {
   int joint = -1;
   int axis = 0;             // 0..2, Bryant angle index
-  double lower_rad = -M_PI, upper_rad = M_PI;
+  double lower_rad = -kPi, upper_rad = kPi;
 };
 
 struct LmOptions {
@@ -40,7 +41,7 @@ struct LmOptions {
   std::vector<double> position_sigma_m;
   std::vector<double> orientation_sigma_rad;
   double default_position_sigma_m = 1e-3;
-  double default_orientation_sigma_rad = 1.0 * M_PI / 180.0;
+  double default_orientation_sigma_rad = 1.0 * kRadPerDeg;
 
   // Robust loss on each sensor's weighted residual norm (IRLS): a single wrong marker
   // cannot drag the posture. Scale in units of σ: residuals below it are not touched.
@@ -53,7 +54,7 @@ struct LmOptions {
   double lock_reference_stiffness = 1e6;
 
   std::vector<JointLimit> limits;
-  double limit_sigma_rad = 0.1 * M_PI / 180.0;  // how hard a limit pushes back
+  double limit_sigma_rad = 0.1 * kRadPerDeg;  // how hard a limit pushes back
 
   // Constant-velocity prior, active in frames where a sensor is missing: keeps DOF that
   // lost their sensors moving plausibly instead of drifting. σ per unit of tangent (m,

@@ -12,6 +12,7 @@
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/rigid_fit.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 
 
 namespace kinefit {
@@ -352,7 +353,7 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
   KinematicsData kd(model);
   State previous = state, candidate = state;
   std::vector<Pose> X_candidate(model.segments().size());
-  const double max_turn_per_frame = options.reinit_joint_speed_deg_s * M_PI / 180.0;
+  const double max_turn_per_frame = options.reinit_joint_speed_deg_s * kRadPerDeg;
   const auto loop_start = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < nf; ++f) {
     for (std::size_t s = 0; s < ns; ++s) {

@@ -13,6 +13,7 @@
 #include "kinefit/common/text.h"
 #include "kinefit/common/yaml_errors.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/builtin_data.h"
 
 namespace kinefit {
@@ -71,7 +72,7 @@ Pose GetPose(const Ctx& ctx, const YAML::Node& map, const std::string& what) {
     if (!r.IsSequence() || r.size() != 3) ctx.Fail(r, what + " rotation must be 3 rows of 3 numbers");
     for (int i = 0; i < 3; ++i) X.R.row(i) = GetVec3(ctx, r[i], what + " rotation row").transpose();
   }
-  if (const YAML::Node b = map["bryant_deg"]) X.R = MatrixFromBryant123(GetVec3(ctx, b, what + " bryant_deg") * M_PI / 180.0);
+  if (const YAML::Node b = map["bryant_deg"]) X.R = MatrixFromBryant123(GetVec3(ctx, b, what + " bryant_deg") * kRadPerDeg);
   return X;
 }
 
@@ -103,9 +104,6 @@ YAML::Node LoadYaml(std::string_view text, const std::string& file) {
 
 const std::string kSoft = "soft";
 const std::string kBall = "ball";
-
-constexpr double kRadPerDeg = M_PI / 180.0;
-constexpr double kDegPerRad = 180.0 / M_PI;
 
 std::vector<double> GetNumbers(const Ctx& ctx, const YAML::Node& n, const std::string& what) {
   if (!n.IsSequence()) ctx.Fail(n, what + " must be a list of numbers");
@@ -421,7 +419,7 @@ ModelSpec ParseModel(std::string_view text, const std::string& file) {
       l.mode = GetString(ctx, n, "mode", "lock", &kSoft);
       if (n["from_s"]) l.t_begin_s = GetNumber(ctx, n["from_s"], "lock from_s");
       if (n["to_s"]) l.t_end_s = GetNumber(ctx, n["to_s"], "lock to_s");
-      if (n["angle_deg"]) l.angle_rad = GetNumber(ctx, n["angle_deg"], "lock angle_deg") * M_PI / 180.0;
+      if (n["angle_deg"]) l.angle_rad = GetNumber(ctx, n["angle_deg"], "lock angle_deg") * kRadPerDeg;
       l.at = ctx.At(n);
       spec.locks.push_back(l);
     }
@@ -505,7 +503,7 @@ std::string ModelToYaml(const Model& model, std::string_view header_comment) {
       out += ", stiffness: " + Num(l.stiffness) + ", mode: " + (l.mode == LockMode::kHard ? "hard" : "soft");
       if (std::isfinite(l.t_begin_s)) out += ", from_s: " + Num(l.t_begin_s);
       if (std::isfinite(l.t_end_s)) out += ", to_s: " + Num(l.t_end_s);
-      if (l.angle_rad != 0.0) out += ", angle_deg: " + Num(l.angle_rad * 180.0 / M_PI);
+      if (l.angle_rad != 0.0) out += ", angle_deg: " + Num(l.angle_rad * kDegPerRad);
       out += "}\n";
     }
   }

@@ -15,6 +15,7 @@
 #include "kinefit/common/yaml_errors.h"
 #include "kinefit/math/rigid_fit.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/builtin_data.h"
 
 namespace kinefit {
@@ -90,7 +91,7 @@ struct Ctx {
   std::optional<Mat3> Rotation(const YAML::Node& map, const std::string& what) const {
     const YAML::Node rows = map["rotation"], bryant = map["bryant_deg"];
     if (rows && bryant) Fail(map, what + ": give either rotation or bryant_deg, not both");
-    if (bryant) return MatrixFromBryant123(Vector(bryant, what + " bryant_deg") * M_PI / 180.0);
+    if (bryant) return MatrixFromBryant123(Vector(bryant, what + " bryant_deg") * kRadPerDeg);
     if (!rows) return std::nullopt;
     if (!rows.IsSequence() || rows.size() != 3) Fail(rows, what + " rotation must be 3 rows of 3 numbers");
     Mat3 R;

@@ -4,12 +4,11 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit::opensim {
 
 namespace {
-
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
 void CheckRows(std::span<const double> time_s, const Eigen::MatrixXd& values, Eigen::Index cols, const char* what) {
   if (values.rows() != static_cast<Eigen::Index>(time_s.size()) || values.cols() != cols) {

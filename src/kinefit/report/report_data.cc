@@ -16,6 +16,7 @@
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/motion/measurements.h"
 
@@ -25,8 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-constexpr double kDeg = 180.0 / M_PI;
 
 // Numbers are rounded to what a reader can see (0.01 mm, 1e-4 degree): the page stays
 // small and the JSON shortest-form printer then writes few digits.
@@ -396,7 +395,7 @@ json BuildReportData(const ReportInput& in) {
     const int c = mot.Column(label);
     if (c < 0) throw InputError::InFile((dir / "joint_angles.mot").string(), "has no column '" + label + "': " + MismatchHint(model));
     const bool angle = !IsTranslation(label);
-    const double scale = angle && !mot.in_degrees ? kDeg : 1.0;
+    const double scale = angle && !mot.in_degrees ? kDegPerRad : 1.0;
     units.push_back(angle ? "deg" : "m");
     json values = json::array();
     std::vector<double> mine(nf);
@@ -411,7 +410,7 @@ json BuildReportData(const ReportInput& in) {
       continue;
     }
     ++ref_columns;
-    const double rscale = angle && !ref->in_degrees ? kDeg : 1.0;
+    const double rscale = angle && !ref->in_degrees ? kDegPerRad : 1.0;
     json r = json::array();
     for (std::size_t f = 0; f < nf; ++f) {
       std::optional<double> v = Interpolate(*ref, rc, time[f]);

@@ -7,12 +7,11 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 
 namespace {
-
-constexpr double kDeg = 180.0 / M_PI;
 
 struct SensorStats {
   double mean_m = 0, max_m = 0, mean_deg = 0, max_deg = 0;
@@ -33,8 +32,8 @@ std::vector<SensorStats> Stats(const TrackingResult& r) {
       }
       const double o = r.orientation_error_rad(f, s);
       if (o >= 0.0) {
-        st.mean_deg += o * kDeg;
-        st.max_deg = std::max(st.max_deg, o * kDeg);
+        st.mean_deg += o * kDegPerRad;
+        st.max_deg = std::max(st.max_deg, o * kDegPerRad);
         ++st.n_rot;
       }
     }
@@ -74,7 +73,7 @@ void CheckName(const std::string& name, const char* what, bool whitespace_ok) {
 AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& ref) {
   AngleErrors out;
   const std::vector<std::string> labels = CoordinateLabels(model);
-  const double scale = ref.in_degrees || !ref.HeaderValue("inDegrees") ? 1.0 : kDeg;
+  const double scale = ref.in_degrees || !ref.HeaderValue("inDegrees") ? 1.0 : kDegPerRad;
   for (std::size_t k = 0; k < labels.size(); ++k) {  // joint angles only (not the root's, not translations)
     const Coordinate& c = model.coordinates()[k];
     if (c.joint == kRootJoint || c.unit != CoordinateUnit::kRadian) continue;
@@ -92,7 +91,7 @@ AngleErrors CompareAngles(const Model& model, const TrackingResult& result, cons
         const double u = (t - ref.time_s[i]) / (ref.time_s[i + 1] - ref.time_s[i]);
         v = (1.0 - u) * v + u * ref.values(static_cast<Eigen::Index>(i + 1), col);
       }
-      const double mine = CoordinateRow(model, result.states[f])(static_cast<Eigen::Index>(k)) * kDeg;
+      const double mine = CoordinateRow(model, result.states[f])(static_cast<Eigen::Index>(k)) * kDegPerRad;
       const double e = std::abs(std::remainder(mine - v * scale, 360.0));
       max_e = std::max(max_e, e);
       sq += e * e;
@@ -193,7 +192,7 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
   for (std::size_t f = 0; f < nf; ++f) {
     Eigen::VectorXd row = CoordinateRow(model, r.states[f]);
     for (Eigen::Index k = 0; k < row.size(); ++k) {
-      if (model.coordinates()[static_cast<std::size_t>(k)].unit == CoordinateUnit::kRadian) row[k] *= kDeg;
+      if (model.coordinates()[static_cast<std::size_t>(k)].unit == CoordinateUnit::kRadian) row[k] *= kDegPerRad;
     }
     mot.values.row(static_cast<Eigen::Index>(f)) = row.transpose();
   }
@@ -238,7 +237,7 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
       if (MeasuresPosition(model.sensors()[s].kind)) errors += "," + Cell(r.position_error_m(fi, si));
       if (MeasuresOrientation(model.sensors()[s].kind)) {
         const double o = r.orientation_error_rad(fi, si);
-        errors += "," + Cell(o >= 0.0 ? o * kDeg : -1.0);
+        errors += "," + Cell(o >= 0.0 ? o * kDegPerRad : -1.0);
       }
     }
     errors += "\n";
@@ -253,7 +252,7 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
     const FrameResult& x = r.frames[f];
     frames += fmt::format("{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},{:d},{:d},{:d},{:d},{:d},{:d},{}\n", x.time_s,
                           x.report.iterations, ToString(x.report.termination), x.report.cost, x.report.residual_rms_m,
-                          x.report.max_position_error_m, x.report.max_orientation_error_rad * kDeg,
+                          x.report.max_position_error_m, x.report.max_orientation_error_rad * kDegPerRad,
                           x.report.max_joint_gap_m, x.solve_us, x.met_budget, x.reinitialised, x.failed,
                           x.poor, x.underdetermined, x.gap_filled, x.report.num_downweighted);
   }

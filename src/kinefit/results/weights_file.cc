@@ -9,6 +9,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/common/yaml_errors.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 
@@ -63,7 +64,7 @@ void ApplyWeights(const std::filesystem::path& path, const Model& model, LmOptio
     for (const auto& kv : n) {
       const std::string k = kv.first.as<std::string>();
       if (k == "position_sigma_mm") pos = number(kv.second, k, 1e-3, 1e4) * 1e-3;
-      else if (k == "orientation_sigma_deg") rot = number(kv.second, k, 1e-3, 180.0) * M_PI / 180.0;
+      else if (k == "orientation_sigma_deg") rot = number(kv.second, k, 1e-3, 180.0) * kRadPerDeg;
       else throw fail(kv.first, "unknown key '" + k + "' (expected position_sigma_mm or orientation_sigma_deg)");
     }
   };

@@ -7,12 +7,12 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 // Standing pelvis height: hip centre above the ankle by thigh + shank, ankle 8 cm above
 // the floor.
 constexpr double kStandingPelvisHeight_m = 0.4097 + 0.3430 + 0.08;
@@ -52,22 +52,22 @@ void SitDown(double t, Pose6& q) {
   q["Pelvis_tx"] = 0.012 * std::sin(2.0 * M_PI * t / 6.0);
   q["Pelvis_ty"] = -0.22 * s;
   q["Pelvis_tz"] = kStandingPelvisHeight_m - 0.40 * s;
-  q["Pelvis_1"] = (-18.0 * b - 4.0 * s) * kDeg;   // forward lean of the pelvis while rising off
-  q["Pelvis_2"] = 2.0 * std::sin(2.0 * M_PI * t / 4.0) * kDeg;
-  q["Pelvis_3"] = 3.0 * s * kDeg;
+  q["Pelvis_1"] = (-18.0 * b - 4.0 * s) * kRadPerDeg;   // forward lean of the pelvis while rising off
+  q["Pelvis_2"] = 2.0 * std::sin(2.0 * M_PI * t / 4.0) * kRadPerDeg;
+  q["Pelvis_3"] = 3.0 * s * kRadPerDeg;
   for (const char* side : {"L", "R"}) {
     const double m = side[0] == 'L' ? 1.0 : -1.0;  // mirror ab/adduction and axial rotation
     const double asym = side[0] == 'L' ? 1.0 : 0.93;
     const std::string S(side);
-    q[S + "Hip_1"] = (88.0 * asym * s + 10.0 * b) * kDeg;
-    q[S + "Hip_2"] = m * (-4.0 * s - 2.0 * b) * kDeg;
-    q[S + "Hip_3"] = m * (-7.0 * s + 2.0 * std::sin(2.0 * M_PI * t / 5.0)) * kDeg;
-    q[S + "Knee_1"] = (-92.0 * asym * s - 8.0 * b) * kDeg;
-    q[S + "Knee_2"] = m * 3.0 * s * kDeg;
-    q[S + "Knee_3"] = m * (5.0 * s + 1.5 * b) * kDeg;
-    q[S + "Ankle_1"] = (15.0 * s + 6.0 * b) * kDeg;
-    q[S + "Ankle_2"] = m * (2.0 * s - 3.0 * b) * kDeg;
-    q[S + "Ankle_3"] = m * 4.0 * s * kDeg;
+    q[S + "Hip_1"] = (88.0 * asym * s + 10.0 * b) * kRadPerDeg;
+    q[S + "Hip_2"] = m * (-4.0 * s - 2.0 * b) * kRadPerDeg;
+    q[S + "Hip_3"] = m * (-7.0 * s + 2.0 * std::sin(2.0 * M_PI * t / 5.0)) * kRadPerDeg;
+    q[S + "Knee_1"] = (-92.0 * asym * s - 8.0 * b) * kRadPerDeg;
+    q[S + "Knee_2"] = m * 3.0 * s * kRadPerDeg;
+    q[S + "Knee_3"] = m * (5.0 * s + 1.5 * b) * kRadPerDeg;
+    q[S + "Ankle_1"] = (15.0 * s + 6.0 * b) * kRadPerDeg;
+    q[S + "Ankle_2"] = m * (2.0 * s - 3.0 * b) * kRadPerDeg;
+    q[S + "Ankle_3"] = m * 4.0 * s * kRadPerDeg;
   }
 }
 
@@ -85,9 +85,9 @@ void CalibHips(double t, Pose6& q, double t0) {
     const double w = 2.0 * M_PI / 3.0;  // star then circle
     const std::string S(sides[k]);
     const double m = k == 0 ? -1.0 : 1.0;  // abduction moves the left leg to the left (−)
-    q[S + "Hip_1"] = env * (35.0 * std::sin(w * u)) * kDeg;
-    q[S + "Hip_2"] = env * m * (20.0 * (1.0 - std::cos(w * u)) * 0.5 + 12.0 * std::sin(0.5 * w * u)) * kDeg;
-    q[S + "Hip_3"] = env * 20.0 * std::sin(0.7 * w * u) * kDeg;
+    q[S + "Hip_1"] = env * (35.0 * std::sin(w * u)) * kRadPerDeg;
+    q[S + "Hip_2"] = env * m * (20.0 * (1.0 - std::cos(w * u)) * 0.5 + 12.0 * std::sin(0.5 * w * u)) * kRadPerDeg;
+    q[S + "Hip_3"] = env * 20.0 * std::sin(0.7 * w * u) * kRadPerDeg;
   }
 }
 
@@ -101,10 +101,10 @@ void CalibKnees(double t, Pose6& q, double t0) {
     const double env = SmoothStep(u, 0.0, 1.0) * (1.0 - SmoothStep(u, 5.0, 6.0));
     const double w = 2.0 * M_PI / 2.0;
     const std::string S(sides[k]);
-    q[S + "Hip_1"] = env * 30.0 * kDeg;  // thigh lifted so the shank swings freely
-    q[S + "Knee_1"] = -env * 45.0 * (1.0 - std::cos(w * u)) * kDeg;
-    q[S + "Knee_2"] = env * 10.0 * std::sin(0.5 * w * u) * kDeg;  // the ≈10° about axis 2 (thesis 9.5)
-    q[S + "Knee_3"] = env * 8.0 * std::sin(0.8 * w * u) * kDeg;
+    q[S + "Hip_1"] = env * 30.0 * kRadPerDeg;  // thigh lifted so the shank swings freely
+    q[S + "Knee_1"] = -env * 45.0 * (1.0 - std::cos(w * u)) * kRadPerDeg;
+    q[S + "Knee_2"] = env * 10.0 * std::sin(0.5 * w * u) * kRadPerDeg;  // the ≈10° about axis 2 (thesis 9.5)
+    q[S + "Knee_3"] = env * 8.0 * std::sin(0.8 * w * u) * kRadPerDeg;
   }
 }
 
@@ -118,11 +118,11 @@ void CalibAnkles(double t, Pose6& q, double t0) {
     const double env = SmoothStep(u, 0.0, 1.0) * (1.0 - SmoothStep(u, 5.0, 6.0));
     const double w = 2.0 * M_PI / 2.5;
     const std::string S(sides[k]);
-    q[S + "Hip_1"] = env * 20.0 * kDeg;  // foot off the floor
-    q[S + "Knee_1"] = -env * 20.0 * kDeg;
-    q[S + "Ankle_1"] = env * 25.0 * std::sin(w * u) * kDeg;
-    q[S + "Ankle_2"] = env * 20.0 * std::cos(w * u) * kDeg - env * 20.0 * kDeg * (1.0 - SmoothStep(u, 0.0, 0.5));
-    q[S + "Ankle_3"] = env * 12.0 * std::sin(0.6 * w * u) * kDeg;
+    q[S + "Hip_1"] = env * 20.0 * kRadPerDeg;  // foot off the floor
+    q[S + "Knee_1"] = -env * 20.0 * kRadPerDeg;
+    q[S + "Ankle_1"] = env * 25.0 * std::sin(w * u) * kRadPerDeg;
+    q[S + "Ankle_2"] = env * 20.0 * std::cos(w * u) * kRadPerDeg - env * 20.0 * kRadPerDeg * (1.0 - SmoothStep(u, 0.0, 0.5));
+    q[S + "Ankle_3"] = env * 12.0 * std::sin(0.6 * w * u) * kRadPerDeg;
   }
 }
 
@@ -198,7 +198,7 @@ MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model) {
   c.is_angle = MotionAngles(model);
   c.time_s = t.time_s;
   c.values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(t.time_s.size()), static_cast<Eigen::Index>(c.labels.size()));
-  const double angle_scale = t.in_degrees || !t.HeaderValue("inDegrees") ? M_PI / 180.0 : 1.0;
+  const double angle_scale = t.in_degrees || !t.HeaderValue("inDegrees") ? kRadPerDeg : 1.0;
   for (std::size_t k = 0; k < t.labels.size(); ++k) {
     const auto it = std::find(c.labels.begin(), c.labels.end(), t.labels[k]);
     if (it == c.labels.end()) {
@@ -251,7 +251,7 @@ io::NumericTable ToMotTable(const MotionCurves& c, const std::string& name) {
   t.values = c.values;
   for (Eigen::Index k = 0; k < t.values.cols(); ++k) {
     const bool angle = c.is_angle.empty() ? k >= 3 : c.is_angle[static_cast<std::size_t>(k)];
-    if (angle) t.values.col(k) *= 180.0 / M_PI;
+    if (angle) t.values.col(k) *= kDegPerRad;
   }
   return t;
 }
