@@ -6,12 +6,14 @@
 #include <benchmark/benchmark.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 
 #include "bench_scenarios.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/opensim/ik_tool.h"
 #include "kinefit/opensim/osim_model.h"
 #include "kinefit/synth/synth.h"
 
@@ -150,6 +152,29 @@ void BM_GaitLikeNoise1mm(benchmark::State& s) {
   static const bench::Scenario sc = bench::GaitLikeScenario(1e-3);
   RunTrial(s, sc);
 }
+// OpenSim's own setup as `kinefit ik --setup` runs it (issue 12: ≤ 28 µs per frame, 100×
+// OpenSim's 2.8 ms): the real walk, 31 weighted markers, 4 coordinate tasks, solved to
+// an objective tolerance of 10^-arg m² (12: the IK tool's default) or to the step rule
+// alone (arg 0, the earlier setting).
+// Each benchmark iteration solves the whole 73-frame trial; rates are per frame.
+void BM_IkToolGait2354Setup(benchmark::State& s) {
+  if (!bench::HaveGait2354()) return s.SkipWithError("../shared not found");
+  static const opensim::IkProblem p =
+      opensim::BuildIkProblem(opensim::ReadIkSetup((bench::Gait2354Dir() / "subject01_Setup_IK.xml").string()), {});
+  opensim::IkSolveOptions o;
+  o.objective_tolerance_m2 = s.range(0) == 0 ? 0.0 : std::pow(10.0, -static_cast<double>(s.range(0)));
+  double iterations = 0.0, frames = 0.0, objective = 0.0;
+  for (auto _ : s) {
+    const opensim::IkToolResult r = opensim::SolveIkProblem(p, o);
+    for (const FrameReport& f : r.reports) iterations += f.iterations;
+    for (double v : r.objective) objective += v;
+    frames += static_cast<double>(r.reports.size());
+  }
+  s.counters["iterations"] = iterations / frames;
+  s.counters["objective_nm2"] = 1e9 * (objective / frames - 0.012451241);  // mean objective above 0.012451241 m², nm²
+  s.counters["per_frame"] = benchmark::Counter(frames, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 // Start-up: reading the gait2354 .osim and building the model (issue 12: ≤ 50 ms).
 void BM_StartupGait2354(benchmark::State& s) {
   if (!bench::HaveGait2354()) return s.SkipWithError("../shared not found");
@@ -172,6 +197,7 @@ BENCHMARK(BM_Gait2354Consistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Gait2354Noise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_GaitLikeConsistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_GaitLikeNoise1mm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IkToolGait2354Setup)->Arg(12)->Arg(10)->Arg(9)->Arg(8)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StartupGait2354)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -201,7 +201,9 @@ namespace {
 
 bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem::path(a.model).extension() == ".osim"; }
 
-// `ik --setup` or `ik --model X.osim`: OpenSim's IK tool, OpenSim's outputs.
+// `ik --setup` or `ik --model X.osim`: OpenSim's IK tool and OpenSim's files, plus kinefit's
+// outputs (segment poses, errors, summary.json, model.yaml) and report beside them, as one
+// output set.
 void RunOpenSimIk(const IkArgs& a) {
   opensim::IkToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
@@ -212,19 +214,45 @@ void RunOpenSimIk(const IkArgs& a) {
     }
     o.time_range_s = std::array<double, 2>{a.time_range_s[0], a.time_range_s[1]};
   }
-  const opensim::IkToolRun run = opensim::RunIkTool(a.setup, o, a.out);
+  OutputSet set(a.out, "ik");
+  const std::filesystem::path& dir = set.staging();
+  const opensim::IkToolRun run = opensim::RunIkTool(a.setup, o, dir);
   for (const auto& w : run.problem.warnings) fmt::print("note: {}\n", w);
-  const auto& r = run.result;
-  double us = 0, objective = 0;
-  for (std::size_t f = 0; f < r.states.size(); ++f) {
-    us += r.solve_us[f];
-    objective += r.objective[f];
+  const Model& model = run.problem.model;
+  const TrackingResult tracked = opensim::ToTrackingResult(run.problem, run.result);
+  RunInfo info;
+  info.run_id = set.run_id();
+  info.model_name = model.name();
+  info.data_path = run.problem.marker_file;
+  info.duration_s = tracked.time_s.size() > 1 ? tracked.time_s.back() - tracked.time_s.front() : 0.0;
+  info.rate_hz = info.duration_s > 0.0 ? static_cast<double>(tracked.time_s.size() - 1) / info.duration_s : 0.0;
+  Stage writing("writing the outputs");
+  WriteTrackingOutputs(dir, model, tracked, info, nullptr);
+  nlohmann::json summary = SummaryJson(model, tracked, info, nullptr);
+  summary["opensim"] = opensim::IkToolSummary(run.problem, run.result);
+  WriteFileAtomic(dir / "summary.json", summary.dump(2) + "\n");
+  WriteFileAtomic(dir / "model.yaml", "# kinefit run " + set.run_id() + ": the model built from " + run.problem.osim.file +
+                                          "\n" + ModelToYaml(model, "the markers and coordinate tasks of the IK run"));
+  const nlohmann::json& s = summary["opensim"];
+  fmt::print("{} frames, {} markers, {} coordinate tasks: mean objective {:.10g} m², {:.2f} iterations and {:.1f} µs per "
+             "frame, {} not converged\n",
+             tracked.time_s.size(), run.problem.data.num_sensors(), run.problem.coordinate_targets.size(),
+             s["objective_mean_m2"].get<double>(), s["iterations_mean"].get<double>(), s["solve_us_mean"].get<double>(),
+             run.result.not_converged);
+  if (!a.no_report && tracked.frames.size() <= kMaxReportFrames) {
+    Stage report("writing the report");
+    ReportInput in;
+    in.dir = dir;
+    in.model = model;
+    in.data = run.problem.marker_file;
+    in.measurements = &run.problem.data;
+    const ReportResult r = WriteReport(in);
+    for (const auto& n : r.notes) fmt::print("report: {}\n", n);
+    fmt::print("report: {} ({:.0f} KiB)\n", set.FinalPath(r.path).string(), static_cast<double>(r.bytes) / 1024.0);
   }
-  const double n = static_cast<double>(std::max<std::size_t>(1, r.states.size()));
-  fmt::print("{} frames, {} markers, {} coordinate tasks: mean objective {:.6g}, {:.1f} µs per frame, {} not converged\n",
-             r.states.size(), run.problem.data.num_sensors(), run.problem.coordinate_targets.size(), objective / n, us / n,
-             r.not_converged);
-  fmt::print("wrote {} files to {}\n", run.written.size(), a.out);
+  Stage commit("moving the outputs into place");
+  set.Commit();
+  fmt::print("wrote run {} to {}\n", set.run_id(), set.dir().string());
 }
 
 }  // namespace

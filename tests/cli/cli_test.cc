@@ -217,7 +217,15 @@ TEST(Cli, IkRunsAnOpenSimSetup) {
   EXPECT_TRUE(std::filesystem::exists(out / "subject01_ik_marker_errors.sto"));
   EXPECT_FALSE(std::filesystem::exists(out / "subject01_ik_model_marker_locations.sto"));  // report_marker_locations false
   const auto summary = nlohmann::json::parse(kinefit::ReadFile(out / "summary.json"));
-  EXPECT_NEAR(summary["marker_rms_mean_m"].get<double>(), 0.0219, 0.0002);
+  EXPECT_NEAR(summary["opensim"]["marker_rms_mean_m"].get<double>(), 0.0219, 0.0002);
+  EXPECT_EQ(summary["opensim"]["frames_not_converged"].get<int>(), 0);
+  // kinefit's outputs and report beside OpenSim's, as one set; `report DIR` re-renders it.
+  for (const char* f : {"report.html", "segment_poses.csv", "sensor_errors.csv", "frames.csv", "model.yaml", "manifest.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+  EXPECT_THAT(kinefit::ReadFile(out / "report.html"), HasSubstr("knee_angle_r"));
+  const Result again = RunKinefit("report " + out.string());
+  EXPECT_EQ(again.exit_code, 0) << again.output;
 }
 
 TEST(Cli, IkTimeRangeOverridesTheSetups) {
@@ -243,10 +251,14 @@ TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
 
 // synth on an .osim and an OpenSim motion, then ik on its markers without a setup: the
 // motion comes back (consistent data, so OpenSim's objective is 0 at the truth).
-TEST(Cli, SynthAnOpenSimMotionThenIkRecoversIt) {
-  const auto& shared = kGait2354;
+// gait2354 and gait2392 (its own .mot is a valid motion of its model).
+class CliOpenSimSynth : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CliOpenSimSynth, SynthAnOpenSimMotionThenIkRecoversIt) {
+  const auto shared = std::filesystem::path(KINEFIT_SHARED_DIR) / "data" / GetParam();
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
-  const auto syn = Temp("osim_synth"), out = Temp("osim_synth_ik");
+  const std::string name = shared.filename().string();
+  const auto syn = Temp("osim_synth_" + name), out = Temp("osim_synth_ik_" + name);
   const std::string model = (shared / "subject01_simbody.osim").string();
   Result r = RunKinefit("synth --model " + model + " --motion " + (shared / "subject01_walk1_ik.mot").string() + " -o " + syn.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -264,5 +276,8 @@ TEST(Cli, SynthAnOpenSimMotionThenIkRecoversIt) {
     EXPECT_LT(worst, metres ? 1e-9 : 1e-6) << ik.labels[k];  // issue 12: 1e-9 m, 1e-6°
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, CliOpenSimSynth, ::testing::Values("gait/opensim-gait2354", "opensim/gait2392"),
+                         [](const auto& info) { return std::string(info.param).find("2392") != std::string::npos ? "Gait2392" : "Gait2354"; });
 
 }  // namespace

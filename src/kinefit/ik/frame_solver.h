@@ -27,6 +27,10 @@ std::string_view ToString(Termination t);
 struct FrameTargets {
   double time_s = 0.0;
   std::span<const Sample> samples;
+  // Optional, per model lock: this frame's target (rad or m) in place of the lock's own
+  // value, e.g. an OpenSim coordinate task whose value comes from a file. NaN or a
+  // shorter span: the lock's own value.
+  std::span<const double> lock_targets = {};
 };
 
 struct FrameReport {

@@ -166,12 +166,14 @@ void LmSolver::SetUpFrame(const FrameTargets& targets) {
   }
   active_locks_.clear();
   has_hard_locks_ = false;
-  for (const JointLock& l : model_.locks()) {
+  for (std::size_t i = 0; i < model_.locks().size(); ++i) {
+    const JointLock& l = model_.locks()[i];
     if (targets.time_s < l.t_begin_s || targets.time_s > l.t_end_s) continue;
     const double w = std::sqrt(l.stiffness / options_.lock_reference_stiffness) / options_.default_position_sigma_m;
     const bool hard = l.mode == LockMode::kHard;
     const bool ball = model_.coordinates()[static_cast<std::size_t>(l.coordinate)].derived;
-    active_locks_.push_back({l.joint, l.axis, l.coordinate, l.angle_rad, w, hard, ball});
+    const double target = i < targets.lock_targets.size() && std::isfinite(targets.lock_targets[i]) ? targets.lock_targets[i] : l.angle_rad;
+    active_locks_.push_back({l.joint, l.axis, l.coordinate, target, w, hard, ball});
     has_hard_locks_ = has_hard_locks_ || hard;
   }
   bool missing = false;

@@ -7,12 +7,12 @@
 #include <nlohmann/json.hpp>
 
 #include "kinefit/common/error.h"
-#include "kinefit/common/files.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/ik/tracking.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/io/trc.h"
 #include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/opensim/coordinate_file.h"
 #include "kinefit/opensim/ik_outputs.h"
 
 namespace kinefit::opensim {
@@ -42,8 +42,15 @@ struct MarkerUse {
 
 // The model with only the markers in use as sensors, and each coordinate task as a soft
 // lock (stiffness w·reference: the solver's lock weight is then √w/σ0).
+// The coordinate file of from_file tasks, when the setup has one.
+struct CoordinateFile {
+  io::NumericTable table;
+  std::string file;
+};
+
 IkProblem Assemble(OsimModel om, const io::MarkerTable& trc, const std::vector<MarkerUse>& markers,
-                   const std::vector<IkCoordinateTask>& tasks, double t0, double t1, const std::string& trc_file) {
+                   const std::vector<IkCoordinateTask>& tasks, const CoordinateFile* coordinate_file, double t0, double t1,
+                   const std::string& trc_file) {
   IkProblem p;
   p.warnings = om.warnings;
   ModelSpec spec = om.spec;
@@ -69,9 +76,10 @@ IkProblem Assemble(OsimModel om, const io::MarkerTable& trc, const std::vector<M
     }
     const Coordinate& coord = plain.coordinates()[static_cast<std::size_t>(c)];
     if (coord.locked) continue;  // OpenSim holds a locked coordinate; its task has no effect
-    if (t.value_type == CoordinateValueType::kFromFile) {
+    if (t.value_type == CoordinateValueType::kFromFile && coordinate_file == nullptr) {
       throw InputError("coordinate task '" + t.name + "' (line " + std::to_string(t.line) +
-                       "): value_type from_file is not supported yet; use default_value or manual_value");
+                       ") takes its value from_file but no <coordinate_file> is given: give one, or use default_value "
+                       "or manual_value");
     }
     const double value = t.value_type == CoordinateValueType::kManualValue ? t.value : coord.default_value;
     LockSpec lock;
@@ -79,10 +87,13 @@ IkProblem Assemble(OsimModel om, const io::MarkerTable& trc, const std::vector<M
     lock.stiffness = t.weight * reference.lock_reference_stiffness;
     lock.angle_rad = value;
     spec.locks.push_back(lock);
-    p.coordinate_targets.push_back({c, t.weight, value});
+    IkCoordinateTarget target{c, static_cast<int>(spec.locks.size()) - 1, t.weight, value, {}};
+    if (t.value_type == CoordinateValueType::kFromFile) target.values.push_back(NAN);  // filled below, per frame
+    p.coordinate_targets.push_back(std::move(target));
   }
   p.model = BuildModel(spec);
   p.osim = std::move(om);
+  p.marker_file = trc_file;
 
   Measurements& d = p.data;
   for (const SensorSpec& s : spec.sensors) {
@@ -106,6 +117,12 @@ IkProblem Assemble(OsimModel om, const io::MarkerTable& trc, const std::vector<M
     throw InputError::InFile(trc_file, "no frame lies in the time range [" + std::to_string(t0) + ", " + std::to_string(t1) +
                                            "] s: give a range within the data's times");
   }
+  for (IkCoordinateTarget& t : p.coordinate_targets) {
+    if (t.values.empty()) continue;
+    const std::string& name = p.model.coordinates()[static_cast<std::size_t>(t.coordinate)].name;
+    const auto it = std::find_if(p.osim.coordinates.begin(), p.osim.coordinates.end(), [&](const OsimCoordinate& c) { return c.name == name; });
+    t.values = CoordinateFileValues(coordinate_file->table, coordinate_file->file, *it, d.time_s);
+  }
   return p;
 }
 
@@ -124,8 +141,17 @@ IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& o) {
     if (t.apply) markers.push_back({t.name, t.weight});
   }
   const auto range = o.time_range_s.value_or(std::array<double, 2>{setup.t_begin_s, setup.t_end_s});
-  return Assemble(ReadOsim(model_file.string()), io::ReadTrc(marker_file), markers, setup.coordinate_tasks, range[0], range[1],
-                  marker_file.string());
+  std::optional<CoordinateFile> coordinates;
+  const auto& coordinate_file = setup.coordinate_file;
+  const bool from_file = std::any_of(setup.coordinate_tasks.begin(), setup.coordinate_tasks.end(), [](const IkCoordinateTask& t) {
+    return t.apply && t.value_type == CoordinateValueType::kFromFile;
+  });
+  if (from_file && !coordinate_file.empty()) {
+    RequireFile(coordinate_file, "coordinate file", &setup, "coordinate_file");
+    coordinates = CoordinateFile{io::ReadSto(coordinate_file), coordinate_file.string()};
+  }
+  return Assemble(ReadOsim(model_file.string()), io::ReadTrc(marker_file), markers, setup.coordinate_tasks,
+                  coordinates ? &*coordinates : nullptr, range[0], range[1], marker_file.string());
 }
 
 IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::filesystem::path& marker_file,
@@ -136,7 +162,7 @@ IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::fil
   std::vector<MarkerUse> markers;
   for (const SensorSpec& s : om.spec.sensors) markers.push_back({s.name, 1.0});
   const auto range = time_range_s.value_or(std::array<double, 2>{-INFINITY, INFINITY});
-  return Assemble(std::move(om), io::ReadTrc(marker_file), markers, {}, range[0], range[1], marker_file.string());
+  return Assemble(std::move(om), io::ReadTrc(marker_file), markers, {}, nullptr, range[0], range[1], marker_file.string());
 }
 
 double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& state, KinematicsData& kd) {
@@ -148,20 +174,20 @@ double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& stat
     cost += p.marker_weight[s] * (SensorPose(p.model, kd, static_cast<int>(s)).p - sample.p_world).squaredNorm();
   }
   for (const IkCoordinateTarget& t : p.coordinate_targets) {
-    const double e = CoordinateValue(p.model, state, t.coordinate) - t.value;
+    const double e = CoordinateValue(p.model, state, t.coordinate) - t.Target(frame);
     cost += t.weight * e * e;
   }
   return cost;
 }
 
-IkToolResult SolveIkProblem(const IkProblem& p, double step_tolerance) {
+IkToolResult SolveIkProblem(const IkProblem& p, const IkSolveOptions& options) {
   LmOptions o;
   for (double w : p.marker_weight) o.position_sigma_m.push_back(kSigma0M / std::sqrt(w));
   o.default_position_sigma_m = kSigma0M;
-  o.step_tolerance = step_tolerance;
+  o.step_tolerance = options.step_tolerance;
   o.cost_tolerance = 0.0;
-  o.predicted_tolerance = 0.0;
-  o.max_iterations = 100;
+  o.predicted_tolerance = options.objective_tolerance_m2 / (kSigma0M * kSigma0M);  // the LM cost is objective / σ0²
+  o.max_iterations = options.max_iterations;
   o.prior_sigma = 1e12;  // OpenSim has no prior: a missing marker only drops out
   LmSolver solver(p.model, o);
   const std::size_t nf = p.data.num_frames(), ns = p.data.num_sensors();
@@ -169,12 +195,17 @@ IkToolResult SolveIkProblem(const IkProblem& p, double step_tolerance) {
   KinematicsData kd(p.model);
   State state = InitialPostureFromSensors(p.model, std::span(p.data.samples).first(ns), State::Reference(p.model));
   solver.Reset(state);
-  IkToolResult r{std::vector<State>(nf, state), std::vector<double>(nf), std::vector<double>(nf), 0};  // no allocation below
+  IkToolResult r{std::vector<State>(nf, state), std::vector<double>(nf), std::vector<double>(nf),
+                 std::vector<FrameReport>(nf), 0};  // no allocation below
+  std::vector<double> lock_targets(p.model.locks().size(), NAN);
   for (std::size_t f = 0; f < nf; ++f) {
     const auto t_start = std::chrono::steady_clock::now();
-    const FrameReport rep = solver.Solve({p.data.time_s[f], std::span(p.data.samples).subspan(f * ns, ns)}, state, X);
+    for (const IkCoordinateTarget& t : p.coordinate_targets) lock_targets[static_cast<std::size_t>(t.lock)] = t.Target(f);
+    const FrameReport rep =
+        solver.Solve({p.data.time_s[f], std::span(p.data.samples).subspan(f * ns, ns), lock_targets}, state, X);
     r.solve_us[f] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start).count();
     if (rep.termination != Termination::kConverged) ++r.not_converged;
+    r.reports[f] = rep;
     r.states[f] = state;
     r.objective[f] = OpenSimObjective(p, f, state, kd);
   }
@@ -192,6 +223,60 @@ Eigen::MatrixXd OsimCoordinateValues(const IkProblem& p, const IkToolResult& r) 
   return q;
 }
 
+TrackingResult ToTrackingResult(const IkProblem& p, const IkToolResult& r) {
+  const std::size_t nf = r.states.size(), ns = p.data.num_sensors();
+  TrackingResult t;
+  t.solver = "lm (OpenSim's objective)";
+  t.time_s = p.data.time_s;
+  t.states = r.states;
+  t.frames.resize(nf);
+  t.position_error_m = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns), -1.0);
+  t.orientation_error_rad = t.position_error_m;
+  t.downweighted.assign(nf, std::vector<bool>(ns, false));
+  KinematicsData kd(p.model);
+  for (std::size_t f = 0; f < nf; ++f) {
+    CalcForwardKinematics(p.model, r.states[f], kd);
+    t.X_world_segment.push_back(kd.X_world_segment);
+    FrameResult& fr = t.frames[f];
+    fr.time_s = p.data.time_s[f];
+    fr.report = r.reports[f];
+    fr.solve_us = r.solve_us[f];
+    for (std::size_t s = 0; s < ns; ++s) {
+      const Sample& m = p.data.at(f, s);
+      if (!m.valid()) continue;
+      t.position_error_m(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(s)) =
+          (SensorPose(p.model, kd, static_cast<int>(s)).p - m.p_world).norm();
+    }
+    t.compute_s += r.solve_us[f] * 1e-6;
+  }
+  t.warnings = p.warnings;
+  if (r.not_converged > 0) {
+    t.warnings.push_back(std::to_string(r.not_converged) + " frames stopped at the iteration cap before converging");
+  }
+  return t;
+}
+
+nlohmann::json IkToolSummary(const IkProblem& p, const IkToolResult& r) {
+  const std::size_t nf = r.states.size(), ns = p.data.num_sensors();
+  const double n = static_cast<double>(std::max<std::size_t>(nf, 1));
+  double rms = 0.0, iterations = 0.0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    rms += r.reports[f].residual_rms_m;
+    iterations += r.reports[f].iterations;
+  }
+  nlohmann::json j;
+  j["model"] = p.osim.file;
+  j["frames"] = nf;
+  j["markers"] = ns;
+  j["coordinate_tasks"] = p.coordinate_targets.size();
+  j["objective_mean_m2"] = std::accumulate(r.objective.begin(), r.objective.end(), 0.0) / n;
+  j["marker_rms_mean_m"] = rms / n;
+  j["iterations_mean"] = iterations / n;
+  j["solve_us_mean"] = std::accumulate(r.solve_us.begin(), r.solve_us.end(), 0.0) / n;
+  j["frames_not_converged"] = r.not_converged;
+  return j;
+}
+
 std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const IkToolResult& r, const IkToolOutputs& out,
                                                       const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
@@ -202,7 +287,6 @@ std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const 
 
   Eigen::MatrixXd sq(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns)), loc(sq.rows(), 3 * sq.cols());
   KinematicsData kd(p.model);
-  double sum_rms = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
     CalcForwardKinematics(p.model, r.states[f], kd);
     for (std::size_t s = 0; s < ns; ++s) {
@@ -212,7 +296,6 @@ std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const 
       sq(row, col) = m.valid() ? (x - m.p_world).squaredNorm() : 0.0;
       loc.row(row).segment<3>(3 * col) = x.transpose();
     }
-    sum_rms += std::sqrt(sq.row(static_cast<Eigen::Index>(f)).mean());
   }
   if (out.report_errors) {
     written.push_back(dir / IkMarkerErrorsFileName(out.tool_name));
@@ -222,18 +305,6 @@ std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const 
     written.push_back(dir / IkMarkerLocationsFileName(out.tool_name));
     io::WriteSto(written.back(), IkMarkerLocationsTable(p.data.time_s, p.data.sensor_names, loc));
   }
-  nlohmann::json j;
-  j["model"] = p.osim.file;
-  j["frames"] = nf;
-  j["markers"] = ns;
-  j["coordinate_tasks"] = p.coordinate_targets.size();
-  j["objective_mean"] = nf > 0 ? std::accumulate(r.objective.begin(), r.objective.end(), 0.0) / static_cast<double>(nf) : 0.0;
-  j["marker_rms_mean_m"] = nf > 0 ? sum_rms / static_cast<double>(nf) : 0.0;
-  j["solve_us_mean"] = nf > 0 ? std::accumulate(r.solve_us.begin(), r.solve_us.end(), 0.0) / static_cast<double>(nf) : 0.0;
-  j["frames_not_converged"] = r.not_converged;
-  j["warnings"] = p.warnings;
-  written.push_back(dir / "summary.json");
-  WriteFileAtomic(written.back(), j.dump(2) + "\n");
   return written;
 }
 

@@ -14,6 +14,9 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "kinefit/ik/tracking.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model.h"
@@ -31,7 +34,10 @@ struct IkToolOverrides {
 
 struct IkCoordinateTarget {
   int coordinate = -1;  // model coordinate
+  int lock = -1;        // the model lock (soft) that carries the task
   double weight = 1.0, value = 0.0;  // OpenSim's weight; target in rad or m
+  std::vector<double> values;        // from_file: the target per frame; empty: `value`
+  double Target(std::size_t frame) const { return values.empty() ? value : values[frame]; }
 };
 
 // One trial's IK problem as OpenSim defines it.
@@ -41,11 +47,12 @@ struct IkProblem {
   std::vector<double> marker_weight;       // per model sensor
   std::vector<IkCoordinateTarget> coordinate_targets;
   Measurements data;                       // frames in the time range, one column per model sensor
+  std::string marker_file;                 // where `data` came from
   std::vector<std::string> warnings;
 };
 
 // From a setup. Throws InputError naming the setup's element and line for a file that
-// does not exist, and for tasks kinefit cannot honour (from_file, a coupled coordinate).
+// does not exist, and naming the coordinate file when a from_file task has no column.
 IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& overrides);
 // Without a setup: every model marker that has data, weight 1.
 IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::filesystem::path& marker_file,
@@ -56,23 +63,40 @@ IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::fil
 double OpenSimObjective(const IkProblem& problem, std::size_t frame, const State& state, KinematicsData& kd);
 
 struct IkToolResult {
-  std::vector<State> states;     // per frame
-  std::vector<double> objective; // OpenSim's objective per frame
-  std::vector<double> solve_us;  // per frame
-  int not_converged = 0;         // frames that hit the iteration cap or failed
+  std::vector<State> states;          // per frame
+  std::vector<double> objective;      // OpenSim's objective per frame
+  std::vector<double> solve_us;       // per frame
+  std::vector<FrameReport> reports;   // per frame: iterations, termination, errors
+  int not_converged = 0;              // frames that hit the iteration cap or failed
+};
+
+// How far each frame is solved. OpenSim's Assembler stops at its `accuracy` (1e-5 by
+// default), which on the gait2354 walk leaves it 3.5e-9 m² or more above the optimum at
+// every frame; kinefit stops when one more Gauss–Newton step would lower the objective by
+// less than `objective_tolerance_m2`, or the step is below `step_tolerance` (rad, m). At
+// 1e-10 m² the mean objective there is within 1.3e-12 m² of the optimum (bench/RESULTS.md:
+// 4.6 iterations per frame; the step rule alone needs 9.3).
+struct IkSolveOptions {
+  double objective_tolerance_m2 = 1e-10;
+  double step_tolerance = 1e-9;
+  int max_iterations = 100;
 };
 
 // Solves every frame, warm-started from the previous one (the first from the markers).
-// `step_tolerance` (rad, m): OpenSim stops at `accuracy` 1e-5 on its objective; the
-// default is far tighter, so kinefit's objective is at or below OpenSim's.
-IkToolResult SolveIkProblem(const IkProblem& problem, double step_tolerance = 1e-9);
+IkToolResult SolveIkProblem(const IkProblem& problem, const IkSolveOptions& options = {});
 
 // Per frame × OpenSim coordinate (CoordinateSet order), SI units: what the .mot holds.
 Eigen::MatrixXd OsimCoordinateValues(const IkProblem& problem, const IkToolResult& result);
 
+// The run as a kinefit tracking result (segment poses, marker errors, per-frame
+// diagnostics), for kinefit's own outputs and report beside OpenSim's files.
+TrackingResult ToTrackingResult(const IkProblem& problem, const IkToolResult& result);
+// The tool's figures (objective, marker RMS, iterations, time), for summary.json.
+nlohmann::json IkToolSummary(const IkProblem& problem, const IkToolResult& result);
+
 // Writes what OpenSim's tool writes into `out_dir` (`motion_file`, plus
-// <tool>_ik_marker_errors.sto and, when asked, <tool>_ik_model_marker_locations.sto),
-// and summary.json. Returns the paths written.
+// <tool>_ik_marker_errors.sto and, when asked, <tool>_ik_model_marker_locations.sto).
+// Returns the paths written.
 struct IkToolOutputs {
   std::string tool_name = "kinefit";
   std::filesystem::path motion_file = "ik.mot";  // file name only
