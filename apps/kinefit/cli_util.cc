@@ -38,6 +38,20 @@ Stage::~Stage() {
   if (std::uncaught_exceptions() <= exceptions_) g_stage = previous_;
 }
 
+void AddAnglesOption(CLI::App* c, std::string& angles) {
+  c->add_option("--angles", angles,
+                "Joint-angle columns: clinical (named, mirrored left/right: hip_flexion_r, knee_angle_l, ...) or bryant "
+                "(each joint's raw Bryant 1-2-3 angles, <joint>_1.._3, as the thesis reports them)")
+      ->check(CLI::IsMember({"clinical", "bryant"}))
+      ->capture_default_str();
+}
+
+AngleConvention ParseAnglesOption(const std::string& text) {
+  const auto c = ParseAngleConvention(text);
+  if (!c) throw InputError("--angles must be clinical or bryant, got '" + text + "'");
+  return *c;
+}
+
 CLI::Validator Bounded(double lo, double hi, const std::string& unit) {
   return CLI::Validator(
       [=](std::string& text) -> std::string {

@@ -104,10 +104,8 @@ std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& mode
   }
   if (reference.empty()) return std::nullopt;
   io::NumericTable table = io::ReadSto(reference);
-  const std::vector<std::string> labels = CoordinateLabels(model);
-  bool any = false;
-  for (std::size_t k = 6; k < labels.size() && !any; ++k) any = table.Column(labels[k]) >= 0;
-  if (!any && labels.size() > 6) {
+  const std::vector<std::string> labels = AngleColumnsFor(model, AngleConvention::kClinical).labels;
+  if (!ReferenceConvention(model, table) && labels.size() > 6) {
     throw InputError::InFile(reference.string(), "no column is one of model '" + model.name() + "''s joint angles (" + labels[6] +
                                                      ", ...): --reference compares columns of the same name; "
                                                      "rename the columns or leave --reference out");
@@ -164,6 +162,7 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   run.info.data_path = data_final == data_abs ? a.data : data_final.string();
   run.info.duration_s = run.result.time_s.empty() ? 0.0 : run.result.time_s.back() - run.result.time_s.front();
   run.info.rate_hz = run.result.time_s.size() > 1 ? (run.result.time_s.size() - 1) / run.info.duration_s : 0.0;
+  run.info.angles = ParseAnglesOption(a.angles);
   if (reference_table) run.truth = CompareAngles(model, run.result, *reference_table);
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
   Stage writing("writing the outputs");
@@ -243,6 +242,7 @@ void AddTrackingOptions(CLI::App* c, IkArgs& a) {
   c->add_option("--fill-gaps", a.fill_gaps_s, "Interpolate gaps up to this many seconds before solving (offline)")
       ->check(Bounded(0.0, 3600.0, "s"));
   c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
+  AddAnglesOption(c, a.angles);
   c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");
   c->add_flag("--allow-underdetermined", a.allow_underdetermined, "Run even if some segment is not observable");
   c->add_flag("--no-report", a.no_report, "Do not write OUT/report.html");

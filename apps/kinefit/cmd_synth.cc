@@ -10,7 +10,7 @@ namespace kinefit::cli {
 
 namespace {
 struct SynthArgs {
-  std::string model = "lower-limb", sensors, motion = "sit-down", out;
+  std::string model = "lower-limb", sensors, motion = "sit-down", out, angles = "clinical";
   double rate_hz = 50.0, noise_mm = 0.0, noise_deg = 0.0;
   std::vector<std::string> dropouts, misplacements, without;
   uint64_t seed = 1;
@@ -44,7 +44,7 @@ void RunSynth(const SynthArgs& a) {
     for (const auto& name : SplitList(w)) o.without.push_back(name);
   }
   const SynthResult r = Synthesize(model, motion, o);
-  const auto written = WriteSynthOutputs(set.staging(), model, r);
+  const auto written = WriteSynthOutputs(set.staging(), model, r, ParseAnglesOption(a.angles));
   set.Commit();
   fmt::print("synth: {} sensors x {} frames at {:g} Hz ({:.2f} s) of '{}' on {} ({})\n", r.measurements.num_sensors(),
              r.measurements.num_frames(), a.rate_hz, r.measurements.duration_s(), a.motion, model.name(), sensors);
@@ -69,6 +69,7 @@ void RegisterSynthCommand(CLI::App& app) {
                 "model's placement (repeatable)");
   c->add_option("--without", a.without, "SENSOR[,SENSOR...] — leave these sensors out of the data");
   c->add_option("--seed", a.seed, "Random seed (noise)")->capture_default_str();
+  AddAnglesOption(c, a.angles);  // truth.mot in the columns ik will write
   c->callback([] { RunSynth(a); });
 }
 

@@ -29,6 +29,7 @@ void RegisterC3dCommand(CLI::App& app);
 struct IkArgs {
   std::string model = "lower-limb", sensors, data, out, solver = "lm", weights, robust, dropout_policy = "remove", reference;
   std::string map;  // sensor map for lab files (motion/sensor_map.h)
+  std::string angles = "clinical";  // --angles: columns of joint_angles.mot (kinematics/clinical_angles.h)
   std::vector<std::string> locks;
   double rate_hz = 0.0, fill_gaps_s = 0.0;
   double smooth_deg = 0.0;  // > 0: constant-velocity prior on every frame with this σ
@@ -99,6 +100,10 @@ class Stage {
 
 // An option's value must be a finite number in [lo, hi] (CLI11 lets NaN pass a Range).
 CLI::Validator Bounded(double lo, double hi, const std::string& unit);
+
+// --angles clinical|bryant (kinematics/clinical_angles.h), shared by ik, run, synth, demo.
+void AddAnglesOption(CLI::App* command, std::string& angles);
+AngleConvention ParseAnglesOption(const std::string& text);
 
 // Parsers for the option mini-languages shared by synth, ik and demo. Each throws
 // kinefit::InputError quoting the option and the expected form.

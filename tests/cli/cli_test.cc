@@ -87,11 +87,11 @@ TEST(Cli, SynthThenIkOnItsOutput) {
   EXPECT_THAT(r.output, HasSubstr("--smooth: '-1' is not a number from 0 to 180 degrees per frame"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "summary.json"));
   // A reference whose columns are not the model's joint angles fails before the solve.
-  kinefit::WriteFileAtomic(dir / "other.mot", "other\nversion=1\nnRows=2\nnColumns=2\ninDegrees=yes\nendheader\ntime\tknee_angle_r\n0\t1\n1\t2\n");
+  kinefit::WriteFileAtomic(dir / "other.mot", "other\nversion=1\nnRows=2\nnColumns=2\ninDegrees=yes\nendheader\ntime\telbow_flexion_r\n0\t1\n1\t2\n");
   r = RunKinefit("ik --sensors v1-markers --reference " + (dir / "other.mot").string() + " --data " + (dir / "data").string() +
                  " -o " + (dir / "ref").string());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.output, HasSubstr("other.mot: no column is one of model 'lower-limb''s joint angles (LHip_1"));
+  EXPECT_THAT(r.output, HasSubstr("other.mot: no column is one of model 'lower-limb''s joint angles (hip_flexion_l"));
   EXPECT_FALSE(std::filesystem::exists(dir / "ref" / "summary.json"));
 }
 
@@ -166,6 +166,43 @@ TEST(Cli, RunCalibratesThenTracksEveryTrial) {
 }  // namespace
 
 
+// synth's truth and ik's output name the same clinical angles (issue 14): on exact data
+// ik recovers every one; --angles bryant writes the raw Bryant axes instead, and the
+// comparison with the (clinical) truth still works.
+TEST(Cli, SynthThenIkGivesTheTruthsClinicalAngles) {
+  const auto dir = Temp("clinical");
+  ASSERT_EQ(RunKinefit("synth --sensors v1-markers --rate 25 -o " + (dir / "synth").string()).exit_code, 0);
+  const kinefit::io::NumericTable truth = kinefit::io::ReadSto(dir / "synth" / "truth.mot");
+  ASSERT_GE(truth.Column("knee_angle_l"), 0);
+  // The sit-down trial flexes the knees to about 90° (positive: flexion).
+  EXPECT_GT(truth.values.col(truth.Column("knee_angle_l")).maxCoeff(), 80.0);
+  Result r = RunKinefit("ik --sensors v1-markers --no-report --data " + (dir / "synth").string() + " -o " + (dir / "ik").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const kinefit::io::NumericTable mine = kinefit::io::ReadSto(dir / "ik" / "joint_angles.mot");
+  ASSERT_EQ(mine.labels, truth.labels);
+  ASSERT_EQ(mine.values.rows(), truth.values.rows());
+  for (std::size_t k = 0; k < mine.labels.size(); ++k) {
+    const auto c = static_cast<Eigen::Index>(k);
+    // Consistent data: the solver's tolerance (1e-6 m) is ~1e-4° at the shortest lever arm.
+    EXPECT_LT((mine.values.col(c) - truth.values.col(c)).cwiseAbs().maxCoeff(), 1e-3) << mine.labels[k];
+  }
+  const auto summary = nlohmann::json::parse(kinefit::ReadFile(dir / "ik" / "summary.json"));
+  ASSERT_TRUE(summary["joints"].contains("hip_adduction_r"));
+  EXPECT_EQ(summary["joints"].size(), 18u);
+  r = RunKinefit("ik --sensors v1-markers --no-report --angles bryant --data " + (dir / "synth").string() + " -o " + (dir / "bryant").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const kinefit::io::NumericTable bryant = kinefit::io::ReadSto(dir / "bryant" / "joint_angles.mot");
+  EXPECT_GE(bryant.Column("LKnee_1"), 0);
+  EXPECT_LT(bryant.Column("knee_angle_l"), 0);
+  // Knee flexion is the negative Bryant 1-angle of the built-in frames (docs/notation.md).
+  EXPECT_LT((bryant.values.col(bryant.Column("LKnee_1")) + mine.values.col(mine.Column("knee_angle_l"))).cwiseAbs().maxCoeff(), 1e-9);
+  const auto bsummary = nlohmann::json::parse(kinefit::ReadFile(dir / "bryant" / "summary.json"));
+  EXPECT_TRUE(bsummary["joints"].contains("knee_angle_l")) << "compared with the truth in the truth's columns";
+  r = RunKinefit("ik --sensors v1-markers --angles euler --data " + (dir / "synth").string() + " -o " + (dir / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--angles"));
+}
+
 // Issue 11's golden output: joint_angles.mot of a noisy trial with a dropout and a knee
 // lock, written by kinefit before the general-joint core (ball joints only), must come out
 // the same from the general core: the refactor changes nothing it should not. The file
@@ -174,8 +211,9 @@ TEST(Cli, GeneralCoreReproducesTheBallJointGoldenOutput) {
   const auto dir = Temp("golden");
   ASSERT_EQ(RunKinefit("synth --model lower-limb --sensors v1-markers --motion sit-down --rate 50 --noise-mm 1 "
                        "--dropout LThigh1:3.0-3.5 --seed 7 -o " + (dir / "synth").string()).exit_code, 0);
+  // The golden file holds the Bryant angles (ik's output before the clinical angles).
   const Result r = RunKinefit("ik --model lower-limb --sensors v1-markers --data " + (dir / "synth").string() +
-                              " --lock LKnee:3 --no-report -o " + (dir / "ik").string());
+                              " --lock LKnee:3 --angles bryant --no-report -o " + (dir / "ik").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const kinefit::io::NumericTable mine = kinefit::io::ReadSto(dir / "ik" / "joint_angles.mot");
   const kinefit::io::NumericTable gold =

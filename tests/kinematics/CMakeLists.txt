@@ -1,1 +1,1 @@
-kinefit_test(kinematics_test SOURCES forward_kinematics_test.cc observability_test.cc general_joint_test.cc DEPS kinefit_kinematics)
+kinefit_test(kinematics_test SOURCES forward_kinematics_test.cc observability_test.cc general_joint_test.cc clinical_angles_test.cc DEPS kinefit_kinematics)

@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 
 #include "kinefit/calibration/calibration.h"
+#include "kinefit/common/text.h"
+#include "kinefit/ik/outputs.h"
 #include "realdata_util.h"
 
 namespace kinefit {
@@ -158,6 +160,46 @@ TEST(RealGait2354, WalkTracksTheMarkersAndMatchesOpenSimsFlexionCurves) {
     EXPECT_LT(c.rms_deg, x.max_rms_deg);
     // Ranges (knees ≈ 70°, hips ≈ 43°) within 5°; kinefit's hips 39–42°.
     EXPECT_NEAR(c.range_a_deg, c.range_b_deg, 5.0);
+  }
+}
+
+// Issue 14: the clinical angles (anatomical frames from the static trial's landmarks,
+// joint coordinate system) against OpenSim's coordinates of the same names, offsets kept.
+TEST(RealGait2354, ClinicalHipAnglesMatchOpenSims) {
+  KINEFIT_REQUIRE_SHARED(SharedData(kWalk));
+  const Subject01& s = Calibrated();
+  // Pelvis from the ASIS and the sacrum, thighs from the hip centres and epicondyles,
+  // shanks from the knee centres and malleoli.
+  EXPECT_EQ(s.calibration.anatomical_frames.size(), 5u) << Join(s.calibration.anatomical_frames, "; ");
+  const TrackingResult r = Track(s.model, s.walk, {});
+  const io::NumericTable mine = AngleTable(s.model, r, AngleConvention::kClinical);
+  const io::NumericTable opensim = io::ReadSto(SharedData(kOpenSimIk));
+  std::vector<double> times;
+  std::vector<Eigen::Index> frames;
+  for (std::size_t f = 0; f < r.time_s.size(); ++f) {
+    if (r.time_s[f] >= opensim.time_s.front() - 1e-6 && r.time_s[f] <= opensim.time_s.back() + 1e-6) {
+      times.push_back(r.time_s[f]);
+      frames.push_back(static_cast<Eigen::Index>(f));
+    }
+  }
+  ASSERT_EQ(times.size(), 73u);
+  struct Expected {
+    const char* label;
+    double sign;  // OpenSim's gait2354 knee_angle is negative in flexion
+    double min_pearson, max_offset_deg;
+  };
+  for (const Expected& x : {Expected{"hip_flexion_r", 1, 0.986, 5}, Expected{"hip_flexion_l", 1, 0.986, 5},
+                            Expected{"hip_adduction_r", 1, 0.9, 5}, Expected{"hip_adduction_l", 1, 0.9, 5},
+                            Expected{"hip_rotation_r", 1, 0.9, 5}, Expected{"hip_rotation_l", 1, 0.9, 5},
+                            Expected{"knee_angle_r", -1, 0.986, 10}, Expected{"knee_angle_l", -1, 0.986, 10}}) {
+    std::vector<double> a, b = testing::ColumnAt(opensim, x.label, times);
+    for (const Eigen::Index f : frames) a.push_back(mine.values(f, mine.Column(x.label)));
+    for (double& v : b) v *= x.sign;
+    const testing::CurveComparison c = testing::CompareCurves(a, b);
+    fmt::print("{:<16} r {:.3f}  offset {:+.1f} deg  RMS (means removed) {:.1f} deg  range {:.1f} / {:.1f} deg\n", x.label, c.pearson,
+               c.offset_deg, c.rms_deg, c.range_a_deg, c.range_b_deg);
+    EXPECT_GE(c.pearson, x.min_pearson) << x.label;
+    EXPECT_LT(std::abs(c.offset_deg), x.max_offset_deg) << x.label;
   }
 }
 

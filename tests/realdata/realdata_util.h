@@ -87,6 +87,7 @@ inline std::vector<double> JointAngleDeg(const Model& model, const TrackingResul
 // frames of two models differ by a constant rotation, thesis 9.6).
 struct CurveComparison {
   double pearson = 0.0, rms_deg = 0.0, range_a_deg = 0.0, range_b_deg = 0.0;
+  double offset_deg = 0.0;  // mean of a − mean of b
 };
 inline CurveComparison CompareCurves(const std::vector<double>& a, const std::vector<double>& b) {
   CurveComparison c;
@@ -106,6 +107,7 @@ inline CurveComparison CompareCurves(const std::vector<double>& a, const std::ve
     sdd += (da - db) * (da - db);
   }
   c.pearson = sab / std::sqrt(saa * sbb);
+  c.offset_deg = ma - mb;
   c.rms_deg = std::sqrt(sdd / n);
   c.range_a_deg = *std::max_element(a.begin(), a.begin() + n) - *std::min_element(a.begin(), a.begin() + n);
   c.range_b_deg = *std::max_element(b.begin(), b.begin() + n) - *std::min_element(b.begin(), b.begin() + n);

@@ -124,12 +124,19 @@ function guarded(fn) {
   };
 }
 
-// Coordinates grouped as the files label them: "<name>_tx/_ty/_tz" and "<name>_1/_2/_3".
+// Coordinates grouped as the files label them: "<name>_tx/_ty/_tz" and "<name>_1/_2/_3",
+// or the clinical angles "hip_flexion_r, hip_adduction_r, hip_rotation_r" (joint "hip_r").
+function groupName(label) {
+  const clinical = label.match(/^(pelvis|hip|knee|ankle)_[a-z]+(_[lr])?$/);
+  if (clinical) return clinical[1] + (clinical[2] || '');
+  const cut = label.lastIndexOf('_');
+  return cut > 0 ? label.slice(0, cut) : label;
+}
+
 function coordinateGroups(angles) {
   const groups = [];
   angles.labels.forEach((label, k) => {
-    const cut = label.lastIndexOf('_');
-    const name = cut > 0 ? label.slice(0, cut) : label;
+    const name = groupName(label);
     const unit = angles.units[k];
     const last = groups.at(-1);
     if (last && last.name === name && last.unit === unit) last.indices.push(k);

@@ -292,6 +292,9 @@ struct CalibrationResult {
   Model model;                           // the calibrated subject model (write it with ModelToYaml)
   std::string generic_model_name;
   std::vector<JointCalibration> joints;  // model joint order
+  // Segments given an anatomical (ISB) frame from landmarks, e.g. "RThigh: hip centre,
+  // R.Knee.Lat, R.Knee.Med"; the others keep the built-in convention's (docs/notation.md).
+  std::vector<std::string> anatomical_frames;
   std::vector<SegmentCalibration> segments;
   std::vector<SensorCalibration> sensors;
   std::vector<ExerciseSummary> exercises;

@@ -113,6 +113,7 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
                      {"rms_position_after_m", f.rms_position_after_m},
                      {"rms_orientation_before_deg", f.rms_orientation_before_deg},
                      {"rms_orientation_after_deg", f.rms_orientation_after_deg}};
+  j["anatomical_frames"] = r.anatomical_frames;
   j["warnings"] = r.warnings;
   j["problems"] = r.problems;
   j["trustworthy"] = r.problems.empty();

@@ -83,8 +83,7 @@ Pose PelvisFrameIsb(const Vec3& left_asis, const Vec3& right_asis, const Vec3& p
 // ISB (Wu 2002) femur frame: origin at the hip centre, 2-axis from the epicondyles'
 // midpoint to the hip, 3-axis in the plane of the epicondyles pointing to the subject's
 // right, 1-axis anterior. Tibia frame: origin midway between the malleoli, 2-axis to the
-// knee centre, 3-axis in the malleoli's plane to the right. (anatomical.cc; for the
-// conventions issue, not yet the model's segment frames.)
+// knee centre, 3-axis in the malleoli's plane to the right. (anatomical.cc)
 Pose FemurFrameIsb(const Vec3& hip_centre, const Vec3& lateral_epicondyle, const Vec3& medial_epicondyle, bool right);
 Pose TibiaFrameIsb(const Vec3& knee_centre, const Vec3& lateral_malleolus, const Vec3& medial_malleolus, bool right);
 // The centre in that frame (metres); side +1 right, −1 left; leg_length_m 0: not given.
@@ -94,6 +93,15 @@ Vec3 HipCentreInPelvisIsb(HipRegression method, double side, double pelvis_width
 // not a hip, markers the model or the reference posture lack, Davis without a leg length.
 GivenCentre HipCentreByRegression(const Model& generic, const RegressionCentre& rc, const ReferencePosture& reference,
                                   const std::string& reference_text);
+
+// 12. Anatomical frames (Segment::R_segment_anatomical) from the landmarks the options
+//     name, in the subject model's segment frames: the pelvis from the regression's ASIS
+//     and posterior markers; a segment whose distal joint's centre is the midpoint of two
+//     landmarks on it (epicondyles on the thigh, malleoli on the shank) with its long axis
+//     from that centre to its proximal joint and its 3-axis along the landmarks to the
+//     right. Returns (segment, rotation) and a description per segment.
+std::vector<std::pair<int, Mat3>> AnatomicalFramesFromLandmarks(const Model& subject, const CalibrationOptions& o,
+                                                                std::vector<std::string>* descriptions);
 
 // Per-joint working data.
 struct JointWork {

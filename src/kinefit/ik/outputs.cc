@@ -71,14 +71,43 @@ void CheckName(const std::string& name, const char* what, bool whitespace_ok) {
 
 }  // namespace
 
+io::NumericTable AngleTable(const Model& model, const TrackingResult& r, AngleConvention convention) {
+  const AngleColumns cols = AngleColumnsFor(model, convention);
+  io::NumericTable t;
+  t.in_degrees = true;
+  t.labels = cols.labels;
+  t.time_s = r.time_s;
+  t.values.resize(static_cast<Eigen::Index>(r.states.size()), static_cast<Eigen::Index>(cols.labels.size()));
+  Eigen::VectorXd row(t.values.cols());
+  for (std::size_t f = 0; f < r.states.size(); ++f) {
+    CalcAngleRow(model, cols, r.states[f], r.X_world_segment[f], row);
+    for (std::size_t k = 0; k < cols.labels.size(); ++k) {
+      if (cols.is_angle[k]) row[static_cast<Eigen::Index>(k)] *= kDeg;
+    }
+    t.values.row(static_cast<Eigen::Index>(f)) = row.transpose();
+  }
+  return t;
+}
+
+std::optional<AngleConvention> ReferenceConvention(const Model& model, const io::NumericTable& reference) {
+  for (const AngleConvention c : {AngleConvention::kClinical, AngleConvention::kBryant}) {
+    const AngleColumns cols = AngleColumnsFor(model, c);
+    for (std::size_t k = 0; k < cols.labels.size(); ++k) {
+      if (!cols.of_root[k] && cols.is_angle[k] && reference.Column(cols.labels[k]) >= 0) return c;
+    }
+  }
+  return std::nullopt;
+}
+
 AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& ref) {
   AngleErrors out;
-  const std::vector<std::string> labels = CoordinateLabels(model);
+  const AngleConvention convention = ReferenceConvention(model, ref).value_or(AngleConvention::kBryant);
+  const AngleColumns cols = AngleColumnsFor(model, convention);
+  const io::NumericTable mine = AngleTable(model, result, convention);
   const double scale = ref.in_degrees || !ref.HeaderValue("inDegrees") ? 1.0 : kDeg;
-  for (std::size_t k = 0; k < labels.size(); ++k) {  // joint angles only (not the root's, not translations)
-    const Coordinate& c = model.coordinates()[k];
-    if (c.joint == kRootJoint || c.unit != CoordinateUnit::kRadian) continue;
-    const int col = ref.Column(labels[k]);
+  for (std::size_t k = 0; k < cols.labels.size(); ++k) {  // joint angles only (not the root's, not translations)
+    if (cols.of_root[k] || !cols.is_angle[k]) continue;
+    const int col = ref.Column(cols.labels[k]);
     if (col < 0) continue;
     double max_e = 0.0, sq = 0.0;
     int n = 0;
@@ -92,14 +121,13 @@ AngleErrors CompareAngles(const Model& model, const TrackingResult& result, cons
         const double u = (t - ref.time_s[i]) / (ref.time_s[i + 1] - ref.time_s[i]);
         v = (1.0 - u) * v + u * ref.values(static_cast<Eigen::Index>(i + 1), col);
       }
-      const double mine = CoordinateRow(model, result.states[f])(static_cast<Eigen::Index>(k)) * kDeg;
-      const double e = std::abs(std::remainder(mine - v * scale, 360.0));
+      const double e = std::abs(std::remainder(mine.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) - v * scale, 360.0));
       max_e = std::max(max_e, e);
       sq += e * e;
       ++n;
     }
     if (n == 0) continue;
-    out.labels.push_back(labels[k]);
+    out.labels.push_back(cols.labels[k]);
     out.max_deg.push_back(max_e);
     out.rms_deg.push_back(std::sqrt(sq / n));
   }
@@ -181,22 +209,12 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
                                                         const AngleErrors* truth) {
   std::vector<std::filesystem::path> written;
   const std::size_t nf = r.frames.size();
-  const std::vector<std::string> labels = CoordinateLabels(model);
 
-  io::NumericTable mot;
+  io::NumericTable mot = AngleTable(model, r, info.angles);
   mot.name = "kinefit joint angles";
-  mot.in_degrees = true;
   if (!info.run_id.empty()) mot.header.emplace_back("kinefit_run", info.run_id);
-  mot.labels = labels;
-  mot.time_s = r.time_s;
-  mot.values.resize(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(labels.size()));
-  for (std::size_t f = 0; f < nf; ++f) {
-    Eigen::VectorXd row = CoordinateRow(model, r.states[f]);
-    for (Eigen::Index k = 0; k < row.size(); ++k) {
-      if (model.coordinates()[static_cast<std::size_t>(k)].unit == CoordinateUnit::kRadian) row[k] *= kDeg;
-    }
-    mot.values.row(static_cast<Eigen::Index>(f)) = row.transpose();
-  }
+  mot.header.emplace_back("kinefit_angles", std::string(ToString(AngleColumnsFor(model, info.angles).convention)));
+  const std::vector<std::string>& labels = mot.labels;
   io::WriteSto(dir / "joint_angles.mot", mot);
   written.push_back(dir / "joint_angles.mot");
 
@@ -290,7 +308,10 @@ std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, c
     out += fmt::format("\njoint-angle error vs reference (deg):\n{:<10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "joint",
                        "rms 1", "rms 2", "rms 3", "max 1", "max 2", "max 3");
     for (std::size_t k = 0; k + 2 < truth->labels.size(); k += 3) {
-      const std::string joint = truth->labels[k].substr(0, truth->labels[k].size() - 2);
+      // "hip_flexion_r" → "hip_r", "RKnee_1" → "RKnee".
+      const std::string& l = truth->labels[k];
+      const bool sided = l.size() > 2 && (l.ends_with("_r") || l.ends_with("_l"));
+      const std::string joint = l.substr(0, l.find('_')) + (sided ? l.substr(l.size() - 2) : "");
       out += fmt::format("{:<10} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f}\n", joint, truth->rms_deg[k],
                          truth->rms_deg[k + 1], truth->rms_deg[k + 2], truth->max_deg[k], truth->max_deg[k + 1],
                          truth->max_deg[k + 2]);

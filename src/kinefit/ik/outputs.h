@@ -4,10 +4,12 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "kinefit/ik/tracking.h"
+#include "kinefit/kinematics/clinical_angles.h"
 #include "kinefit/io/sto.h"
 
 namespace kinefit {
@@ -15,18 +17,27 @@ namespace kinefit {
 // Joint-angle errors against a reference motion (truth.mot of virtual measurements, or a
 // reference .mot with the same column labels), per coordinate label, degrees.
 struct AngleErrors {
-  std::vector<std::string> labels;  // "<joint>_1" ...
+  std::vector<std::string> labels;  // "hip_flexion_r" ... (clinical), "<joint>_1" ... (Bryant)
   std::vector<double> max_deg, rms_deg;
 };
-// Compares at the result's frame times (the reference is interpolated linearly).
-// Columns of the reference that the model lacks are ignored; throws InputError when none match.
+// Compares at the result's frame times (the reference is interpolated linearly), in the
+// convention of the reference's columns (ReferenceConvention). Columns of the reference
+// that the model lacks are ignored; throws InputError when none match.
 AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& reference);
+// The convention (clinical first) in which `reference` has a joint-angle column of the
+// model, or none.
+std::optional<AngleConvention> ReferenceConvention(const Model& model, const io::NumericTable& reference);
+
+// The run's joint angles as joint_angles.mot holds them (degrees, metres), in the columns
+// of `convention` (kinematics/clinical_angles.h: clinical for the built-in lower limb).
+io::NumericTable AngleTable(const Model& model, const TrackingResult& result, AngleConvention convention);
 
 struct RunInfo {
   std::string run_id;  // of the output set (common/output_set.h): in summary.json and the .mot header
   std::string model_name, data_path;
   double duration_s = 0.0;
   double rate_hz = 0.0;
+  AngleConvention angles = AngleConvention::kClinical;  // of joint_angles.mot/.csv
 };
 
 nlohmann::json SummaryJson(const Model& model, const TrackingResult& result, const RunInfo& info,

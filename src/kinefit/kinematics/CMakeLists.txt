@@ -1,1 +1,1 @@
-kinefit_module(kinematics SOURCES kinematics.cc observability.cc DEPS kinefit_model kinefit_math)
+kinefit_module(kinematics SOURCES kinematics.cc observability.cc clinical_angles.cc DEPS kinefit_model kinefit_math)

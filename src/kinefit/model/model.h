@@ -34,6 +34,10 @@ struct Segment {
   int parent_joint = -1;          // the joint to the parent segment; -1 for the root
   std::vector<int> child_joints;  // joints to the children, in model order
   double length_m = 0.0;          // see SegmentSpec::length_m
+  // The segment's anatomical frame (ISB, Wu 2002: X anterior, Y superior / along the
+  // bone, Z to the subject's right), its axes as columns in the segment frame; empty: the
+  // built-in convention's axes (X = 2-axis, Y = 3-axis, Z = 1-axis; docs/notation.md).
+  std::optional<Mat3> R_segment_anatomical;
 };
 
 // One of a spatial transform's six axes: rotations 0..2, translations 3..5.

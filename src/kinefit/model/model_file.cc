@@ -380,7 +380,7 @@ ModelSpec ParseModel(std::string_view text, const std::string& file) {
   const YAML::Node segs = root["segments"];
   if (!segs || !segs.IsSequence() || segs.size() == 0) ctx.Fail(root, "model file: 'segments' must be a non-empty list");
   for (const auto& n : segs) {
-    CheckKeys(ctx, n, {"name", "length"}, "segment");
+    CheckKeys(ctx, n, {"name", "length", "anatomical_rotation"}, "segment");
     SegmentSpec s;
     s.name = GetString(ctx, n, "name", "segment");
     if (n["length"]) {
@@ -388,6 +388,12 @@ ModelSpec ParseModel(std::string_view text, const std::string& file) {
       const auto v = ParseDouble(n["length"].as<std::string>());
       if (!v) ctx.Fail(n["length"], "segment '" + s.name + "': length must be a number of metres");
       s.length_m = *v;
+    }
+    if (const YAML::Node r = n["anatomical_rotation"]) {  // rows, as every rotation in the file
+      if (!r.IsSequence() || r.size() != 3) ctx.Fail(r, "segment '" + s.name + "': anatomical_rotation must be 3 rows of 3 numbers");
+      Mat3 R;
+      for (int i = 0; i < 3; ++i) R.row(i) = GetVec3(ctx, r[i], "segment '" + s.name + "' anatomical_rotation row").transpose();
+      s.R_segment_anatomical = R;
     }
     s.at = ctx.At(n);
     spec.segments.push_back(s);
@@ -476,7 +482,9 @@ std::string ModelToYaml(const Model& model, std::string_view header_comment) {
   }
   out += "kinefit_model: 1\nname: " + model.name() + "\nsegments:\n";
   for (const Segment& s : model.segments()) {
-    out += "  - {name: " + s.name + (s.length_m > 0.0 ? ", length: " + Num(s.length_m) : "") + "}\n";
+    out += "  - {name: " + s.name + (s.length_m > 0.0 ? ", length: " + Num(s.length_m) : "");
+    if (const auto& R = s.R_segment_anatomical) out += ", anatomical_rotation: [" + Vec(R->row(0)) + ", " + Vec(R->row(1)) + ", " + Vec(R->row(2)) + "]";
+    out += "}\n";
   }
   out += "joints:\n";
   const ModelSpec spec = ToSpec(model);

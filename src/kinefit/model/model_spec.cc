@@ -420,6 +420,9 @@ Model ModelBuilderAccess::Build(const ModelSpec& spec) {
     Segment& seg = m.segments_[k];
     seg.name = ss.name;
     seg.parent_joint = k == 0 ? -1 : static_cast<int>(k) - 1;
+    if (ss.R_segment_anatomical) {
+      seg.R_segment_anatomical = CheckedPose({*ss.R_segment_anatomical, Vec3::Zero()}, ss.at, "segment '" + ss.name + "' anatomical frame").R;
+    }
   }
   for (std::size_t j = 0; j < m.joints_.size(); ++j) m.segments_[m.joints_[j].parent].child_joints.push_back(static_cast<int>(j));
 
@@ -633,6 +636,7 @@ ModelSpec ToSpec(const Model& model) {
     SegmentSpec ss;
     ss.name = s.name;
     if (s.length_m > 0.0) ss.length_m = s.length_m;
+    ss.R_segment_anatomical = s.R_segment_anatomical;
     spec.segments.push_back(ss);
   }
   if (!IsDefaultRoot(model)) spec.joints.push_back(ToJointSpec(model, model.root_joint()));
@@ -687,6 +691,12 @@ Model ScaleSegments(const Model& model, const std::vector<std::pair<std::string,
 Model WithSensors(const Model& model, const std::vector<SensorSpec>& sensors) {
   ModelSpec spec = ToSpec(model);
   spec.sensors = sensors;
+  return BuildModel(spec);
+}
+
+Model WithAnatomicalFrames(const Model& model, const std::vector<std::pair<int, Mat3>>& R_segment_anatomical) {
+  ModelSpec spec = ToSpec(model);
+  for (const auto& [segment, R] : R_segment_anatomical) spec.segments[static_cast<std::size_t>(segment)].R_segment_anatomical = R;
   return BuildModel(spec);
 }
 

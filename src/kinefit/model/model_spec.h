@@ -26,6 +26,7 @@ struct SegmentSpec {
   // width); otherwise it must be given (foot). Used for scaling and reports.
   std::optional<double> length_m;
   SourceRef at;
+  std::optional<Mat3> R_segment_anatomical;  // Segment::R_segment_anatomical
 };
 
 // A coordinate of a joint, in the type's order (docs/model-format.md): revolute and
@@ -116,6 +117,9 @@ ModelSpec ToSpec(const Model& model);
 // A copy of `model` with segment lengths changed: every point fixed on that segment
 // (child joint frames, sensors) is scaled about the segment origin by new/old length.
 Model ScaleSegments(const Model& model, const std::vector<std::pair<std::string, double>>& lengths_m);
+
+// A copy of `model` with these segments' anatomical frames set (by segment index).
+Model WithAnatomicalFrames(const Model& model, const std::vector<std::pair<int, Mat3>>& R_segment_anatomical);
 
 // A copy of `model` with its sensors replaced, or with locks added.
 Model WithSensors(const Model& model, const std::vector<SensorSpec>& sensors);

@@ -14,6 +14,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/io/sto.h"
+#include "kinefit/kinematics/clinical_angles.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/model/model_file.h"
@@ -375,7 +376,10 @@ json BuildReportData(const ReportInput& in) {
   if (mot.time_s.size() != nf) {
     throw InputError::InFile((dir / "joint_angles.mot").string(), fmt::format("has {} rows, segment_poses.csv {}", mot.time_s.size(), nf));
   }
-  const std::vector<std::string> labels = CoordinateLabels(model);
+  // The run's columns: the model's clinical angles or its Bryant angles (ik --angles).
+  const AngleColumns clinical = AngleColumnsFor(model, AngleConvention::kClinical);
+  const bool is_clinical = clinical.convention == AngleConvention::kClinical && mot.Column(clinical.labels.back()) >= 0;
+  const std::vector<std::string> labels = is_clinical ? clinical.labels : CoordinateLabels(model);
   std::optional<io::NumericTable> ref;
   fs::path ref_path = in.reference;
   if (ref_path.empty() && data_path && fs::is_directory(*data_path) && fs::exists(*data_path / "truth.mot")) ref_path = *data_path / "truth.mot";

@@ -1,11 +1,14 @@
 #include "kinefit/synth/motion.h"
 
+#include "kinefit/kinematics/clinical_angles.h"
+
 #include <cmath>
 #include <functional>
 #include <map>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
+#include "kinefit/kinematics/clinical_angles.h"
 #include "kinefit/math/so3.h"
 
 namespace kinefit {
@@ -193,22 +196,37 @@ MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, do
 
 MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model) {
   const io::NumericTable t = io::ReadSto(path);
+  // The columns are the model's coordinates, or its clinical angles (truth.mot and
+  // joint_angles.mot of the built-in models).
+  const AngleColumns bryant = AngleColumnsFor(model, AngleConvention::kBryant);
+  const AngleColumns clinical = AngleColumnsFor(model, AngleConvention::kClinical);
+  const auto has = [](const AngleColumns& c, const std::string& l) { return std::find(c.labels.begin(), c.labels.end(), l) != c.labels.end(); };
+  const bool is_clinical = std::any_of(t.labels.begin(), t.labels.end(), [&](const std::string& l) { return !has(bryant, l) && has(clinical, l); });
+  const AngleColumns& cols = is_clinical ? clinical : bryant;
+  Eigen::MatrixXd values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(t.time_s.size()), static_cast<Eigen::Index>(cols.labels.size()));
+  const double angle_scale = t.in_degrees || !t.HeaderValue("inDegrees") ? M_PI / 180.0 : 1.0;
+  for (std::size_t k = 0; k < t.labels.size(); ++k) {
+    const auto it = std::find(cols.labels.begin(), cols.labels.end(), t.labels[k]);
+    if (it == cols.labels.end()) {
+      const auto close = CloseMatches(t.labels[k], cols.labels);
+      throw InputError::InFile(path.string(), "column '" + t.labels[k] + "' is not a coordinate of model '" + model.name() +
+                                                  "'" + (close.empty() ? "" : "; did you mean " + Join(close, " or ") + "?"));
+    }
+    const auto col = it - cols.labels.begin();
+    const double scale = cols.is_angle[static_cast<std::size_t>(col)] ? angle_scale : 1.0;
+    values.col(col) = t.values.col(static_cast<Eigen::Index>(k)) * scale;
+  }
   MotionCurves c;
   c.labels = MotionLabels(model);
   c.is_angle = MotionAngles(model);
   c.time_s = t.time_s;
-  c.values = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(t.time_s.size()), static_cast<Eigen::Index>(c.labels.size()));
-  const double angle_scale = t.in_degrees || !t.HeaderValue("inDegrees") ? M_PI / 180.0 : 1.0;
-  for (std::size_t k = 0; k < t.labels.size(); ++k) {
-    const auto it = std::find(c.labels.begin(), c.labels.end(), t.labels[k]);
-    if (it == c.labels.end()) {
-      const auto close = CloseMatches(t.labels[k], c.labels);
-      throw InputError::InFile(path.string(), "column '" + t.labels[k] + "' is not a coordinate of model '" + model.name() +
-                                                  "'" + (close.empty() ? "" : "; did you mean " + Join(close, " or ") + "?"));
-    }
-    const auto col = it - c.labels.begin();
-    const double scale = c.is_angle[static_cast<std::size_t>(col)] ? angle_scale : 1.0;
-    c.values.col(col) = t.values.col(static_cast<Eigen::Index>(k)) * scale;
+  if (!is_clinical) {
+    c.values = std::move(values);
+    return c;
+  }
+  c.values.resize(values.rows(), static_cast<Eigen::Index>(c.labels.size()));
+  for (Eigen::Index f = 0; f < values.rows(); ++f) {
+    c.values.row(f) = CurvesRowFromState(model, StateFromAngleRow(model, cols, values.row(f).transpose())).transpose();
   }
   return c;
 }

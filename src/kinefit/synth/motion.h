@@ -27,8 +27,8 @@ std::vector<std::string> BuiltinMotions();  // sit-down, calib-hips, calib-knees
 // Throws InputError for an unknown name (listing the built-ins) or a bad rate.
 MotionCurves SampleBuiltinMotion(const std::string& name, const Model& model, double rate_hz);
 
-// A motion from a .mot/.sto file with the columns above (angles in degrees unless
-// inDegrees=no). Missing joint columns are zero; unknown columns are an error naming them.
+// A motion from a .mot/.sto file with the columns above, or with the model's clinical
+// angles (kinematics/clinical_angles.h; truth.mot) (angles in degrees unless inDegrees=no). Missing joint columns are zero; unknown columns are an error naming them.
 MotionCurves ReadMotion(const std::filesystem::path& path, const Model& model);
 // `name`: a built-in motion or a .mot path; resampled to `rate_hz` when it is a file.
 MotionCurves LoadMotion(const std::string& name, const Model& model, double rate_hz);

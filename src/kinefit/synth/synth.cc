@@ -29,6 +29,19 @@ int SensorIndex(const Model& model, const std::string& name, const std::string& 
   return s;
 }
 
+// The truth in the columns of `angles` (degrees, metres).
+io::NumericTable TruthTable(const Model& model, const MotionCurves& truth, AngleConvention angles) {
+  const AngleColumns cols = AngleColumnsFor(model, angles);
+  std::vector<State> states;
+  for (std::size_t f = 0; f < truth.time_s.size(); ++f) states.push_back(StateFromCurves(model, truth, f));
+  MotionCurves c;
+  c.labels = cols.labels;
+  c.is_angle = cols.is_angle;
+  c.time_s = truth.time_s;
+  c.values = AngleRows(model, cols, states);
+  return ToMotTable(c, "truth");
+}
+
 }  // namespace
 
 SynthResult Synthesize(const Model& model, const MotionCurves& motion, const SynthOptions& options) {
@@ -98,12 +111,12 @@ SynthResult Synthesize(const Model& model, const MotionCurves& motion, const Syn
 }
 
 std::vector<std::filesystem::path> WriteSynthOutputs(const std::filesystem::path& dir, const Model& model,
-                                                     const SynthResult& r) {
+                                                     const SynthResult& r, AngleConvention angles) {
   std::vector<std::filesystem::path> written;
   const Measurements& m = r.measurements;
   WriteMeasurements(dir / "measurements.tsv", m);
   written.push_back(dir / "measurements.tsv");
-  io::WriteSto(dir / "truth.mot", ToMotTable(r.truth, "truth"));
+  io::WriteSto(dir / "truth.mot", TruthTable(model, r.truth, angles));
   written.push_back(dir / "truth.mot");
   std::string centres = "time";
   for (const Joint& j : model.joints()) centres += fmt::format(",{0}_x,{0}_y,{0}_z", j.name);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "kinefit/motion/measurements.h"
+#include "kinefit/kinematics/clinical_angles.h"
 #include "kinefit/synth/motion.h"
 
 namespace kinefit {
@@ -45,8 +46,10 @@ SynthResult Synthesize(const Model& model, const MotionCurves& motion, const Syn
 
 // Writes DIR/measurements.tsv, DIR/truth.mot, DIR/joint_centres.csv, DIR/model.yaml (the
 // model the data were made with) and, when every sensor measures position only,
-// DIR/markers.trc. Returns the paths written.
+// DIR/markers.trc. truth.mot has the columns of `angles` (those of ik's joint_angles.mot,
+// so that ik compares like with like). Returns the paths written.
 std::vector<std::filesystem::path> WriteSynthOutputs(const std::filesystem::path& dir, const Model& model,
-                                                     const SynthResult& result);
+                                                     const SynthResult& result,
+                                                     AngleConvention angles = AngleConvention::kClinical);
 
 }  // namespace kinefit
