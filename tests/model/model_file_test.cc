@@ -62,6 +62,21 @@ TEST(ModelFile, RoundTripThroughYaml) {
   }
 }
 
+// Anatomical frames (docs/model-format.md) survive the file and every model copy.
+TEST(ModelFile, AnatomicalFramesRoundTrip) {
+  const Model m = LoadModel("lower-limb", "v1-markers");
+  EXPECT_FALSE(m.segments()[1].R_segment_anatomical) << "the built-in models use the default";
+  const Mat3 R = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  const Model a = WithAnatomicalFrames(m, {{1, R}});
+  const Model back = BuildModel(ParseModelYaml(ModelToYaml(a, "test"), "roundtrip.yaml"));
+  ASSERT_TRUE(back.segments()[1].R_segment_anatomical);
+  EXPECT_LT((*back.segments()[1].R_segment_anatomical - R).norm(), 1e-12);
+  EXPECT_FALSE(back.segments()[2].R_segment_anatomical);
+  const Model scaled = ScaleSegments(back, {{"LThigh", 0.5}});
+  ASSERT_TRUE(scaled.segments()[1].R_segment_anatomical);
+  EXPECT_LT((*scaled.segments()[1].R_segment_anatomical - R).norm(), 1e-12);
+}
+
 TEST(ModelFile, ScaleSegmentsMovesDistalJointAndSensors) {
   const Model m = LoadModel("lower-limb", "v1-markers");
   const Model s = ScaleSegments(m, {{"LThigh", 0.45}});
@@ -127,6 +142,13 @@ TEST(ModelValidation, NonOrthonormalRotation) {
                                 "      rotation: [[1,0,0],[0,1,0.1],[0,0,1]]}\n");
   EXPECT_THAT(e, HasSubstr("bad.yaml:6:"));
   EXPECT_THAT(e, HasSubstr("not orthonormal"));
+}
+
+TEST(ModelValidation, NonOrthonormalAnatomicalRotation) {
+  const std::string e = ErrorOf(std::string(kHeader) +
+                                "segments:\n  - {name: Pelvis, anatomical_rotation: [[1,0,0],[0,1,0.1],[0,0,1]]}\n");
+  EXPECT_THAT(e, HasSubstr("bad.yaml:4:"));
+  EXPECT_THAT(e, HasSubstr("segment 'Pelvis' anatomical frame: rotation is not orthonormal"));
 }
 
 TEST(ModelValidation, ZeroOrNegativeLength) {

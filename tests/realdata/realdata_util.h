@@ -138,6 +138,7 @@ inline void MaybeWriteOutputs(const std::string& name, const Model& model, const
   RunInfo info;
   info.model_name = model.name();
   info.data_path = name;
+  info.angles = AngleConvention::kBryant;  // the columns scripts/plot-real-data plots
   WriteTrackingOutputs(std::filesystem::path(dir) / name, model, r, info, nullptr);
 }
 

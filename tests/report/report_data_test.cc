@@ -82,7 +82,8 @@ TEST(ReportData, EverySeriesHasOneValuePerFrame) {
   EXPECT_EQ(d["model"]["joints"].size(), nj);
   EXPECT_EQ(d["model"]["sensors"].size(), ns);
 
-  const auto labels = CoordinateLabels(r.model);
+  // The run's clinical angles (its default columns), with the clinical truth beside them.
+  const auto labels = AngleColumnsFor(r.model, AngleConvention::kClinical).labels;
   EXPECT_EQ(d["angles"]["labels"].get<std::vector<std::string>>(), labels);
   ASSERT_EQ(d["angles"]["values"].size(), labels.size());
   ASSERT_TRUE(d["angles"].contains("reference")) << "truth.mot beside the data is the reference";

@@ -150,7 +150,8 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   const std::vector<Vec3> axis_world = FunctionalAxesWorld(generic, jw, poses);
   const std::vector<Vec3> x_before = sm.x_joint_world;
   RefineCalibration(generic, ex, reference, jw, axis_world, o, hips, &geo, &sm, &res);
-  sm.model = WithAnatomicalFrames(sm.model, AnatomicalFramesFromLandmarks(sm.model, o, &res.anatomical_frames));
+  const auto anatomical = AnatomicalFramesFromLandmarks(sm.model, o, &res.anatomical_frames);
+  if (!anatomical.empty()) sm.model = WithAnatomicalFrames(sm.model, anatomical);
   res.model = sm.model;
 
   std::vector<std::optional<Mat3>> R_seg_src(nseg);
