@@ -8,5 +8,6 @@ foreach(optional calibration ik report)
   endif()
 endforeach()
 target_compile_options(kinefit PRIVATE -Wall -Wextra)
+target_compile_definitions(kinefit PRIVATE KINEFIT_VERSION="${PROJECT_VERSION}")
 # CLI11 is header-only and heavy; every command includes it: parse it once.
 target_precompile_headers(kinefit PRIVATE <CLI/CLI.hpp> <fmt/format.h>)

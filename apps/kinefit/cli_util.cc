@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <exception>
+#include <filesystem>
 #include <string>
 
 #include "commands.h"
 #include "kinefit/common/error.h"
+#include "kinefit/common/file_id.h"
+#include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 
 namespace kinefit::cli {
@@ -21,14 +24,62 @@ double Number(std::string_view token, const std::string& option, const std::stri
 }  // namespace
 
 namespace {
+std::string g_command_line;
+
+// A word as a shell would need it quoted; control characters become spaces (one line).
+std::string ShellWord(std::string w) {
+  for (char& c : w) {
+    if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+  }
+  if (!w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./:,=+@%") == std::string::npos) {
+    return w;
+  }
+  std::string out = "'";
+  for (char c : w) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+}  // namespace
+
+void SetCommandLine(int argc, char** argv) {
+  g_command_line.clear();
+  for (int k = 0; k < argc; ++k) g_command_line += (k ? " " : "") + ShellWord(k == 0 ? "kinefit" : argv[k]);
+}
+const std::string& CommandLine() { return g_command_line; }
+
+nlohmann::json TrackingProvenance(const IkArgs& a, const Model& model) {
+  nlohmann::json p = nlohmann::json::object();
+  p["version"] = KINEFIT_VERSION;
+  p["command"] = CommandLine();
+  p["model"] = model.name();
+  nlohmann::json inputs = nlohmann::json::object();
+  std::error_code ec;
+  for (const std::string* path : {&a.data, &a.model, &a.sensors, &a.map, &a.weights, &a.reference}) {
+    if (!path->empty() && std::filesystem::exists(*path, ec)) inputs[*path] = HashFile(*path);
+  }
+  p["inputs"] = inputs;  // built-in models, sensor sets and maps are named by the version
+  nlohmann::json o = {{"solver", a.solver}, {"dropout_policy", a.dropout_policy}};
+  if (a.rate_hz > 0.0) o["rate_hz"] = a.rate_hz;
+  if (a.smooth_deg > 0.0) o["smooth_deg"] = a.smooth_deg;
+  if (a.fill_gaps_s > 0.0) o["fill_gaps_s"] = a.fill_gaps_s;
+  if (a.lowpass_hz > 0.0) o["lowpass_hz"] = a.lowpass_hz;
+  if (a.time_range_s.size() == 2) o["time_range_s"] = a.time_range_s;
+  if (!a.robust.empty()) o["robust"] = a.robust;
+  if (!a.locks.empty()) o["locks"] = a.locks;
+  if (a.realtime) o["realtime"] = true;
+  p["options"] = o;
+  return p;
+}
+
+namespace {
 int g_exit_status = 0;
 const char* g_stage = "starting";
 }  // namespace
 
 int ExitStatus() { return g_exit_status; }
 
-void NoteTrackingQuality(const TrackingResult& result) {
-  if (result.failed_frames + result.poor_frames > 0) g_exit_status = kExitPoorFrames;
+void NoteTrackingQuality(const TrackingResult& result, bool strict) {
+  if (result.failed_frames + result.poor_frames > 0 || result.doubts > 0) g_exit_status = kExitPoorFrames;
+  if (strict && !result.warnings.empty()) g_exit_status = kExitPoorFrames;
 }
 
 const char* CurrentStage() { return g_stage; }

@@ -20,11 +20,13 @@
 #include "calibrate_command.h"
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/common/error.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/opensim/osim_model.h"
 #include "kinefit/model/model_spec.h"
+#include "kinefit/calibration/landmark_sensors.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
 
@@ -150,7 +152,7 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
     Measurements m = LoadMeasurements(path, &notes);
     if (map) m = ApplySensorMap(*map, m, nullptr, &notes);  // lab labels → the model's sensors
     exercises.push_back(std::move(m));
-    names.push_back(std::filesystem::path(path).filename().string());
+    names.push_back(LastName(path));  // "hips/" is exercise "hips"
   }
   if (generic.sensors().empty()) {
     if (!map) {
@@ -171,9 +173,14 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
   }
   CalibrationResult r = Calibrate(generic, exercises, options);
   if (tty && r.refinement.ran) std::fprintf(stderr, "\r%60s\r", "");
-  if (!a.name.empty()) {
+  std::vector<std::string> landmark_sensors;
+  for (const LandmarkCentre& l : options.landmark_centres) landmark_sensors.insert(landmark_sensors.end(), l.sensors.begin(), l.sensors.end());
+  std::vector<std::string> dropped;
+  r.model = WithoutStaticOnlyLandmarks(r.model, exercises, landmark_sensors, &dropped);
+  if (print) for (const std::string& n : dropped) fmt::print("note: {}\n", n);
+  {  // named after the subject: --name, else the output file's name (subject01.yaml → subject01)
     ModelSpec spec = ToSpec(r.model);
-    spec.name = a.name;
+    spec.name = a.name.empty() ? std::filesystem::path(a.out).stem().string() : a.name;
     r.model = BuildModel(spec);
   }
   if (print) fmt::print("{}", FormatCalibrationTable(r));
@@ -203,7 +210,7 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_option("--frame-selection", a.frame_selection, "rotation (default), distance (thesis 6.14) or all")->capture_default_str();
   c->add_option("--min-rotation-change", a.min_rotation_change_deg, "rotation: least change of relative rotation for a new frame, deg")
       ->capture_default_str();
-  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: the thesis's εK, mm")->capture_default_str();
+  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: a frame counts when the distance between a joint's two sensors changed by more than this since the last frame kept, mm")->capture_default_str();
   c->add_option("--knee-axis", a.lateral_axis, "1-axis of thigh and shank: hip-line (default) or functional")->capture_default_str();
   c->add_flag("--keep-unmoved", a.keep_unmoved,
               "Keep generic centres for joints that did not rotate or cannot be located (e.g. IMUs only) instead of failing");
@@ -244,7 +251,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
   c->add_option("--map", a.map, "Sensor map for lab files: data labels → the model's sensors");
   c->add_option("-o,--out", a.out, "The calibrated subject model (YAML, for kinefit ik --model)")->required();
   c->add_option("--json", a.json, "Write the per-joint feedback as calibration.json");
-  c->add_option("--name", a.name, "Name of the calibrated model (default: the generic model's)");
+  c->add_option("--name", a.name, "Name of the calibrated model (default: the output file's name, e.g. subject01 for -o subject01.yaml)");
   AddCalibrationOptions(c, a);
   c->callback([args] { RunCalibrate(*args, true); });
 }

@@ -15,6 +15,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/output_set.h"
 #include "kinefit/report/report.h"
+#include "kinefit/motion/filter.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
 #include "kinefit/opensim/ik_tool.h"
@@ -135,6 +136,8 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
     }
   }
   CheckOutputNames(model);
+  if (!a.time_range_s.empty()) data = CropToTimeRange(data, a.time_range_s.at(0), a.time_range_s.at(1));
+  if (a.lowpass_hz > 0.0) notes.push_back(LowpassMarkers(data, a.lowpass_hz));
   if (print) for (const auto& n : notes) fmt::print("note: {}\n", n);
   TrackingOptions o;
   if (a.solver == "penalty") o.solver = SolverKind::kPenalty;
@@ -159,6 +162,7 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   IkRun run{model, Track(model, data, o), {}, std::nullopt};
   run.info.run_id = set.run_id();
   run.info.model_name = model.name();
+  run.info.provenance = TrackingProvenance(a, model);
   // Data staged in the same set (demo) are named where they will be.
   const std::filesystem::path data_abs = std::filesystem::absolute(a.data), data_final = set.FinalPath(data_abs);
   run.info.data_path = data_final == data_abs ? a.data : data_final.string();
@@ -183,7 +187,8 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
       fmt::print("report: {} ({:.0f} KiB)\n", set.FinalPath(r.path).string(), static_cast<double>(r.bytes) / 1024.0);
     }
   }
-  NoteTrackingQuality(run.result);
+  if (!print && a.quiet) for (const auto& w : run.result.warnings) fmt::print(stderr, "warning: {}\n", w);
+  NoteTrackingQuality(run.result, a.strict);
   return run;
 }
 
@@ -246,23 +251,30 @@ void AddTrackingOptions(CLI::App* c, IkArgs& a) {
   c->add_flag("--realtime", a.realtime, "Bounded iterations and a time budget per frame");
   c->add_flag("--allow-underdetermined", a.allow_underdetermined, "Run even if some segment is not observable");
   c->add_flag("--no-report", a.no_report, "Do not write OUT/report.html");
+  c->add_option("--lowpass", a.lowpass_hz,
+                "Low-pass the marker trajectories first: zero-lag 4th-order Butterworth with this cutoff, Hz (6 is usual "
+                "for walking); gaps split a trajectory")
+      ->check(Bounded(0.01, 1e4, "Hz"));
+  c->add_flag("-q,--quiet", a.quiet, "Print only warnings and errors");
+  c->add_flag("--strict", a.strict, "Treat every warning as a failure: exit status 4 when any warning is given");
 }
 
 void RegisterIkCommand(CLI::App& app) {
   static IkArgs a;
   auto* c = app.add_subcommand("ik", "Track measured motion: inverse kinematics for every frame");
+  c->footer(BuiltinsText());
   c->add_option("--model", a.model, "Built-in model or model file (e.g. a calibrated subject)")->capture_default_str();
   c->add_option("--sensors", a.sensors, "Sensor set (built-in or file); default: the model file's own sensors");
   c->add_option("--data", a.data, "Measurements: .c3d, .trc, OpenSense .sto, kinefit .tsv, or a 'kinefit synth' directory");
   c->add_option("--setup", a.setup, "OpenSim IK setup (Setup_IK.xml): run it as OpenSim's IK tool does; --model, --data, --time-range override its fields");
-  c->add_option("--time-range", a.time_range_s, "T0 T1: the frames to solve, seconds (OpenSim runs)")->expected(2);
+  c->add_option("--time-range", a.time_range_s, "T0 T1: only the frames from T0 to T1, seconds")->expected(2);
   c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
   c->add_option("-o,--out", a.out, "Output directory")->required();
   AddTrackingOptions(c, a);
   c->callback([] {
     if (IsOpenSimRun(a)) return RunOpenSimIk(a);
     if (a.data.empty()) throw InputError("ik: give --data (measurements), or --setup (an OpenSim IK setup)");
-    RunIk(a, true);
+    RunIk(a, !a.quiet);
   });
 }
 

@@ -3,8 +3,11 @@
 #include <cmath>
 
 #include "commands.h"
+#include "kinefit/common/text.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/motion/sensor_map.h"
+#include "kinefit/synth/motion.h"
 #include "kinefit/opensim/osim_model.h"
 
 namespace kinefit::cli {
@@ -28,9 +31,18 @@ void PrintCoordinates(const Model& m) {
 
 }  // namespace
 
+std::string BuiltinsText() {
+  return fmt::format("built-in models: {}\nbuilt-in sensor sets: {}\nbuilt-in sensor maps: {}\nbuilt-in motions (synth): {}\n",
+                     Join(BuiltinModels()), Join(BuiltinSensorSets()), Join(BuiltinSensorMaps()), Join(BuiltinMotions()));
+}
+
 void RegisterModelCommand(CLI::App& app) {
-  auto* model = app.add_subcommand("model", "Inspect models");
+  auto* model = app.add_subcommand("model", "Inspect models; list the built-in models, sensor sets and maps");
   model->require_subcommand(1);
+  model->add_subcommand("list", "List the built-in models, sensor sets, sensor maps and motions")->callback([] {
+    fmt::print("{}(any of them, or a file, for --model, --sensors, --map, --motion; `kinefit model show NAME` prints one)\n",
+               BuiltinsText());
+  });
   auto* show = model->add_subcommand("show", "Print a model's segments, joints, sensors, DOF and observability");
   static std::string name = "lower-limb", sensors, yaml_out;
   show->add_option("model", name, "Built-in model name or model file")->capture_default_str();

@@ -15,6 +15,7 @@
 #include "calibrate_command.h"
 #include "commands.h"
 #include "kinefit/common/error.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/output_set.h"
 
@@ -26,9 +27,7 @@ namespace fs = std::filesystem;
 
 // The name of a trial's output directory: its file or directory name without extension.
 std::string TrialName(const std::string& path) {
-  fs::path p(path);
-  if (!p.has_filename()) p = p.parent_path();  // "trial/"
-  return p.stem().string();
+  return fs::path(LastName(path)).stem().string();  // "trial/" → "trial"
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,9 +35,12 @@ struct IkArgs {
   double smooth_deg = 0.0;  // > 0: constant-velocity prior on every frame with this σ
   bool realtime = false, allow_underdetermined = false;
   bool no_report = false;  // skip OUT/report.html
+  bool strict = false;     // any warning makes the exit status 4
   // OpenSim's IK tool (opensim/ik_tool.h): a Setup_IK.xml, or an .osim --model.
   std::string setup;
   std::vector<double> time_range_s;  // --time-range T0 T1
+  double lowpass_hz = 0.0;           // > 0: zero-lag Butterworth on marker trajectories first (motion/filter.h)
+  bool quiet = false;                // only warnings and errors
 };
 struct IkRun {
   Model model;
@@ -79,9 +83,19 @@ constexpr int kExitPoorFrames = 4;    // outputs written, but some frames failed
 constexpr int kExitResource = 5;      // out of memory, disk full, file-size limit, output directory in use
 
 // The exit status of a run that did not throw: kExitPoorFrames once any tracked trial had
-// failed or poorly fitting frames, else 0.
+// failed or poorly fitting frames or a warning that doubts the whole result (units, up
+// axis, solve quality), or with `strict` any warning at all; else 0.
 int ExitStatus();
-void NoteTrackingQuality(const TrackingResult& result);
+void NoteTrackingQuality(const TrackingResult& result, bool strict);
+
+// "built-in models: lower-limb, ...", one line each for models, sensor sets, maps, motions.
+std::string BuiltinsText();
+
+// The command line as given (main sets it), quoted where a word needs it: provenance.
+void SetCommandLine(int argc, char** argv);
+const std::string& CommandLine();
+// summary.json's "provenance" of a tracking run (ik/outputs.h RunInfo).
+nlohmann::json TrackingProvenance(const IkArgs& args, const Model& model);
 
 // What the run is doing, for the message when it runs out of memory ("solving the
 // frames"); a Stage sets it for its scope.

@@ -37,12 +37,13 @@ namespace {
 
 int main(int argc, char** argv) {
   std::set_terminate(OnTerminate);
+  kinefit::cli::SetCommandLine(argc, argv);
   // A file-size limit (ulimit -f) then fails the write with EFBIG, reported, instead of
   // killing the process with SIGXFSZ.
   std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"kinefit: calibrate a biomechanical model and track measured motion on it"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "kinefit 0.1.0");
+  app.set_version_flag("--version", "kinefit " KINEFIT_VERSION);
   // Registration list: one line per command.
   kinefit::cli::RegisterModelCommand(app);
   kinefit::cli::RegisterSynthCommand(app);

@@ -1,4 +1,4 @@
-kinefit_test(motion_test SOURCES measurements_test.cc DEPS kinefit_motion)
+kinefit_test(motion_test SOURCES measurements_test.cc filter_test.cc DEPS kinefit_motion)
 # Lab files, sensor maps, `kinefit convert` and `kinefit ik --map` (the CLI tests run the
 # built kinefit binary, so build the `kinefit` target first).
 kinefit_test(lab_files_test SOURCES lab_files_test.cc sensor_map_test.cc cli_test.cc opensim_convert_test.cc

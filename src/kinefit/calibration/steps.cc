@@ -528,7 +528,7 @@ void RejectUnmovedJoints(const Model& generic, const std::vector<JointWork>& jw,
   if (o.unmoved_joint == UnmovedJointPolicy::kError) {
     throw InputError("too little rotation to locate the centre of " + std::to_string(unmoved.size()) + " joint(s): " +
                      Join(unmoved, "; ") + ". A centre needs rotation through >= " + fmt::format("{:.0f}", o.min_range_of_motion_deg) +
-                     "° about at least two axes (thesis 6.7); or keep the generic centres (UnmovedJointPolicy::kKeepGeneric)");
+                     "° about at least two axes (thesis 6.7); record the joint moving more, or keep the generic centres with --keep-unmoved");
   }
   for (const std::string& u : unmoved) warnings->push_back("too little rotation: " + u + "; its generic centre is kept");
 }

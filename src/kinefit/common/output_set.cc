@@ -19,6 +19,7 @@
 #include <set>
 
 #include "kinefit/common/error.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 
 namespace kinefit {
@@ -58,12 +59,6 @@ int AcquireLock(const fs::path& lock_path, const std::string& run_id, const fs::
     ::close(fd);
   }
   throw ResourceError(dir.string() + ": the output directory keeps changing under kinefit; is another program writing it?");
-}
-
-std::uint64_t Fnv1a64(std::string_view data) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : data) h = (h ^ c) * 1099511628211ull;
-  return h;
 }
 
 bool IsBookkeeping(const fs::path& relative) {

@@ -173,6 +173,8 @@ nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const Ru
     j["joints"] = joints;
   }
   j["warnings"] = r.warnings;
+  j["doubts"] = r.doubts;
+  j["provenance"] = info.provenance;
   return j;
 }
 
@@ -187,6 +189,9 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
   mot.name = "kinefit joint angles";
   mot.in_degrees = true;
   if (!info.run_id.empty()) mot.header.emplace_back("kinefit_run", info.run_id);
+  for (const auto& [key, value] : info.provenance.items()) {
+    mot.header.emplace_back("kinefit_" + key, value.is_string() ? value.get<std::string>() : value.dump());
+  }
   mot.labels = labels;
   mot.time_s = r.time_s;
   mot.values.resize(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(labels.size()));

@@ -27,6 +27,10 @@ struct RunInfo {
   std::string model_name, data_path;
   double duration_s = 0.0;
   double rate_hz = 0.0;
+  // Where the result came from: kinefit version, command line, options, input file
+  // hashes (an object of strings and objects): summary.json's "provenance", and one
+  // `kinefit_<key>=` line per entry in the .mot header.
+  nlohmann::json provenance = nlohmann::json::object();
 };
 
 nlohmann::json SummaryJson(const Model& model, const TrackingResult& result, const RunInfo& info,

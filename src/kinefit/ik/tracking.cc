@@ -8,6 +8,7 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
+#include "kinefit/ik/checks.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/rigid_fit.h"
@@ -138,6 +139,10 @@ double MaxJointTurn_rad(const Model& model, const State& a, const State& b) {
   return worst;
 }
 
+std::string NoDataWarning(const std::string& sensor) {
+  return "sensor '" + sensor + "' has no data: treated as missing in every frame";
+}
+
 }  // namespace
 
 Measurements PrepareMeasurements(const Model& model, const Measurements& data, const TrackingOptions& options,
@@ -168,10 +173,16 @@ Measurements PrepareMeasurements(const Model& model, const Measurements& data, c
   m.samples.assign(m.num_frames() * m.num_sensors(), Sample{0.0, Vec3::Zero(), Mat3::Identity()});
   for (std::size_t s = 0; s < m.num_sensors(); ++s) {
     if (column[s] < 0) {
-      if (warnings) warnings->push_back("sensor '" + model_names[s] + "' has no data: treated as missing in every frame");
+      if (warnings) warnings->push_back(NoDataWarning(model_names[s]));
       continue;
     }
-    for (std::size_t f = 0; f < m.num_frames(); ++f) m.at(f, s) = data.at(f, static_cast<std::size_t>(column[s]));
+    bool any = false;
+    for (std::size_t f = 0; f < m.num_frames(); ++f) {
+      m.at(f, s) = data.at(f, static_cast<std::size_t>(column[s]));
+      any = any || m.at(f, s).valid();
+    }
+    // A column without a single sample is the same as no column (an empty TRC marker).
+    if (!any && warnings) warnings->push_back(NoDataWarning(model_names[s]));
   }
   std::vector<bool> filled(m.num_frames(), false);
   if (options.max_gap_fill_s > 0.0) FillGaps(m, options.max_gap_fill_s, options.gap_fill_quality, &filled);
@@ -285,6 +296,11 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
   std::vector<bool> gap_filled;
   const Measurements m = PrepareMeasurements(model, data, options, &result.warnings, &gap_filled);
   const std::size_t nf = m.num_frames(), ns = m.num_sensors();
+  CheckUnits(model, m);
+  if (std::string up = CheckUpAxis(model, m); !up.empty()) {
+    result.warnings.push_back(std::move(up));
+    ++result.doubts;
+  }
 
   // Observability with every sensor the data ever provide.
   std::vector<bool> ever(ns, false);
@@ -429,6 +445,10 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
                                           "re-initialisation; flagged in frames.csv): check those sensors' data, labels and "
                                           "placement",
                                           result.failed_frames, result.poor_frames, options.reinit_error_m * 1e3));
+  }
+  for (std::string& w : CheckSolveQuality(model, result, options)) {
+    result.warnings.push_back(std::move(w));
+    ++result.doubts;
   }
   if (result.underdetermined_frames > 0) {
     // The prior acts only where samples are missing; a DOF that no sensor of the set ever

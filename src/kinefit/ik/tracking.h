@@ -78,6 +78,9 @@ struct TrackingResult {
   Eigen::MatrixXd position_error_m, orientation_error_rad;
   std::vector<std::vector<bool>> downweighted;  // per frame, per sensor
   std::vector<std::string> warnings;
+  // How many of the warnings doubt the whole result (up axis, a solve that never settles,
+  // errors far above the sensors' noise; ik/checks.h): the CLI exits with status 4.
+  int doubts = 0;
   double compute_s = 0.0;                       // wall time of the frame loop
   int failed_frames = 0, reinitialised_frames = 0, underdetermined_frames = 0, poor_frames = 0;
 };
@@ -97,6 +100,8 @@ State InitialPostureFromSensors(const Model& model, std::span<const Sample> samp
 // Creates the solver named by options (LM; the penalty solver when it is built in).
 std::unique_ptr<FrameSolver> MakeSolver(const Model& model, const TrackingOptions& options);
 
+// Throws InputError before solving when the data cannot be tracked (units that do not
+// match the model's size, an unobservable sensor set); see ik/checks.h.
 TrackingResult Track(const Model& model, const Measurements& data, const TrackingOptions& options);
 
 }  // namespace kinefit

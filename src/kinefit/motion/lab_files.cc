@@ -147,6 +147,29 @@ std::string_view ToString(LabFormat f) {
   return "?";
 }
 
+namespace {
+// A directory given as measurements must be one `kinefit synth` wrote; otherwise the
+// message lists the lab files in it, which is what the user probably meant.
+void RequireSynthDirectory(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir / "measurements.tsv", ec)) return;
+  std::vector<std::string> found;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string ext = Lower(e.path().extension().string());
+    if (ext == ".c3d" || ext == ".trc" || ext == ".sto" || ext == ".tsv") found.push_back(e.path().filename().string());
+  }
+  std::sort(found.begin(), found.end());
+  constexpr std::size_t kListed = 12;
+  const std::size_t more = found.size() > kListed ? found.size() - kListed : 0;
+  found.resize(std::min(found.size(), kListed));
+  throw InputError::InFile(dir.string(), "a directory, but not one written by 'kinefit synth' (it holds no measurements.tsv); " +
+                                             (found.empty() ? std::string("it holds no lab files (.c3d, .trc, .sto, .tsv) either")
+                                                            : "lab files in it: " + Join(found) +
+                                                                  (more ? fmt::format(" and {} more", more) : "")) +
+                                             ". Give one measurement file to --data");
+}
+}  // namespace
+
 LabData LoadLabData(const std::filesystem::path& path) {
   LabData d;
   const std::string file = path.string();
@@ -164,7 +187,11 @@ LabData LoadLabData(const std::filesystem::path& path) {
   };
   // A FIFO would block for ever, a link loop throw deep inside; a missing file is named below.
   std::error_code ec;
-  if (std::filesystem::exists(std::filesystem::symlink_status(path, ec))) RequireFileOrDirectory(path);
+  if (!std::filesystem::exists(std::filesystem::symlink_status(path, ec))) {
+    throw InputError::InFile(file, "no such file or directory");
+  }
+  RequireFileOrDirectory(path);
+  if (std::filesystem::is_directory(path)) RequireSynthDirectory(path);
   if (std::filesystem::is_directory(path) || ext == ".tsv") {
     d.format = LabFormat::kKinefit;
     d.measurements = ReadMeasurements(path);

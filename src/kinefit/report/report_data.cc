@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "kinefit/common/error.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/io/sto.h"
@@ -232,7 +233,7 @@ json BuildReportData(const ReportInput& in) {
   out["summary"] = summary;
   out["dir"] = dir.string();
   out["title"] = fmt::format("kinefit report: {} ({} solver), {}", model.name(), summary.value("solver", std::string("?")),
-                             dir.filename().empty() ? dir.string() : dir.filename().string());
+                             LastName(dir).empty() ? dir.string() : LastName(dir));
   out["model"] = ModelJson(model);
 
   // Segment poses: the frames and the time axis of everything else.

@@ -1,0 +1,27 @@
+#include "kinefit/common/file_id.h"
+
+#include <fmt/format.h>
+
+#include "kinefit/common/files.h"
+
+namespace kinefit {
+
+std::string LastName(const std::filesystem::path& path) {
+  std::filesystem::path p = path;
+  while (!p.has_filename() && p.has_relative_path()) p = p.parent_path();
+  return p.filename().string();
+}
+
+std::uint64_t Fnv1a64(std::string_view data) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : data) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+std::string HashFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::filesystem::path file = std::filesystem::is_directory(path, ec) ? path / "measurements.tsv" : path;
+  return fmt::format("fnv1a64:{:016x}", Fnv1a64(ReadFile(file)));
+}
+
+}  // namespace kinefit
