@@ -200,6 +200,8 @@ nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const Ru
     j["joints"] = joints;
   }
   j["warnings"] = r.warnings;
+  j["doubts"] = r.doubts;
+  j["provenance"] = info.provenance;
   return j;
 }
 
@@ -214,6 +216,9 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
   if (!info.run_id.empty()) mot.header.emplace_back("kinefit_run", info.run_id);
   mot.header.emplace_back("kinefit_angles", std::string(ToString(AngleColumnsFor(model, info.angles).convention)));
   const std::vector<std::string>& labels = mot.labels;
+  for (const auto& [key, value] : info.provenance.items()) {
+    mot.header.emplace_back("kinefit_" + key, value.is_string() ? value.get<std::string>() : value.dump());
+  }
   io::WriteSto(dir / "joint_angles.mot", mot);
   written.push_back(dir / "joint_angles.mot");
 
