@@ -9,24 +9,16 @@
 #include <vector>
 
 #include "kinefit/calibration/calibration.h"
+#include "kinefit/calibration/settings.h"
 
 namespace kinefit::cli {
 
-struct CalibrateArgs {
+// The calibration settings (reference posture, frame selection, ...) are the library's
+// (calibration/settings.h).
+struct CalibrateArgs : CalibrationSettings {
   std::string model = "lower-limb", sensors, map, out, json, name;
   std::vector<std::string> data;
-  int reference_exercise = 1;  // 1-based on the command line
-  double reference_at_s = NAN, reference_duration_s = 0.5;
-  std::string frame_selection = "rotation", lateral_axis = "hip-line";
-  double min_rotation_change_deg = 2.0, epsilon_k_mm = 2.0;
-  bool keep_unmoved = false, no_refine = false, refine_centres = false, accept_problems = false;
-  int refine_frames = 1000, refine_iterations = 100;
-  std::vector<std::string> landmarks;  // JOINT=SENSOR[,SENSOR...]
-  std::vector<std::string> hip_regressions;  // JOINT=harrington|davis|bell
-  std::string pelvis_landmarks;              // LASI,RASI,PSIS[,PSIS]
-  double leg_length_mm = 0.0;
-  std::vector<std::string> time_ranges;      // T0:T1 (every file) or N=T0:T1 (file N, from 1)
-  double hinge_tolerance = 0.02;       // CalibrationOptions::singular_ratio_tolerance
+  bool accept_problems = false;
 };
 
 void RegisterCalibrateCommand(CLI::App& app);

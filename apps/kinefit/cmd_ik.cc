@@ -7,7 +7,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
 #include "kinefit/ik/outputs.h"
-#include "kinefit/ik/weights_file.h"
+#include "kinefit/ik/tracking_setup.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
@@ -20,68 +20,6 @@
 #include "kinefit/opensim/ik_tool.h"
 
 namespace kinefit::cli {
-
-namespace {
-double LockNumber(std::string_view token, const std::string& text, const std::string& what) {
-  const auto v = ParseDouble(token);
-  if (!v || !std::isfinite(*v)) throw InputError("--lock '" + text + "': " + what);
-  return *v;
-}
-}  // namespace
-
-// JOINT:AXES[:STIFFNESS|hard][@T0-T1], AXES e.g. 3 or 23 or 2,3: one lock per axis.
-std::vector<LockSpec> ParseLockArg(const std::string& text) {
-  const std::string form = "JOINT:AXES[:STIFFNESS|hard][@T0-T1], e.g. LKnee:23, LKnee:3:1e3, LAnkle:123:hard@2-4";
-  std::string body = text, interval;
-  if (const auto at = text.find('@'); at != std::string::npos) {
-    body = text.substr(0, at);
-    interval = text.substr(at + 1);
-  }
-  const auto parts = SplitEach(body, ':');
-  if (parts.size() < 2 || parts.size() > 3 || parts[0].empty() || parts[1].empty()) {
-    throw InputError("--lock '" + text + "': expected " + form);
-  }
-  LockSpec lock;
-  lock.joint = std::string(parts[0]);
-  if (parts.size() == 3) {
-    if (parts[2] == "hard") {
-      lock.mode = "hard";
-    } else {
-      lock.stiffness = LockNumber(parts[2], text, "stiffness must be a positive number or 'hard'");
-      if (!(lock.stiffness > 0.0 && lock.stiffness <= 1e12)) {
-        throw InputError("--lock '" + text + "': stiffness must be a positive number up to 1e12, or 'hard'");
-      }
-    }
-  }
-  if (!interval.empty()) {
-    const auto dash = interval.find('-', 1);
-    const std::string bad = "the interval must be T0-T1 in seconds";
-    if (dash == std::string::npos) throw InputError("--lock '" + text + "': " + bad);
-    lock.t_begin_s = LockNumber(interval.substr(0, dash), text, bad);
-    lock.t_end_s = LockNumber(interval.substr(dash + 1), text, bad);
-    if (!(lock.t_begin_s <= lock.t_end_s)) throw InputError("--lock '" + text + "': T0 must not be after T1");
-  }
-  std::vector<LockSpec> out;
-  bool seen[4] = {false, false, false, false};
-  for (char c : parts[1]) {
-    if (c == ',') continue;
-    if (c < '1' || c > '3') throw InputError("--lock '" + text + "': axes are digits 1, 2, 3");
-    if (seen[c - '0']) throw InputError("--lock '" + text + "': axis " + std::string(1, c) + " is given twice");
-    seen[c - '0'] = true;
-    lock.axis = c - '0';
-    out.push_back(lock);
-  }
-  if (out.empty()) throw InputError("--lock '" + text + "': expected " + form);
-  return out;
-}
-
-std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args) {
-  std::vector<LockSpec> out;
-  for (const auto& a : args) {
-    for (LockSpec& l : ParseLockArg(a)) out.push_back(std::move(l));
-  }
-  return out;
-}
 
 void RequireInputsKept(const OutputSet& set, const IkArgs& a) {
   set.RequireNotReplaced(a.data, "--data");
@@ -118,40 +56,18 @@ std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& mode
 
 IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::path& dir, bool print) {
   Stage reading("reading the model and the measurements");
-  Model model = opensim::LoadAnyModel(a.model, a.sensors);
-  if (model.sensors().empty() && a.map.empty()) {
-    throw InputError("model '" + model.name() + "' has no sensors: give --sensors (a built-in set such as v1-markers, or a file), or --map");
-  }
-  if (!a.locks.empty()) model = WithLocks(model, ExpandLocks(a.locks));
+  Model loaded = opensim::LoadAnyModel(a.model, a.sensors);
   std::vector<std::string> notes;
-  std::string model_yaml;  // written beside the outputs when the map gave the model its sensors
-  Measurements data = LoadMeasurements(a.data, &notes);
-  if (!a.map.empty()) {  // lab labels → the model's sensors (docs/real-data.md)
-    const SensorMap map = LoadSensorMap(a.map);
-    data = ApplySensorMap(map, data, nullptr, &notes);
-    if (model.sensors().empty()) {
-      model = ModelWithMapSensors(model, map, data, &notes);
-      model_yaml = ModelToYaml(model, "the model kinefit ik used: sensors from map " + map.source);
-    }
-  }
+  Measurements raw = LoadMeasurements(a.data, &notes);
+  TrackingInputs in = PrepareTrackingInputs(std::move(loaded), std::move(raw), a.map, a.locks);
+  notes.insert(notes.end(), in.notes.begin(), in.notes.end());
+  const Model& model = in.model;
+  const Measurements& data = in.data;
+  // written beside the outputs when the map gave the model its sensors
+  const std::string model_yaml = in.sensors_from_map ? ModelToYaml(model, "the model kinefit ik used: sensors from map " + in.map_source) : "";
   CheckOutputNames(model);
   if (print) for (const auto& n : notes) fmt::print("note: {}\n", n);
-  TrackingOptions o;
-  if (a.solver == "penalty") o.solver = SolverKind::kPenalty;
-  else if (a.solver != "lm") throw InputError("--solver must be lm or penalty, got '" + a.solver + "'");
-  o.rate_hz = a.rate_hz;
-  o.realtime = a.realtime;
-  o.allow_underdetermined = a.allow_underdetermined;
-  o.max_gap_fill_s = a.fill_gaps_s;
-  if (a.dropout_policy == "hold") o.dropout_policy = DropoutPolicy::kHold;
-  else if (a.dropout_policy != "remove") throw InputError("--dropout-policy must be remove or hold");
-  if (!a.robust.empty()) o.lm.robust_loss = ParseRobustLoss(a.robust);
-  if (!a.weights.empty()) ApplyWeightsFile(a.weights, model, o.lm);
-  if (a.smooth_deg < 0.0 || !std::isfinite(a.smooth_deg)) throw InputError("--smooth must be a positive number of degrees per frame");
-  if (a.smooth_deg > 0.0) {
-    o.lm.prior_always = true;
-    o.lm.prior_sigma = a.smooth_deg * M_PI / 180.0;
-  }
+  const TrackingOptions o = MakeTrackingOptions(a, model);
 
   std::filesystem::path reference;
   const std::optional<io::NumericTable> reference_table = ReadReference(a, model, &reference);

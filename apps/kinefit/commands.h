@@ -10,6 +10,7 @@
 #include "calibrate_command.h"
 #include "kinefit/common/output_set.h"
 #include "kinefit/ik/outputs.h"
+#include "kinefit/ik/tracking_setup.h"
 #include "kinefit/report/report.h"
 #include "kinefit/model/model_spec.h"
 
@@ -26,13 +27,10 @@ void RegisterRunCommand(CLI::App& app);
 void RegisterC3dCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
-struct IkArgs {
-  std::string model = "lower-limb", sensors, data, out, solver = "lm", weights, robust, dropout_policy = "remove", reference;
+// The tracking settings (solver, locks, weights, ...) are the library's (ik/tracking_setup.h).
+struct IkArgs : TrackingSettings {
+  std::string model = "lower-limb", sensors, data, out, reference;
   std::string map;  // sensor map for lab files (motion/sensor_map.h)
-  std::vector<std::string> locks;
-  double rate_hz = 0.0, fill_gaps_s = 0.0;
-  double smooth_deg = 0.0;  // > 0: constant-velocity prior on every frame with this σ
-  bool realtime = false, allow_underdetermined = false;
   bool no_report = false;  // skip OUT/report.html
   // OpenSim's IK tool (opensim/ik_tool.h): a Setup_IK.xml, or an .osim --model.
   std::string setup;
@@ -53,7 +51,6 @@ void RequireInputsKept(const OutputSet& set, const IkArgs& args);
 // The options of `ik` that tune tracking (solver, locks, weights, dropouts, report), for
 // the commands that track after something else (run).
 void AddTrackingOptions(CLI::App* command, IkArgs& a);
-std::vector<LockSpec> ExpandLocks(const std::vector<std::string>& args);
 // `kinefit run`: calibrate from a.calibrate.data into out/subject.yaml and
 // out/calibration.json, then track every trial with that model (cmd_run.cc). One trial is
 // tracked into out/`trial_subdir` when set, else into out; several into out/<trial name>/.

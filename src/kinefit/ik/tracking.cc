@@ -261,6 +261,17 @@ State InitialPostureFromSensors(const Model& model, std::span<const Sample> samp
   return state;
 }
 
+State AssembleInitialPosture(const Model& model, const TrackingOptions& options, const FrameTargets& first) {
+  State state = InitialPostureFromSensors(model, first.samples, State::Reference(model));
+  LmOptions assemble = options.lm;
+  assemble.max_iterations = 500;
+  assemble.time_budget_us = 0.0;
+  LmSolver assembler(model, assemble);
+  std::vector<Pose> X(model.segments().size());
+  assembler.Solve(first, state, X);
+  return state;
+}
+
 std::unique_ptr<FrameSolver> MakeSolver(const Model& model, const TrackingOptions& options) {
   LmOptions lm = options.lm;
   if (options.realtime) {
@@ -337,15 +348,7 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
   // the iteration cap lifted (a cold start, like Simbody's assemble before track).
   std::vector<Sample> samples(ns), held(ns);
   for (std::size_t s = 0; s < ns; ++s) samples[s] = m.at(0, s);
-  State state = InitialPostureFromSensors(model, samples, State::Reference(model));
-  {
-    LmOptions assemble = options.lm;
-    assemble.max_iterations = 500;
-    assemble.time_budget_us = 0.0;
-    LmSolver assembler(model, assemble);
-    std::vector<Pose> X(model.segments().size());
-    assembler.Solve({m.time_s[0], samples}, state, X);
-  }
+  State state = AssembleInitialPosture(model, options, {m.time_s[0], samples});
   solver->Reset(state);
   for (std::size_t s = 0; s < ns; ++s) held[s] = m.at(0, s);
 

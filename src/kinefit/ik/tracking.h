@@ -94,6 +94,11 @@ Measurements PrepareMeasurements(const Model& model, const Measurements& data, c
 // keep the `fallback` rotation. Joints hold by construction.
 State InitialPostureFromSensors(const Model& model, std::span<const Sample> samples, const State& fallback);
 
+// The posture a trial starts from: InitialPostureFromSensors on the first frame, then
+// assembled by the LM solver with the iteration cap lifted (a cold start, like Simbody's
+// assemble before track). Allocates: once per trial, not per frame.
+State AssembleInitialPosture(const Model& model, const TrackingOptions& options, const FrameTargets& first);
+
 // Creates the solver named by options (LM; the penalty solver when it is built in).
 std::unique_ptr<FrameSolver> MakeSolver(const Model& model, const TrackingOptions& options);
 
