@@ -6,7 +6,7 @@
 
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/common/text.h"
-#include "kinefit/ik/outputs.h"
+#include "kinefit/results/outputs.h"
 #include "realdata_util.h"
 
 namespace kinefit {
