@@ -45,3 +45,8 @@ if(KINEFIT_SIMBODY_BASELINE)
                  DEPS kinefit_simbody_baseline kinefit_ik kinefit_synth kinefit_opensim)
   endif()
 endif()
+
+# Issue 19: OpenSense's IMU IK on the Rajagopal model and the tutorial's walk (../shared).
+add_executable(imu_benchmark imu_benchmark.cc)
+target_link_libraries(imu_benchmark PRIVATE kinefit_opensim_ik benchmark::benchmark)
+target_compile_definitions(imu_benchmark PRIVATE KINEFIT_SHARED_DIR="${KINEFIT_SHARED_DIR}")

@@ -18,6 +18,7 @@
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
 #include "kinefit/opensim/ik_tool.h"
+#include "kinefit/opensim/imu_tool.h"
 
 namespace kinefit::cli {
 
@@ -203,6 +204,7 @@ bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem:
 
 // `ik --setup` or `ik --model X.osim`: OpenSim's IK tool, OpenSim's outputs.
 void RunOpenSimIk(const IkArgs& a) {
+  if (!a.setup.empty() && opensim::SetupToolName(a.setup) == "IMUInverseKinematicsTool") return RunImuIk(a);
   opensim::IkToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
   o.marker_file = a.data;

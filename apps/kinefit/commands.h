@@ -24,6 +24,7 @@ void RegisterConvertCommand(CLI::App& app);
 void RegisterCalibrateCommand(CLI::App& app);
 void RegisterRunCommand(CLI::App& app);
 void RegisterC3dCommand(CLI::App& app);
+void RegisterImuPlaceCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
 struct IkArgs {
@@ -44,6 +45,8 @@ struct IkRun {
   RunInfo info;
   std::optional<AngleErrors> truth;
 };
+// `ik --setup` with an IMUInverseKinematicsTool setup: OpenSense's IMU IK (cmd_imu.cc).
+void RunImuIk(const IkArgs& args);
 // Tracks into its own output set at args.out (common/output_set.h).
 IkRun RunIk(const IkArgs& args, bool print);
 // Tracks into `dir`, a directory of `set` (several trials share one set in `run`).

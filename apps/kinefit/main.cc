@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   kinefit::cli::RegisterReportCommand(app);
   kinefit::cli::RegisterConvertCommand(app);
   kinefit::cli::RegisterC3dCommand(app);
+  kinefit::cli::RegisterImuPlaceCommand(app);
   const char* stage = "starting";
   try {
     app.parse(argc, argv);

@@ -60,6 +60,15 @@ io::NumericTable IkMarkerErrorsTable(std::span<const double> time_s, const Eigen
   return t;
 }
 
+io::NumericTable ImuOrientationErrorsTable(std::span<const double> time_s, const std::vector<std::string>& imus,
+                                           const Eigen::MatrixXd& errors_rad) {
+  CheckRows(time_s, errors_rad, static_cast<Eigen::Index>(imus.size()), "IMU orientation errors");
+  io::NumericTable t = Table("Orientation Errors from IK", time_s, false);
+  t.labels = imus;
+  t.values = errors_rad;
+  return t;
+}
+
 io::NumericTable IkMarkerLocationsTable(std::span<const double> time_s, const std::vector<std::string>& markers,
                                         const Eigen::MatrixXd& locations_m) {
   CheckRows(time_s, locations_m, 3 * static_cast<Eigen::Index>(markers.size()), "IK marker locations");
@@ -95,5 +104,7 @@ std::string IkMarkerErrorsFileName(const std::string& tool_name) { return tool_n
 std::string IkMarkerLocationsFileName(const std::string& tool_name) {
   return tool_name + "_ik_model_marker_locations.sto";
 }
+
+std::string ImuOrientationErrorsFileName(const std::string& tool_name) { return tool_name + "_orientationErrors.sto"; }
 
 }  // namespace kinefit::opensim

@@ -7,6 +7,9 @@
 //   <tool>_ik_model_marker_locations.sto
 //                                   "Model Marker Locations from IK": <marker>_tx/_ty/_tz
 //                                   in ground (m)
+// and OpenSense's IMUInverseKinematicsTool:
+//   <tool>_orientationErrors.sto    "Orientation Errors from IK": per IMU the angle (rad)
+//                                   between the model's and the measured orientation
 // Pure formatting: the caller passes values in SI units (rad, m).
 #pragma once
 
@@ -31,6 +34,10 @@ io::NumericTable IkMarkerErrorsTable(std::span<const double> time_s, const Eigen
 io::NumericTable IkMarkerLocationsTable(std::span<const double> time_s, const std::vector<std::string>& markers,
                                         const Eigen::MatrixXd& locations_m);
 
+// errors_rad: one row per time, one column per IMU in `imus`.
+io::NumericTable ImuOrientationErrorsTable(std::span<const double> time_s, const std::vector<std::string>& imus,
+                                           const Eigen::MatrixXd& errors_rad);
+
 // The inverse of IkMotionTable, for reading OpenSim's motions (.mot/.sto of coordinates):
 // one column per `coordinates` entry in SI units, rotational columns converted from
 // degrees when the table says inDegrees=yes (as SimbodyEngine::convertDegreesToRadians).
@@ -41,5 +48,6 @@ Eigen::MatrixXd MotionToSi(const io::NumericTable& motion, const std::vector<Osi
 // File names as OpenSim forms them from the tool's name.
 std::string IkMarkerErrorsFileName(const std::string& tool_name);     // NAME_ik_marker_errors.sto
 std::string IkMarkerLocationsFileName(const std::string& tool_name);  // NAME_ik_model_marker_locations.sto
+std::string ImuOrientationErrorsFileName(const std::string& tool_name);  // NAME_orientationErrors.sto
 
 }  // namespace kinefit::opensim

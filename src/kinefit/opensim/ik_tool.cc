@@ -181,16 +181,18 @@ IkToolResult SolveIkProblem(const IkProblem& p, double step_tolerance) {
   return r;
 }
 
-Eigen::MatrixXd OsimCoordinateValues(const IkProblem& p, const IkToolResult& r) {
-  Eigen::MatrixXd q(static_cast<Eigen::Index>(r.states.size()), static_cast<Eigen::Index>(p.osim.coordinates.size()));
-  for (std::size_t c = 0; c < p.osim.coordinates.size(); ++c) {
-    const int mc = p.model.FindCoordinate(p.osim.coordinates[c].name);
-    for (std::size_t f = 0; f < r.states.size(); ++f) {
-      q(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c)) = CoordinateValue(p.model, r.states[f], mc);
+Eigen::MatrixXd OsimCoordinateValues(const OsimModel& osim, const Model& model, const std::vector<State>& states) {
+  Eigen::MatrixXd q(static_cast<Eigen::Index>(states.size()), static_cast<Eigen::Index>(osim.coordinates.size()));
+  for (std::size_t c = 0; c < osim.coordinates.size(); ++c) {
+    const int mc = model.FindCoordinate(osim.coordinates[c].name);
+    for (std::size_t f = 0; f < states.size(); ++f) {
+      q(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(c)) = CoordinateValue(model, states[f], mc);
     }
   }
   return q;
 }
+
+Eigen::MatrixXd OsimCoordinateValues(const IkProblem& p, const IkToolResult& r) { return OsimCoordinateValues(p.osim, p.model, r.states); }
 
 std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const IkToolResult& r, const IkToolOutputs& out,
                                                       const std::filesystem::path& dir) {

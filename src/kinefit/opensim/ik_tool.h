@@ -69,6 +69,8 @@ IkToolResult SolveIkProblem(const IkProblem& problem, double step_tolerance = 1e
 
 // Per frame × OpenSim coordinate (CoordinateSet order), SI units: what the .mot holds.
 Eigen::MatrixXd OsimCoordinateValues(const IkProblem& problem, const IkToolResult& result);
+// The same for any states of `model`, a model built from `osim` (the IMU tool's too).
+Eigen::MatrixXd OsimCoordinateValues(const OsimModel& osim, const Model& model, const std::vector<State>& states);
 
 // Writes what OpenSim's tool writes into `out_dir` (`motion_file`, plus
 // <tool>_ik_marker_errors.sto and, when asked, <tool>_ik_model_marker_locations.sto),
