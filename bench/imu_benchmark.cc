@@ -6,6 +6,7 @@
 // Counter: LM iterations per frame.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
 
@@ -19,7 +20,6 @@ const std::filesystem::path kDir = std::filesystem::path(KINEFIT_SHARED_DIR) / "
 
 struct Walk {
   opensim::ImuIkProblem problem;
-  State start;  // the tool's first-frame solution
 };
 
 // The tutorial's placer and IK setups, as `kinefit imu-place` and `kinefit ik --setup` run them.
@@ -35,12 +35,11 @@ std::unique_ptr<Walk> LoadWalk() {
                                           io::ReadOpenSenseQuaternions(kDir / "walking_orientations.sto"),
                                           opensim::SensorToOpenSimRotation(ik.sensor_to_opensim_rotations),
                                           ik.orientation_weights, ik.t_begin_s, ik.t_end_s, "walking_orientations.sto");
-  w->start = opensim::SolveImuIk(w->problem).states[0];
   return w;
 }
 
 // One frame per iteration, in order, warm-started from the previous frame as the tool
-// runs; the walk restarts from the tool's first frame. Arg: step tolerance exponent.
+// runs; the walk restarts from the tool's first frame (ImuIkStart, not timed). Arg: step tolerance exponent.
 void BM_RajagopalImuWalk(benchmark::State& bs) {
   if (!std::filesystem::exists(kDir)) {
     bs.SkipWithError("../shared/data/imu/opensense not found");
@@ -49,15 +48,16 @@ void BM_RajagopalImuWalk(benchmark::State& bs) {
   static const std::unique_ptr<Walk> walk = LoadWalk();
   const opensim::ImuIkProblem& p = walk->problem;
   const double tolerance = std::pow(10.0, -static_cast<double>(bs.range(0)));
-  LmSolver solver(p.model, opensim::ImuIkSolverOptions(p, tolerance));
-  std::vector<Pose> X(p.model.segments().size());
+  LmSolver solver(p.solver_model, opensim::ImuIkSolverOptions(p, tolerance));
+  std::vector<Pose> X(p.solver_model.segments().size());
   const std::size_t nf = p.data.num_frames(), ns = p.data.num_sensors();
-  State state = walk->start;
+  const State start = opensim::ImuIkStart(p, solver);
+  State state = start;
   std::size_t f = 0;
   long iterations = 0;
   for (auto _ : bs) {
     if (f == 0) {
-      state = walk->start;
+      state = start;
       solver.Reset(state);
     }
     const FrameReport r = solver.Solve({p.data.time_s[f], std::span(p.data.samples).subspan(f * ns, ns)}, state, X);
@@ -66,7 +66,8 @@ void BM_RajagopalImuWalk(benchmark::State& bs) {
     f = (f + 1) % nf;
   }
   bs.counters["iterations"] = benchmark::Counter(static_cast<double>(iterations), benchmark::Counter::kAvgIterations);
-  bs.counters["dof"] = p.model.num_dof();
+  bs.counters["dof"] = p.solver_model.num_dof();
+  bs.counters["segments"] = static_cast<double>(p.solver_model.segments().size());
   bs.counters["imus"] = static_cast<double>(ns);
 }
 // 1e-10 rad: the tool's tolerance (kinefit ik --setup); 1e-6 rad: far below any IMU's error.

@@ -65,20 +65,26 @@ std::string FieldWhere(const IkToolSetup& s, const std::string& field) {
   return s.file + ":" + (line != s.lines.end() ? std::to_string(line->second) : "?") + ": <" + field + ">: ";
 }
 
-// Locks every coordinate the IMUs cannot observe: translations (orientations carry no
-// position) and the coordinates of joints with no IMU at or below their child. Returns
-// their names. Coupled coordinates follow their coupler and stay free.
-std::vector<std::string> HoldUnobserved(ModelSpec& spec, const OsimModel& om) {
+// The segments with an IMU and their ancestors: what the IMUs' orientations depend on.
+std::set<std::string> SegmentsAboveImus(const ModelSpec& spec) {
   std::map<std::string, std::string> parent_of;
   for (const JointSpec& j : spec.joints) parent_of[j.child] = j.parent;
-  std::set<std::string> observed;
+  std::set<std::string> above;
   for (const SensorSpec& s : spec.sensors) {
-    for (std::string seg = s.segment; observed.insert(seg).second;) {
+    for (std::string seg = s.segment; above.insert(seg).second;) {
       const auto it = parent_of.find(seg);
       if (it == parent_of.end()) break;
       seg = it->second;
     }
   }
+  return above;
+}
+
+// Locks every coordinate the IMUs cannot observe: translations (orientations carry no
+// position) and the coordinates of joints with no IMU at or below their child. Returns
+// their names. Coupled coordinates follow their coupler and stay free.
+std::vector<std::string> HoldUnobserved(ModelSpec& spec, const OsimModel& om) {
+  const std::set<std::string> observed = SegmentsAboveImus(spec);
   std::set<std::string> dependent;
   for (const CouplerSpec& c : spec.couplers) dependent.insert(c.dependent);
   std::vector<std::string> held;
@@ -96,20 +102,60 @@ std::vector<std::string> HoldUnobserved(ModelSpec& spec, const OsimModel& om) {
   return held;
 }
 
-// Frame 0 from the default pose with the root turned about the vertical to each quarter
-// turn: the walk may head anywhere in ground, and a start half a turn off is a saddle.
-State FirstFrameStart(const ImuIkProblem& p, LmSolver& solver, std::span<Pose> X) {
+// The solver's model: `full` without the segments below which no IMU sits (arms, toes,
+// patellae of a lower-body IMU set). They cannot change the objective; leaving them out
+// halves the forward kinematics. Couplers and locks of dropped joints go with them; when
+// a kept joint's function or coupler reads a dropped coordinate, nothing is dropped.
+Model SolverModel(const Model& full) {
+  ModelSpec spec = ToSpec(full);
+  const std::set<std::string> keep = SegmentsAboveImus(spec);
+  std::set<std::string> kept_coordinates, dropped_coordinates;
+  for (const JointSpec& j : spec.joints) {
+    for (const CoordinateSpec& c : j.coordinates) (keep.count(j.child) > 0 ? kept_coordinates : dropped_coordinates).insert(c.name);
+  }
+  const auto reads_dropped = [&](const std::vector<std::string>& names) {
+    return std::any_of(names.begin(), names.end(), [&](const std::string& n) { return dropped_coordinates.count(n) > 0; });
+  };
+  for (const JointSpec& j : spec.joints) {
+    if (keep.count(j.child) == 0) continue;
+    for (const TransformAxisSpec& a : j.transform) {
+      if (reads_dropped(a.coordinates)) return full;
+    }
+  }
+  for (const CouplerSpec& c : spec.couplers) {
+    if (kept_coordinates.count(c.dependent) > 0 && reads_dropped(c.independent)) return full;
+  }
+  // Lengths serve scaling and reports, never the solver; dropping children must not make
+  // one undefined.
+  for (std::size_t i = 0; i < spec.segments.size(); ++i) {
+    const double length = full.segments()[i].length_m;
+    spec.segments[i].length_m = length > 0.0 ? length : 1.0;
+  }
+  std::erase_if(spec.segments, [&](const SegmentSpec& x) { return keep.count(x.name) == 0; });
+  std::erase_if(spec.joints, [&](const JointSpec& x) { return keep.count(x.child) == 0; });
+  std::erase_if(spec.couplers, [&](const CouplerSpec& x) { return dropped_coordinates.count(x.dependent) > 0; });
+  std::erase_if(spec.locks, [&](const LockSpec& x) {
+    return dropped_coordinates.count(x.coordinate) > 0 ||
+           (x.coordinate.empty() && std::none_of(spec.joints.begin(), spec.joints.end(), [&](const JointSpec& j) { return j.name == x.joint; }));
+  });
+  return BuildModel(spec);
+}
+
+}  // namespace
+
+State ImuIkStart(const ImuIkProblem& p, LmSolver& solver) {
   const std::size_t ns = p.data.num_sensors();
   const FrameTargets targets{p.data.time_s[0], std::span(p.data.samples).first(ns)};
-  const State reference = State::Reference(p.model);
-  const Pose root = RootPose(p.model, reference);
+  std::vector<Pose> X(p.solver_model.segments().size());
+  const State reference = State::Reference(p.solver_model);
+  const Pose root = RootPose(p.solver_model, reference);
   State best = reference;
   double best_cost = std::numeric_limits<double>::infinity();
   for (int k = 0; k < 4; ++k) {
     State s = reference;
     Pose turned = root;
     turned.R = Eigen::AngleAxisd(k * std::numbers::pi / 2.0, p.osim.up).toRotationMatrix() * root.R;
-    SetRootPose(p.model, turned, s);
+    SetRootPose(p.solver_model, turned, s);
     solver.Reset(s);
     const FrameReport rep = solver.Solve(targets, s, X);
     if (rep.cost < best_cost) {
@@ -117,9 +163,18 @@ State FirstFrameStart(const ImuIkProblem& p, LmSolver& solver, std::span<Pose> X
       best = s;
     }
   }
+  solver.Reset(best);
   return best;
 }
 
+void ToFullState(const ImuIkProblem& p, const State& solved, State& full) {
+  for (std::size_t i = 0; i < p.full_q_index.size(); ++i) full.q[p.full_q_index[i]] = solved.q[static_cast<Eigen::Index>(i)];
+  for (std::size_t j = 0; j < p.full_joint.size(); ++j) full.R_jointP_jointC[static_cast<std::size_t>(p.full_joint[j])] = solved.R_jointP_jointC[j];
+  full.R_root = solved.R_root;
+  EnforceCouplers(p.model, full);
+}
+
+namespace {
 }  // namespace
 
 Mat3 SensorToOpenSimRotation(const Vec3& xyz_rad) {
@@ -223,6 +278,12 @@ ImuIkProblem BuildImuIkProblem(OsimModel om, const io::OrientationTable& table, 
   }
   p.held = HoldUnobserved(spec, om);
   p.model = BuildModel(spec);
+  p.solver_model = SolverModel(p.model);
+  p.full_q_index.assign(static_cast<std::size_t>(p.solver_model.num_q()), -1);
+  for (const Coordinate& c : p.solver_model.coordinates()) {
+    if (c.q_index >= 0) p.full_q_index[static_cast<std::size_t>(c.q_index)] = p.model.coordinates()[static_cast<std::size_t>(p.model.FindCoordinate(c.name))].q_index;
+  }
+  for (const Joint& j : p.solver_model.joints()) p.full_joint.push_back(p.model.FindJoint(j.name));
   for (const UnobservedDof& u : CheckObservability(p.model).unobserved) p.warnings.push_back(u.message);
   p.osim = std::move(om);
 
@@ -270,22 +331,21 @@ LmOptions ImuIkSolverOptions(const ImuIkProblem& p, double step_tolerance) {
 }
 
 ImuIkResult SolveImuIk(const ImuIkProblem& p, double step_tolerance) {
-  LmSolver solver(p.model, ImuIkSolverOptions(p, step_tolerance));
+  LmSolver solver(p.solver_model, ImuIkSolverOptions(p, step_tolerance));
   const std::size_t nf = p.data.num_frames(), ns = p.data.num_sensors();
-  std::vector<Pose> X(p.model.segments().size());
+  std::vector<Pose> X(p.solver_model.segments().size());
   KinematicsData kd(p.model);
-  State state = FirstFrameStart(p, solver, X);
-  solver.Reset(state);
-  ImuIkResult r{std::vector<State>(nf, state), Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns)),
-                std::vector<double>(nf), 0};
+  State state = ImuIkStart(p, solver);
+  ImuIkResult r{std::vector<State>(nf, State::Reference(p.model)),
+                Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns)), std::vector<double>(nf), 0};
   Eigen::VectorXd errors(static_cast<Eigen::Index>(ns));  // no allocation below
   for (std::size_t f = 0; f < nf; ++f) {
     const auto t_start = std::chrono::steady_clock::now();
     const FrameReport rep = solver.Solve({p.data.time_s[f], std::span(p.data.samples).subspan(f * ns, ns)}, state, X);
     r.solve_us[f] = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t_start).count();
     if (rep.termination != Termination::kConverged) ++r.not_converged;
-    r.states[f] = state;
-    OrientationErrors(p, f, state, kd, errors);
+    ToFullState(p, state, r.states[f]);
+    OrientationErrors(p, f, r.states[f], kd, errors);
     r.orientation_error_rad.row(static_cast<Eigen::Index>(f)) = errors.transpose();
   }
   return r;

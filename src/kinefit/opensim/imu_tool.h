@@ -73,6 +73,11 @@ ImuPlacerResult RunImuPlacer(const std::filesystem::path& setup, const ImuToolOv
 struct ImuIkProblem {
   OsimModel osim;
   Model model;                    // sensors: the IMUs in use (orientation); unobserved coordinates locked
+  // What the solver moves: `model` without the segments below which no IMU sits (their
+  // coordinates are held, so they cannot change the objective), and where its q entries
+  // and joints are in `model`.
+  Model solver_model;
+  std::vector<int> full_q_index, full_joint;
   std::vector<double> imu_weight; // per model sensor (OrientationWeightSet; default 1)
   Measurements data;              // frames in the time range, R_ground_imu per model sensor
   std::vector<std::string> held;  // coordinates held at their default: no IMU observes them
@@ -97,8 +102,16 @@ struct ImuIkResult {
 // (rad) alone, so that every frame reaches the optimum.
 LmOptions ImuIkSolverOptions(const ImuIkProblem& problem, double step_tolerance);
 
-// Solves every frame, warm-started from the previous one; the first starts from the
-// default pose with the root turned to the best of four headings. `step_tolerance`
+// The first frame's solution from the default pose with the root turned about the
+// vertical to each quarter turn (the walk may head anywhere in ground, and a start half
+// a turn off is a saddle); `solver` (on problem.solver_model) is reset to it.
+State ImuIkStart(const ImuIkProblem& problem, LmSolver& solver);
+// A solver_model state as a state of problem.model (held coordinates at their defaults,
+// couplers applied). No allocation.
+void ToFullState(const ImuIkProblem& problem, const State& solved, State& full);
+
+// Solves every frame, warm-started from the previous one, the first from ImuIkStart;
+// states are of problem.model. `step_tolerance`
 // (rad) is far tighter than OpenSim's accuracy 1e-5, so the objective is at or below its.
 ImuIkResult SolveImuIk(const ImuIkProblem& problem, double step_tolerance = 1e-10);
 
