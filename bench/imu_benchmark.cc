@@ -70,8 +70,8 @@ void BM_RajagopalImuWalk(benchmark::State& bs) {
   bs.counters["segments"] = static_cast<double>(p.solver_model.segments().size());
   bs.counters["imus"] = static_cast<double>(ns);
 }
-// 1e-10 rad: the tool's tolerance (kinefit ik --setup); 1e-6 rad: far below any IMU's error.
-BENCHMARK(BM_RajagopalImuWalk)->Arg(10)->Arg(6)->Unit(benchmark::kMicrosecond);
+// 1e-8 rad (5.7e-7°): the tool's tolerance (kinefit ik --setup); 1e-10 and 1e-6 rad: tighter and looser.
+BENCHMARK(BM_RajagopalImuWalk)->Arg(10)->Arg(8)->Arg(6)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace kinefit

@@ -232,6 +232,36 @@ TEST(Cli, IkTimeRangeOverridesTheSetups) {
   EXPECT_THAT(bad.output, HasSubstr("--time-range takes two times in seconds, start ≤ end"));
 }
 
+// OpenSense's tutorial setups, unchanged: imu-place writes the model with the IMU frames,
+// ik --setup on the IMU IK setup (dispatched on its root element) tracks the walk with it.
+TEST(Cli, ImuPlaceThenIkRunTheOpenSenseSetups) {
+  const auto d = std::filesystem::path(KINEFIT_SHARED_DIR) / "data/imu/opensense";
+  if (!std::filesystem::exists(d)) GTEST_SKIP() << "../shared/data not found: " << d.string();
+  const auto place = Temp("imu_place"), ik = Temp("imu_ik");
+  const Result p = RunKinefit("imu-place --setup " + (d / "imuPlacer_Setup.xml").string() + " --model " +
+                              (d / "Rajagopal2015_opensense.osim").string() + " -o " + place.string());
+  ASSERT_EQ(p.exit_code, 0) << p.output;
+  EXPECT_THAT(p.output, HasSubstr("placed 8 IMUs"));
+  const auto model = place / "calibrated_Rajagopal2015_opensense.osim";
+  EXPECT_THAT(kinefit::ReadFile(model), HasSubstr("<PhysicalOffsetFrame name=\"tibia_r_imu\">"));
+  const Result r = RunKinefit("ik --setup " + (d / "imuInverseKinematics_Setup.xml").string() + " --model " + model.string() +
+                              " -o " + ik.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("651 frames, 8 IMUs"));
+  EXPECT_THAT(r.output, HasSubstr("0 not converged"));
+  EXPECT_THAT(r.output, HasSubstr("pelvis_tx, pelvis_ty, pelvis_tz"));  // flagged: held
+  const auto mot = kinefit::io::ReadSto(ik / "walking_motion.sto");  // the setup's output_motion_file
+  EXPECT_TRUE(mot.in_degrees);
+  EXPECT_EQ(mot.time_s.front(), 10.5);
+  EXPECT_FALSE(std::filesystem::exists(ik / "_orientationErrors.sto"));  // report_errors false
+  const auto summary = nlohmann::json::parse(kinefit::ReadFile(ik / "summary.json"));
+  EXPECT_EQ(summary["frames_not_converged"].get<int>(), 0);
+  // Without a model the setup (which names none) cannot run: the message says what to give.
+  const Result bare = RunKinefit("ik --setup " + (d / "imuInverseKinematics_Setup.xml").string() + " -o " + ik.string());
+  EXPECT_EQ(bare.exit_code, 1) << bare.output;
+  EXPECT_THAT(bare.output, HasSubstr("--model"));
+}
+
 TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
   const auto& shared = kGait2354;
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();

@@ -111,9 +111,9 @@ State ImuIkStart(const ImuIkProblem& problem, LmSolver& solver);
 void ToFullState(const ImuIkProblem& problem, const State& solved, State& full);
 
 // Solves every frame, warm-started from the previous one, the first from ImuIkStart;
-// states are of problem.model. `step_tolerance`
-// (rad) is far tighter than OpenSim's accuracy 1e-5, so the objective is at or below its.
-ImuIkResult SolveImuIk(const ImuIkProblem& problem, double step_tolerance = 1e-10);
+// states are of problem.model. `step_tolerance` (rad; 1e-8 rad = 5.7e-7°) is far
+// tighter than OpenSim's accuracy 1e-5 and than any IMU's error.
+ImuIkResult SolveImuIk(const ImuIkProblem& problem, double step_tolerance = 1e-8);
 
 // The angle (rad) between each IMU's model and measured orientation at `state`, into
 // `errors` (one per model sensor); `kd` is scratch for the problem's model. No allocation.
