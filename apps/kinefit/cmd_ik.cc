@@ -20,6 +20,7 @@
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
 #include "kinefit/opensim/ik_tool.h"
+#include "kinefit/opensim/imu_tool.h"
 
 namespace kinefit::cli {
 
@@ -126,6 +127,7 @@ bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem:
 // outputs (segment poses, errors, summary.json, model.yaml) and report beside them, as one
 // output set.
 void RunOpenSimIk(const IkArgs& a) {
+  if (!a.setup.empty() && opensim::SetupToolName(a.setup) == "IMUInverseKinematicsTool") return RunImuIk(a);
   opensim::IkToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
   o.marker_file = a.data;

@@ -87,6 +87,8 @@ IkToolResult SolveIkProblem(const IkProblem& problem, const IkSolveOptions& opti
 
 // Per frame × OpenSim coordinate (CoordinateSet order), SI units: what the .mot holds.
 Eigen::MatrixXd OsimCoordinateValues(const IkProblem& problem, const IkToolResult& result);
+// The same for any states of `model`, a model built from `osim` (the IMU tool's too).
+Eigen::MatrixXd OsimCoordinateValues(const OsimModel& osim, const Model& model, const std::vector<State>& states);
 
 // The run as a kinefit tracking result (segment poses, marker errors, per-frame
 // diagnostics), for kinefit's own outputs and report beside OpenSim's files.
