@@ -14,6 +14,9 @@ namespace kinefit::cli {
 
 struct CalibrateArgs {
   std::string model = "lower-limb", sensors, map, out, json, name;
+  // The paths printed as written: `run` writes into its staging directory and names the
+  // final place. Empty: out, json.
+  std::string out_shown, json_shown;
   std::vector<std::string> data;
   int reference_exercise = 1;  // 1-based on the command line
   double reference_at_s = NAN, reference_duration_s = 0.5;

@@ -141,6 +141,9 @@ CalibrationOptions ToOptions(const CalibrateArgs& a, const std::vector<std::stri
 }  // namespace
 
 CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
+  // An unusable output fails now, not after the solve.
+  RequireWritableFile(a.out);
+  if (!a.json.empty()) RequireWritableFile(a.json);
   Model generic = opensim::LoadAnyModel(a.model, a.sensors);
   std::vector<Measurements> exercises;
   std::vector<std::string> names, notes;
@@ -183,14 +186,14 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
     if (!a.json.empty()) WriteCalibrationJson(a.json, r);
     throw InputError(fmt::format("calibration is not trustworthy ({} problem(s)): {}. {} was not written; fix the recordings, or "
                                  "pass --accept-problems to write it anyway",
-                                 r.problems.size(), Join(r.problems, "; "), a.out));
+                                 r.problems.size(), Join(r.problems, "; "), a.out_shown.empty() ? a.out : a.out_shown));
   }
   WriteFileAtomic(a.out, ModelToYaml(r.model, "Subject model calibrated by `kinefit calibrate` from " + Join(names) + " (generic model " +
                                                   r.generic_model_name + "; reference posture " + r.reference + ")."));
-  if (print) fmt::print("wrote {}\n", a.out);
+  if (print) fmt::print("wrote {}\n", a.out_shown.empty() ? a.out : a.out_shown);
   if (!a.json.empty()) {
     WriteCalibrationJson(a.json, r);
-    if (print) fmt::print("wrote {}\n", a.json);
+    if (print) fmt::print("wrote {}\n", a.json_shown.empty() ? a.json : a.json_shown);
   }
   return r;
 }

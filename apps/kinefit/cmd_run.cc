@@ -48,6 +48,8 @@ void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const fs::path& 
   for (const std::string& t : a.trials) set.RequireNotReplaced(t, "--data");
   c.out = (out / "subject.yaml").string();
   c.json = (out / "calibration.json").string();
+  c.out_shown = set.FinalPath(c.out).string();
+  c.json_shown = set.FinalPath(c.json).string();
   fmt::print("== calibration from {} exercise(s)\n", c.data.size());
   {
     Stage calibrating("calibrating");

@@ -387,6 +387,49 @@ TEST_F(Faults, FileSizeLimitFailsTheWriteAndKeepsThePreviousSet) {
   EXPECT_EQ(StagingLeftovers(out), 0) << "a failed run removes its staging directory";
 }
 
+// `run`: one set for calibration and tracking; a file-size limit fails it with exit 5 and
+// keeps the previous set; its messages name the final paths, never the staging directory.
+TEST_F(Faults, RunUnderAFileSizeLimitKeepsThePreviousSetAndNamesFinalPaths) {
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--motion", "calib-all", "--rate", "25", "-o", (dir_ / "all").string()}, dir_ / "a.log").code, 0);
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--rate", "25", "-o", (dir_ / "t1").string()}, dir_ / "b.log").code, 0);
+  const fs::path out = dir_ / "out";
+  const std::vector<std::string> run{"run", "--sensors", "v3-clusters", "--calibration", (dir_ / "all").string(), "--no-report", "-o",
+                                     out.string(), "--data", (dir_ / "t1").string()};
+  Outcome r = RunKinefit(run, dir_ / "run1.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("wrote " + (out / "subject.yaml").string() + "\n"));
+  EXPECT_THAT(r.output, HasSubstr("wrote " + (out / "calibration.json").string() + "\n"));
+  EXPECT_THAT(r.output, Not(HasSubstr(".tmp"))) << "a staging path was printed";
+  const std::string good = CheckOutputSet(out);
+  ChildOptions o;
+  o.file_size_bytes = 16 << 10;  // subject.yaml fits, segment_poses.csv does not
+  r = RunKinefit(run, dir_ / "run2.log", o);
+  EXPECT_EXIT_CODE(r, kResource);
+  EXPECT_THAT(r.output, HasSubstr("File too large"));
+  EXPECT_EQ(CheckOutputSet(out), good);
+  EXPECT_EQ(StagingLeftovers(out), 0);
+}
+
+TEST_F(Faults, CalibrateRefusesAnUnwritableOutputBeforeSolving) {
+  ASSERT_EQ(RunKinefit({"synth", "--model", "virtual-subject", "--motion", "calib-all", "--rate", "25", "-o", (dir_ / "all").string()}, dir_ / "a.log").code, 0);
+  const std::vector<std::string> base{"calibrate", "--sensors", "v3-clusters", "--data", (dir_ / "all").string()};
+  for (const auto& [option, path] : {std::pair{"-o", "/proc/kinefit-cannot-write/subject.yaml"}, std::pair{"-o", ""},
+                                     std::pair{"--json", "/proc/kinefit-cannot-write/calibration.json"}}) {
+    std::vector<std::string> args = base;
+    if (std::string(option) == "--json") args.insert(args.end(), {"-o", (dir_ / "subject.yaml").string()});
+    args.insert(args.end(), {option, path});
+    const Outcome r = RunKinefit(args, dir_ / "c.log");
+    EXPECT_EXIT_CODE(r, 1);
+    EXPECT_THAT(r.output, AnyOf(HasSubstr("cannot write into"), HasSubstr("is an empty string"))) << option << " " << path;
+    EXPECT_THAT(r.output, Not(HasSubstr("Calibration of model"))) << "the calibration ran before the output was checked";
+    EXPECT_FALSE(fs::exists(dir_ / "subject.yaml"));
+  }
+  fs::create_directories(dir_ / "adir");
+  const Outcome r = RunKinefit({"calibrate", "--sensors", "v3-clusters", "--data", (dir_ / "all").string(), "-o", (dir_ / "adir").string()}, dir_ / "d.log");
+  EXPECT_EXIT_CODE(r, 1);
+  EXPECT_THAT(r.output, HasSubstr("is a directory"));
+}
+
 TEST_F(Faults, UnwritableOutputLocationFailsBeforeTheSolve) {
   Outcome r = Ik(data(), "/proc/kinefit-cannot-write/out");
   EXPECT_EXIT_CODE(r, 1);
