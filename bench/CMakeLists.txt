@@ -2,6 +2,7 @@
 # The default solver (issue 3): µs per frame, iterations, heap allocations per frame.
 add_executable(ik_benchmark ik_benchmark.cc)
 target_link_libraries(ik_benchmark PRIVATE kinefit_ik kinefit_synth kinefit_opensim benchmark::benchmark)
+target_include_directories(ik_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # general_model.h: the chain model
 # The gait2354 scenarios read ../shared when it is there (bench_scenarios.h); the
 # agreement test gets the same path from kinefit_test, which reads this variable.
 get_filename_component(KINEFIT_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)

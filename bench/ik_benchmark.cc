@@ -10,6 +10,8 @@
 #include <new>
 
 #include "bench_scenarios.h"
+#include "general_model.h"
+#include "kinefit/kinematics/observability.h"
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/opensim/osim_model.h"
@@ -130,6 +132,30 @@ void BM_ModelSize(benchmark::State& s) {
   s.counters["dof"] = sc.model.num_dof();
 }
 
+// Long chains (issue 20, defect 6): a 200-segment chain of ball joints (603 DOF, two
+// markers per segment; tests/general_model.h) tracked frame by frame, and the
+// observability test of a 400-segment chain (1203 DOF), which `model show` runs.
+void BM_Chain200PerFrame(benchmark::State& s) {
+  static const Scenario sc = [] {
+    const Model model = testing::ChainModel(200);
+    const MotionCurves motion = bench::GenericMotion(model, 50.0, 0.4);
+    Scenario out{model, Synthesize(model, motion, {}), {}};
+    for (std::size_t f = 0; f < out.data.measurements.num_frames(); ++f) {
+      std::vector<Sample> x(model.sensors().size());
+      for (std::size_t k = 0; k < x.size(); ++k) x[k] = out.data.measurements.at(f, k);
+      out.frames.push_back(x);
+    }
+    return out;
+  }();
+  RunTrial(s, sc);
+  s.counters["dof"] = sc.model.num_dof();
+}
+void BM_Chain400Observability(benchmark::State& s) {
+  const Model model = testing::ChainModel(400);
+  for (auto _ : s) benchmark::DoNotOptimize(CheckObservability(model).rank);
+  s.counters["dof"] = model.num_dof();
+}
+
 // The gait2354 subject from ../shared on OpenSim's own walk (bench_scenarios.h), and the
 // gait2354-like model built in code, which runs without ../shared (issues 11, 12).
 void BM_Gait2354Consistent(benchmark::State& s) {
@@ -173,6 +199,8 @@ BENCHMARK(BM_Gait2354Noise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_GaitLikeConsistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_GaitLikeNoise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StartupGait2354)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Chain200PerFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Chain400Observability)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace kinefit

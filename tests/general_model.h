@@ -3,6 +3,8 @@
 // coordinate, three markers per segment; and random postures of it.
 #pragma once
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <random>
 #include <string>
@@ -97,6 +99,23 @@ inline State RandomState(const Model& m, std::mt19937& rng) {
   SetRootPose(m, {ExpSO3(Vec3(u(rng), u(rng), u(rng))), Vec3(u(rng), u(rng), 1.0)}, s);
   EnforceCouplers(m, s);
   return s;
+}
+
+// A chain of `n` segments joined by ball joints (1.5 m long whatever n), two markers on
+// each segment and three on the first: observable, 6 + 3 (n - 1) DOF.
+inline Model ChainModel(int n) {
+  std::string yaml = "kinefit_model: 1\nname: chain\nsegments:\n";
+  for (int k = 0; k < n; ++k) yaml += fmt::format("  - {{name: s{}, length: {}}}\n", k, 1.5 / n);
+  yaml += "joints:\n";
+  for (int k = 1; k < n; ++k) {
+    yaml += fmt::format("  - {{name: j{0}, type: ball, parent: s{1}, child: s{0}, parent_frame: {{position: [0, 0, {2}]}}}}\n", k, k - 1, -1.5 / n);
+  }
+  yaml += "sensors:\n  - {name: base, type: position, segment: s0, position: [0.03, 0.01, 0]}\n";
+  for (int k = 0; k < n; ++k) {
+    yaml += fmt::format("  - {{name: a{0}, type: position, segment: s{0}, position: [0.02, 0, {1}]}}\n", k, -0.5 * 1.5 / n);
+    yaml += fmt::format("  - {{name: b{0}, type: position, segment: s{0}, position: [0, 0.02, {1}]}}\n", k, -0.7 * 1.5 / n);
+  }
+  return BuildModel(ParseModelYaml(yaml, "chain.yaml"));
 }
 
 }  // namespace kinefit::testing

@@ -21,6 +21,7 @@
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/output_set.h"
 #include "kinefit/common/text.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/opensim/osim_model.h"

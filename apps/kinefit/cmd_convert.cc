@@ -29,9 +29,13 @@ void RegisterConvertCommand(CLI::App& app) {
                 "STEM_analog.sto and STEM_events.csv from a C3D");
   c->add_option("--grf-point", o.grf_point, "Point of the GRF in .mot outputs: origin (plate centre) or cop")
       ->capture_default_str();
+  c->add_option("--loads-body", o.loads_bodies,
+                "With --to opensim: PLATE=BODY applies plate PLATE's force to BODY (default: the foot the markers put "
+                "on it, calcn_l or calcn_r)");
   c->callback([] {
     const ConvertSummary s = ConvertLabFile(in, out, o);
     for (const auto& w : s.warnings) fmt::print(stderr, "warning: {}\n", w);
+    for (const auto& n : s.notes) fmt::print("note: {}\n", n);
     fmt::print("{} -> {}: {} of {} frames, {} sensors, wrote {}\n", ToString(s.from), s.to, s.frames_out, s.frames_in,
                s.sensors_out, s.written.size() > 1 ? fmt::format("{} files in {}", s.written.size(), out) : out);
   });

@@ -57,7 +57,7 @@ void RegisterSynthCommand(CLI::App& app) {
   auto* c = app.add_subcommand("synth", "Write virtual measurements of a reference motion (thesis 8.2) and its ground truth");
   c->add_option("--model", a.model, "Built-in model or model file")->capture_default_str();
   c->add_option("--sensors", a.sensors, "Built-in sensor set or sensor-set file (default: the model's own, else v1-markers)");
-  c->add_option("--motion", a.motion, "Built-in motion (sit-down, calib-hips, calib-knees, calib-ankles, calib-all) or .mot file")
+  c->add_option("--motion", a.motion, "Built-in motion (sit-down, walk, calib-hips, calib-knees, calib-ankles, calib-all) or .mot file")
       ->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Sampling rate, Hz")->capture_default_str()->check(Bounded(1.0, kMaxRate_hz, "Hz"));
   c->add_option("-o,--out", a.out, "Output directory")->required();

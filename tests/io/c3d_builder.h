@@ -4,6 +4,7 @@
 // written independently of the library's writer (FormatC3d) on purpose.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -79,7 +80,9 @@ class C3dBuilder {
     Float(1, "SCALE", {scale});
     Float(1, "RATE", {rate});
     Chars(1, "UNITS", {units}, static_cast<int>(units.size()));
-    Chars(1, "LABELS", labels, 4);
+    std::size_t width = 4;  // as most writers: 4 characters, more when a label needs them
+    for (const auto& l : labels) width = std::max(width, l.size());
+    Chars(1, "LABELS", labels, static_cast<int>(width));
   }
 
   std::string Build() {

@@ -60,9 +60,13 @@ TEST(C3dQuirks, ParametersLongerThanTheirDeclaredBlocks) {
 }
 
 TEST(C3dQuirks, NoParameterSectionReadsTheHeader) {
-  // Block number 1 (the header itself) or 0: no parameters (PhaseSpace writes such files).
+  // Block number 1 (the header itself) or 0: no parameters (PhaseSpace writes such files),
+  // in each byte order (nothing names the processor: the header's consistency decides).
+  for (const auto encoding : {C3dBuilder::Encoding::kIntel, C3dBuilder::Encoding::kDec, C3dBuilder::Encoding::kMips})
   for (char block : {char(1), char(0)}) {
+    SCOPED_TRACE(::testing::Message() << "encoding " << static_cast<int>(encoding) << ", block " << int(block));
     C3dBuilder b;
+    b.encoding = encoding;
     b.Standard({"A", "B"}, 3);
     b.rate = 480;
     b.params.clear();
@@ -78,6 +82,9 @@ TEST(C3dQuirks, NoParameterSectionReadsTheHeader) {
     EXPECT_DOUBLE_EQ(f.points_m(2, 0), 2e-3);
     EXPECT_TRUE(std::isnan(f.points_m(0, 3)));
     EXPECT_TRUE(ContainsWarning(f, "no parameters; reading points, rate and frames from the header"));
+    EXPECT_EQ(static_cast<int>(f.processor), static_cast<int>(encoding == C3dBuilder::Encoding::kIntel ? C3dFile::Processor::kIntel
+                                                              : encoding == C3dBuilder::Encoding::kDec  ? C3dFile::Processor::kDec
+                                                                                                         : C3dFile::Processor::kMips));
   }
   // An empty parameter chain likewise.
   C3dBuilder b;

@@ -1,5 +1,6 @@
 #include "kinefit/io/c3d.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -167,6 +168,30 @@ TEST(C3dWriter, ManyPointsUseLabels2) {
   EXPECT_EQ(out.Find("POINT", "LABELS2")->strings.size(), 45u);
   ExpectSamePoints(out, in, kFloatRel);
   EXPECT_TRUE(out.warnings.empty()) << out.warnings.front();
+}
+
+// A parameter section far beyond 32 kB (2000 points with labels and descriptions: about
+// 150 blocks, a block count above 127 that a signed byte would make negative, and
+// parameter offsets that only add up past 32767) reads back whole.
+TEST(C3dWriter, ParameterSectionsBeyond32KilobytesRoundTrip) {
+  C3dFile in;
+  in.point_rate_hz = 100;
+  const int points = 2000;
+  for (int p = 0; p < points; ++p) {
+    in.point_labels.push_back(fmt::format("Marker_{:04d}", p));
+    in.point_descriptions.push_back(fmt::format("description of marker {:04d}, padded", p));
+  }
+  in.points_m = Eigen::MatrixXd::Random(3, 3 * points);
+  const std::string bytes = FormatC3d(in);
+  const auto blocks = static_cast<unsigned char>(bytes[512 + 2]);
+  EXPECT_GT(blocks * 512u, 64u * 1024u) << "the test needs a section beyond 64 kB";
+  const C3dFile out = ParseC3d(bytes, "big_params.c3d");
+  EXPECT_EQ(out.point_labels, in.point_labels);
+  EXPECT_EQ(out.point_descriptions, in.point_descriptions);
+  ExpectSamePoints(out, in, kFloatRel);
+  EXPECT_TRUE(out.warnings.empty()) << out.warnings.front();
+  // And once more through the writer: the same bytes.
+  EXPECT_EQ(FormatC3d(out), bytes);
 }
 
 TEST(C3dWriter, MoreThan65535FramesUseTrialFieldsAndFloatFrames) {

@@ -6,9 +6,11 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <stdexcept>
 
 #include "io/c3d_builder.h"
 #include "io/io_test_util.h"
+#include "kinefit/io/opensim_export.h"
 #include "kinefit/io/sto.h"
 
 namespace kinefit::io {
@@ -26,12 +28,14 @@ constexpr double kHalfX_mm = 200, kHalfY_mm = 300;
 const Vec3 kCentre_m(0.5, 0.3, 0.0);
 Vec3 ToLab(const Vec3& v) { return Vec3(v.x(), -v.y(), -v.z()); }
 
-C3dBuilder PlateFile(int type, const std::vector<std::vector<double>>& samples, std::vector<double> origin_mm) {
+// `points`: per frame x y z residual of each label (default: one point "A" at the origin).
+C3dBuilder PlateFile(int type, const std::vector<std::vector<double>>& samples, std::vector<double> origin_mm,
+                     const std::vector<std::string>& labels = {"A"}, const std::vector<std::vector<double>>& points = {}) {
   C3dBuilder b;
   const int channels = static_cast<int>(samples.front().size());
   b.analog_channels = channels;
   b.samples_per_frame = 1;
-  b.Standard({"A"}, static_cast<int>(samples.size()));
+  b.Standard(labels, static_cast<int>(samples.size()));
   b.Int(2, "USED", {static_cast<double>(channels)});
   std::vector<std::string> units(static_cast<std::size_t>(channels), "N");
   if (type != 3) units[3] = units[4] = units[5] = "Nmm";
@@ -51,9 +55,10 @@ C3dBuilder PlateFile(int type, const std::vector<std::vector<double>>& samples, 
   std::vector<double> ch;
   for (int c = 1; c <= channels; ++c) ch.push_back(c);
   b.Int(3, "CHANNEL", ch, {channels, 1});
-  for (const auto& s : samples) {
-    b.data.insert(b.data.end(), {0, 0, 0, 0});
-    b.data.insert(b.data.end(), s.begin(), s.end());
+  for (std::size_t f = 0; f < samples.size(); ++f) {
+    if (points.empty()) b.data.insert(b.data.end(), {0, 0, 0, 0});
+    else b.data.insert(b.data.end(), points[f].begin(), points[f].end());
+    b.data.insert(b.data.end(), samples[f].begin(), samples[f].end());
   }
   return b;
 }
@@ -107,6 +112,55 @@ TEST(ForcePlates, Type2WithOriginBelowTheSurfaceEitherSign) {
   }
 }
 
+// The same push stored in other units (ezc3d's and BTK's reading: positions in
+// POINT:UNITS, forces in the force channel's ANALOG:UNITS or FORCE_PLATFORM:UNITS, moments
+// in the moment channel's ANALOG:UNITS, else N × POINT:UNITS): every variant gives the
+// wrench of kTruth in SI.
+TEST(ForcePlates, UnitsOfPositionsForcesAndMoments) {
+  const Vec3 r_m(0, 0, -0.040);
+  const Vec3 m_sensor = kTruth.MomentAboutCentre() - kTruth.force_N.cross(r_m);
+  auto param = [](C3dBuilder& b, const std::string& name) -> C3dBuilder::Param& {
+    for (auto& p : b.params) {
+      if (p.name == name && (name != "UNITS" || p.group_id == 2)) return p;
+    }
+    throw std::runtime_error("no parameter " + name);
+  };
+  struct Variant {
+    const char* what;
+    double position_unit_m, force_unit_N, moment_unit_Nm;
+    const char* point_units;
+    std::vector<std::string> analog_units;
+    const char* plate_units = nullptr;  // FORCE_PLATFORM:UNITS
+  };
+  const std::vector<Variant> variants{
+      {"mm, N, Nmm", 1e-3, 1, 1e-3, "mm", {"N", "N", "N", "Nmm", "Nmm", "Nmm"}},
+      {"m, N, N.m", 1, 1, 1, "m", {"N", "N", "N", "N.m", "N.m", "N.m"}},
+      {"m, N, moment unit unknown: N x m", 1, 1, 1, "m", {"N", "N", "N", "", "", ""}},
+      {"mm, N, moment unit unknown: N x mm", 1e-3, 1, 1e-3, "mm", {"N", "N", "N", "V", "V", "V"}},
+      {"mm, kN, N.mm", 1e-3, 1e3, 1e-3, "mm", {"kN", "kN", "kN", "N.mm", "N.mm", "N.mm"}},
+      {"cm, FORCE_PLATFORM:UNITS kN over the channels' N, Ncm", 1e-2, 1e3, 1e-2, "cm", {"N", "N", "N", "Ncm", "Ncm", "Ncm"}, "kN"},
+  };
+  for (const Variant& v : variants) {
+    SCOPED_TRACE(v.what);
+    const Vec3 f = kTruth.force_N / v.force_unit_N, m = m_sensor / v.moment_unit_Nm;
+    C3dBuilder b = PlateFile(2, {{f.x(), f.y(), f.z(), m.x(), m.y(), m.z()}}, {0, 0, -40});
+    for (double& x : param(b, "CORNERS").numbers) x *= 1e-3 / v.position_unit_m;
+    for (double& x : param(b, "ORIGIN").numbers) x *= 1e-3 / v.position_unit_m;
+    for (auto& p : b.params) {
+      if (p.group_id == 1 && p.name == "UNITS") {
+        p.chars = v.point_units;
+        p.dims = {static_cast<int>(p.chars.size())};
+      }
+    }
+    C3dBuilder::Param& units = param(b, "UNITS");
+    units.chars.clear();
+    for (const auto& u : v.analog_units) units.chars += (u + "    ").substr(0, 4);
+    units.dims = {4, 6};
+    if (v.plate_units) b.Chars(3, "UNITS", {v.plate_units}, 2);
+    ExpectTruth(ParseC3d(b.Build(), "units.c3d"), 2);
+  }
+}
+
 TEST(ForcePlates, Type4AppliesTheCalibrationMatrix) {
   // Channels in volts; CAL_MATRIX (6x6, first index the row) maps them to N and N·mm.
   const Vec3 r_m(0, 0, -0.040);
@@ -152,6 +206,73 @@ TEST(ForcePlates, ZeroVerticalForceKeepsTheCopAtTheCentre) {
   EXPECT_EQ(w.cop_at_centre, 1u);
   EXPECT_TRUE(w.cop_m.row(0).transpose().isApprox(kCentre_m, 1e-12));
   EXPECT_TRUE(w.cop_m.allFinite() && w.free_moment_Nm.allFinite());
+}
+
+// Which foot is on the plate (io::FeetOnPlates): a type-1 plate loaded with 700 N at
+// the COP of kTruth, i.e. lab (0.55, 0.38, 0) m, and heel and toe markers of both feet.
+struct FeetCase {
+  std::vector<std::string> labels{"LHEE", "LTOE", "RHEE", "RTOE"};
+  Vec3 left_mm{530, 300, 60}, right_mm{850, 250, 60};  // heels; toes 200 mm further along y
+  double fz_N = 700;
+};
+C3dFile FeetFile(const FeetCase& c, int frames = 10, bool alternate = false) {
+  std::vector<std::vector<double>> samples, points;
+  for (int f = 0; f < frames; ++f) {
+    const bool swap = alternate && f % 2 == 1;
+    const Vec3 l = swap ? c.right_mm : c.left_mm, r = swap ? c.left_mm : c.right_mm;
+    const Vec3 toe(0, 200, -30);
+    std::vector<double> row;
+    for (const Vec3& p : {l, Vec3(l + toe), r, Vec3(r + toe)}) row.insert(row.end(), {p.x(), p.y(), p.z(), 0});
+    points.push_back(row);
+    // Type 1 in plate axes: the lab's turned by π about x, so a push down on the plate is +z.
+    samples.push_back({0, 0, c.fz_N, kTruth.cop_m.x() * 1e3, kTruth.cop_m.y() * 1e3, 0});
+  }
+  return ParseC3d(PlateFile(1, samples, {0, 0, -40}, c.labels, points).Build(), "feet.c3d");
+}
+
+TEST(ForcePlates, TheFootOnThePlateIsTheOneAtItsCentreOfPressure) {
+  FeetCase left;
+  C3dFile f = FeetFile(left);
+  PlateFeet feet = FeetOnPlates(f, ReadForcePlates(f));
+  ASSERT_EQ(feet.body.size(), 1u);
+  EXPECT_EQ(feet.body[0], "calcn_l") << feet.notes[0];
+  EXPECT_NE(feet.notes[0].find("left foot"), std::string::npos) << feet.notes[0];
+  EXPECT_NE(feet.notes[0].find("100 % of 10 contact frames"), std::string::npos) << feet.notes[0];
+
+  FeetCase right = left;
+  std::swap(right.left_mm, right.right_mm);
+  right.labels = {"L.Heel", "L.Toe.Tip", "R.Heel", "R.Toe.Tip"};  // OpenSim's gait2354 spelling
+  f = FeetFile(right);
+  EXPECT_EQ(FeetOnPlates(f, ReadForcePlates(f), "foot_l", "foot_r").body[0], "foot_r");
+}
+
+TEST(ForcePlates, NoFootIsNamedWhenTheMarkersCannotTell) {
+  FeetCase unloaded;
+  unloaded.fz_N = 5;  // below the 20 N of a contact
+  C3dFile f = FeetFile(unloaded);
+  PlateFeet feet = FeetOnPlates(f, ReadForcePlates(f));
+  EXPECT_EQ(feet.body[0], "");
+  EXPECT_NE(feet.notes[0].find("no frame"), std::string::npos) << feet.notes[0];
+
+  f = FeetFile(FeetCase(), 10, true);  // the feet take turns: a single-belt treadmill
+  feet = FeetOnPlates(f, ReadForcePlates(f));
+  EXPECT_EQ(feet.body[0], "");
+  EXPECT_NE(feet.notes[0].find("both feet"), std::string::npos) << feet.notes[0];
+
+  FeetCase far;
+  far.left_mm = {1530, 300, 60};
+  far.right_mm = {-900, 300, 60};
+  f = FeetFile(far);
+  feet = FeetOnPlates(f, ReadForcePlates(f));
+  EXPECT_EQ(feet.body[0], "");
+  EXPECT_NE(feet.notes[0].find("no foot marker near"), std::string::npos) << feet.notes[0];
+
+  FeetCase unnamed;
+  unnamed.labels = {"A", "B", "C", "D"};
+  f = FeetFile(unnamed);
+  feet = FeetOnPlates(f, ReadForcePlates(f));
+  EXPECT_EQ(feet.body[0], "");
+  EXPECT_NE(feet.notes[0].find("no foot markers"), std::string::npos) << feet.notes[0];
 }
 
 TEST(ForcePlates, BadParametersAreNamed) {

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "general_model.h"
 #include "kinefit/model/model_file.h"
 
 namespace kinefit {
@@ -66,6 +67,28 @@ TEST(Observability, ThighWithoutMarkersIsReported) {
   const ObservabilityReport r = CheckObservability(m, Without(m, {"LThigh1", "LThigh2"}));
   EXPECT_FALSE(r.AllObservable());
   EXPECT_FALSE(r.segment_observable[m.FindSegment("LThigh")]);
+}
+
+
+// The small chain (Jacobi's SVD) and the 400-segment one (the divide-and-conquer SVD
+// beyond 200 DOF) give the same answer: all observable; without the last segment's
+// markers, exactly that segment's three rotations are free.
+TEST(Observability, LongChainsAreJudgedAsShortOnes) {
+  for (const int n : {6, 400}) {
+    SCOPED_TRACE(n);
+    const Model m = testing::ChainModel(n);
+    ObservabilityReport r = CheckObservability(m);
+    EXPECT_EQ(r.num_dof, 6 + 3 * (n - 1));
+    EXPECT_EQ(r.rank, r.num_dof);
+    EXPECT_TRUE(r.AllObservable());
+    const std::string tip = std::to_string(n - 1);
+    const std::string a = "a" + tip, b = "b" + tip;
+    r = CheckObservability(m, Without(m, {a.c_str(), b.c_str()}));
+    EXPECT_EQ(r.rank, r.num_dof - 3);
+    ASSERT_FALSE(r.unobserved.empty());
+    for (const UnobservedDof& u : r.unobserved) EXPECT_EQ(u.segment, n - 1) << u.message;
+    for (int s = 0; s < n; ++s) EXPECT_EQ(r.segment_observable[static_cast<std::size_t>(s)], s != n - 1) << s;
+  }
 }
 
 }  // namespace

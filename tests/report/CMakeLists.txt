@@ -1,5 +1,5 @@
 # The run report: its data assembly (C++), and the page in a real browser.
-kinefit_test(report_data_test SOURCES report_data_test.cc DEPS kinefit_report kinefit_synth kinefit_ik)
+kinefit_test(report_data_test SOURCES report_data_test.cc DEPS kinefit_report kinefit_synth kinefit_ik kinefit_kinematics kinefit_motion)
 
 # The browser test drives Debian's Chromium with playwright-core from the report's own
 # npm install (src/kinefit/report/CMakeLists.txt); it skips (exit 77) without Chromium.

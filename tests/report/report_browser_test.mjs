@@ -69,6 +69,9 @@ run(kinefit, ['ik', '--sensors', 'v2-orientation', '--solver', 'penalty', '--dat
 run(kinefit, ['synth', '--sensors', 'v1-markers', '--motion', 'sit-down', '--rate', '50', '--noise-mm', '1',
   '--dropout', 'LThigh1:1.0-1.6', '-o', 'dropout-data']);
 run(kinefit, ['ik', '--sensors', 'v1-markers', '--data', 'dropout-data', '-o', 'dropout-ik']);
+// A walk: the gait-cycle section (cycles detected from the tracked feet).
+run(kinefit, ['synth', '--sensors', 'v1-markers', '--motion', 'walk', '--rate', '50', '--noise-mm', '1', '-o', 'walk-data']);
+run(kinefit, ['ik', '--sensors', 'v1-markers', '--data', 'walk-data', '-o', 'walk-ik']);
 // `kinefit report DIR` again, now with a calibration.json beside the run (the fields the
 // calibration module writes may change: the page renders whatever they are).
 const calibration = {
@@ -269,6 +272,26 @@ try {
   // The main job calibrates before it tracks: its report shows the real calibration table.
   const demoCal = await page.evaluate(() => [...document.querySelectorAll('#calibration table.calibration')].map((t) => t.tBodies[0].rows.length));
   check(demoCal.length >= 1 && demoCal[0] === 6, 'the demo report shows the calibration of its 6 joints', JSON.stringify(demoCal));
+
+  // --- Gait cycles ----------------------------------------------------------------------
+  check((await page.locator('#gait').count()) === 0, 'the sit-down demo has no gait-cycle section');
+  const walkFile = join(work, 'walk-ik', 'report.html');
+  const walk = embeddedData(readFileSync(walkFile, 'utf8'));
+  check(walk.gait && walk.gait.source === 'detected', 'the walk\'s gait cycles are detected from its feet', JSON.stringify(walk.gait && walk.gait.source));
+  const walkPage = await checkCommon('walk', walkFile, walk);
+  const g = await walkPage.evaluate(() => ({
+    probe: window.kinefitReport.gait,
+    rows: document.querySelectorAll('#gait table.gait-cycles tr').length - 1,
+    canvases: [...document.querySelectorAll('#gait .gait-plot')].filter((b) => b.querySelector('canvas')).length,
+    note: (document.querySelector('#gait .note') || {}).textContent || '',
+  }));
+  const degLabels = walk.angles.units.filter((u) => u === 'deg').length;
+  check(g.probe && g.probe.cycles.left === 5 && g.probe.cycles.right === 4, 'the walk has 5 left and 4 right cycles', JSON.stringify(g.probe));
+  check(g.rows === 9, 'the cycle table lists every cycle', `${g.rows} rows`);
+  check(g.probe && g.probe.plots === degLabels && g.canvases === degLabels, 'one cycle plot per joint angle, drawn', `${g.canvases} of ${degLabels}`);
+  check(/Cadence 10\d\.\d steps\/min/.test(g.note), 'the section states the cadence (about 109 steps/min)', g.note);
+  await walkPage.locator('#gait').scrollIntoViewIfNeeded();
+  await walkPage.locator('#gait').screenshot({ path: join(shots, 'report-gait.png') });
 } catch (e) {
   check(false, 'the browser test ran to its end', e && e.stack ? e.stack : String(e));
 } finally {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -12,6 +13,8 @@
 #include "kinefit/common/files.h"
 #include "kinefit/ik/outputs.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/motion/gait_events.h"
 #include "kinefit/synth/synth.h"
 
 namespace kinefit {
@@ -37,7 +40,8 @@ struct TrackedRun {
 };
 
 // A sit-down trial at 25 Hz, written as `kinefit synth` and `kinefit ik` write it.
-TrackedRun MakeRun(const std::string& sensors, SolverKind solver, std::vector<Dropout> dropouts = {}) {
+TrackedRun MakeRun(const std::string& sensors, SolverKind solver, std::vector<Dropout> dropouts = {},
+                   const std::string& motion = "sit-down") {
   TrackedRun r;
   r.root = TestDir();
   r.model = LoadModel("lower-limb", sensors);
@@ -45,7 +49,7 @@ TrackedRun MakeRun(const std::string& sensors, SolverKind solver, std::vector<Dr
   o.noise_position_m = 1e-3;
   o.noise_orientation_rad = 0.005;
   o.dropouts = std::move(dropouts);
-  r.synth = Synthesize(r.model, SampleBuiltinMotion("sit-down", r.model, 25.0), o);
+  r.synth = Synthesize(r.model, SampleBuiltinMotion(motion, r.model, 25.0), o);
   r.data_dir = r.root / "data";
   r.ik_dir = r.root / "ik";
   WriteSynthOutputs(r.data_dir, r.model, r.synth);
@@ -121,6 +125,7 @@ TEST(ReportData, EverySeriesHasOneValuePerFrame) {
   EXPECT_EQ(d["frames"]["termination"]["codes"].size(), nf);
   EXPECT_FALSE(d["frames"]["termination"]["names"].empty());
   EXPECT_FALSE(d.contains("calibration"));
+  EXPECT_FALSE(d.contains("gait")) << "sitting down is no walk";
   EXPECT_TRUE(d["notes"].empty()) << d["notes"].dump();
 }
 
@@ -250,6 +255,99 @@ TEST(ReportData, FindsTheModelBesideTheMeasurements) {
   fs::remove(r.data_dir / "model.yaml");
   EXPECT_THROW(ResolveReportModel(r.ik_dir, "", ""), InputError);
   EXPECT_EQ(ResolveReportModel(r.ik_dir, "lower-limb", "v1-markers").sensors().size(), r.model.sensors().size());
+}
+
+// The strikes of `side` that the detection finds on the exact kinematics of the walk.
+std::vector<double> TrueStrikes(const TrackedRun& r, GaitSide side) {
+  std::vector<std::vector<Pose>> X;
+  KinematicsData kd(r.model);
+  for (std::size_t f = 0; f < r.synth.truth.time_s.size(); ++f) {
+    CalcForwardKinematics(r.model, StateFromCurves(r.model, r.synth.truth, f), kd);
+    X.push_back(kd.X_world_segment);
+  }
+  GaitTracks tracks;
+  std::string why;
+  EXPECT_TRUE(GaitTracksFromModel(r.model, r.synth.truth.time_s, X, &tracks, &why)) << why;
+  std::vector<double> out;
+  for (const GaitCycle& c : GaitCyclesFromEvents(DetectGaitEvents(tracks), side, -1e9, 1e9)) out.push_back(c.strike_s);
+  return out;
+}
+
+TEST(ReportData, GaitCyclesOfAWalkAreDetectedFromTheTrackedFeet) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {}, "walk");
+  const json d = Build(r);
+  ASSERT_TRUE(d.contains("gait")) << d["notes"].dump();
+  const json& g = d["gait"];
+  EXPECT_EQ(g["source"], "detected");
+  ASSERT_EQ(g["sides"].size(), 2u);
+  const std::size_t labels = CoordinateLabels(r.model).size();
+  for (const json& side : g["sides"]) {
+    const GaitSide s = side["side"] == "left" ? GaitSide::kLeft : GaitSide::kRight;
+    SCOPED_TRACE(side["side"].get<std::string>());
+    // 6.6 s of 1.1 s strides, the left leg half a stride behind: the right one's strikes
+    // at the ends are cut off (4 whole strides), the left one has 5.
+    const std::vector<double> truth = TrueStrikes(r, s);
+    ASSERT_EQ(side["cycles"].size(), s == GaitSide::kLeft ? 5u : 4u);
+    ASSERT_EQ(side["cycles"].size() + 1, truth.size());
+    for (std::size_t k = 0; k < side["cycles"].size(); ++k) {
+      const json& c = side["cycles"][k];
+      EXPECT_NEAR(c["start_s"].get<double>(), truth[k], 1.0 / 25.0) << "within one frame of the exact kinematics' strike";
+      EXPECT_NEAR(c["stride_s"].get<double>(), 1.1, 1.0 / 25.0);
+      EXPECT_GT(c["stance_pct"].get<double>(), 50.0);
+      EXPECT_LT(c["stance_pct"].get<double>(), 75.0);
+      // The heel lands ahead of the other foot's heel (a step, not a stride: under 0.9 m).
+      EXPECT_GT(c["step_length_m"].get<double>(), 0.2);
+      EXPECT_LT(c["step_length_m"].get<double>(), 0.9);
+    }
+    ASSERT_EQ(side["mean"].size(), labels);
+    ASSERT_EQ(side["sd"].size(), labels);
+    for (std::size_t k = 0; k < labels; ++k) {
+      ASSERT_EQ(side["mean"][k].size(), 101u);
+      ASSERT_EQ(side["sd"][k].size(), 101u);
+    }
+  }
+  // The motion repeats exactly: every cycle's hip flexion is the same curve (SD from the
+  // noise only), and the right hip's mean over its cycle follows 10° + 20° cos.
+  const auto all = CoordinateLabels(r.model);
+  const std::size_t hip = static_cast<std::size_t>(std::find(all.begin(), all.end(), "RHip_1") - all.begin());
+  ASSERT_LT(hip, all.size());
+  const json& right = g["sides"][1];
+  double max_sd = 0.0, lo = 1e9, hi = -1e9;
+  for (int p = 0; p < 101; ++p) {
+    max_sd = std::max(max_sd, right["sd"][hip][p].get<double>());
+    lo = std::min(lo, right["mean"][hip][p].get<double>());
+    hi = std::max(hi, right["mean"][hip][p].get<double>());
+  }
+  EXPECT_LT(max_sd, 2.0);
+  EXPECT_NEAR(hi, 30.0, 3.0);
+  EXPECT_NEAR(lo, -10.0, 3.0);
+  EXPECT_NEAR(g["cadence_steps_per_min"].get<double>(), 120.0 / 1.1, 2.0);
+}
+
+TEST(ReportData, GaitCyclesComeFromTheRecordingsEventsWhenItHasThem) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {}, "walk");
+  Measurements m = r.synth.measurements;
+  m.events = {{"Right", "Foot Strike", 1.0}, {"Right", "Foot Off", 1.7}, {"Right", "Foot Strike", 2.2},
+              {"Right", "Foot Off", 2.8}, {"Right", "Foot Strike", 3.2}};
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  in.measurements = &m;
+  const json d = BuildReportData(in);
+  ASSERT_TRUE(d.contains("gait"));
+  EXPECT_EQ(d["gait"]["source"], "events");
+  const json& right = d["gait"]["sides"][1];
+  ASSERT_EQ(right["cycles"].size(), 2u);
+  EXPECT_NEAR(right["cycles"][0]["stance_pct"].get<double>(), 100.0 * 0.7 / 1.2, 0.005);  // rounded to 0.01 %
+  EXPECT_DOUBLE_EQ(right["cycles"][1]["stride_s"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(right["stride_s"]["mean"].get<double>(), 1.1);
+  EXPECT_TRUE(d["gait"]["sides"][0]["cycles"].empty());
+  EXPECT_NEAR(d["gait"]["cadence_steps_per_min"].get<double>(), 120.0 / 1.1, 0.01);
+
+  m.events = {{"Left", "Foot Strike", 100.0}};
+  const json none = BuildReportData(in);
+  EXPECT_EQ(none["gait"]["source"], "detected") << "events without a whole cycle: detected instead";
+  EXPECT_NE(none["notes"].dump().find("no whole gait cycle"), std::string::npos);
 }
 
 TEST(ReportHtml, InlinesTheDataSafely) {

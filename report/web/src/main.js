@@ -1,10 +1,11 @@
 // kinefit's run report: reads the JSON the C++ side inlined (docs/report.md) and builds
-// the page: summary, 3D view, joint angles, sensor errors, diagnostics, calibration.
+// the page: summary, 3D view, joint angles, gait cycles, sensor errors, diagnostics, calibration.
 // One current frame (the timeline) links the slider, the 3D pose and every plot's playhead.
 import 'uplot/dist/uPlot.min.css';
 import './style.css';
 import { BAND_STYLES, PALETTE, PlotSet, intervals } from './plots.js';
 import { angleErrorTable, calibrationSection, el, sensorTable, summaryTable } from './tables.js';
+import { gaitSection } from './gait.js';
 import { createView } from './view3d.js';
 
 class Timeline {
@@ -71,6 +72,7 @@ function main() {
     { kind: 'failed', intervals: intervals(flag('failed'), data.time_s) },
   ];
   angleSection(mainEl, data, plots, runBands);
+  const gait = data.gait ? gaitSection(mainEl, data) : null;
   sensorSection(mainEl, data, plots);
   diagnosticsSection(mainEl, data, plots);
   if (data.calibration) {
@@ -87,7 +89,9 @@ function main() {
     setTimeout(guarded(() => {
       const view = createView(viewBox, data, timeline);
       plots.build(guarded(() => {
+        if (gait) gait.draw();
         window.kinefitReport = {
+          gait: gait ? gait.probe() : null,
           frames: nf,
           timeline,
           plots: plots.plots.map((p) => ({ section: p.section, title: p.title, series: p.seriesCount, dropouts: p.dropouts })),

@@ -26,10 +26,4 @@ std::string ReadFileHead(const std::filesystem::path& path, std::size_t head_byt
 // it is instead (FIFO, device, symbolic-link loop, missing).
 void RequireFileOrDirectory(const std::filesystem::path& path);
 
-// Throws InputError, before any work, unless WriteFileAtomic(path, ...) can create its
-// file: `path` is not empty, not a directory or a special file, and its directory (or
-// the nearest existing ancestor, for directories still to be created) takes a new file
-// (probed by creating and removing one, so read-only mounts and /proc fail too).
-void RequireWritableFile(const std::filesystem::path& path);
-
 }  // namespace kinefit

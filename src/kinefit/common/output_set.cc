@@ -300,4 +300,25 @@ void AddToOutputSet(const fs::path& dir, const fs::path& file, const std::functi
   ::close(fd);
 }
 
+void RequireWritableFile(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  if (path.empty()) throw InputError("the output file is an empty string (give a file name)");
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    throw InputError::InFile(path.string(), std::string(S_ISDIR(st.st_mode) ? "is a directory" : "is not a regular file") + ", not a file kinefit can write (give a file name)");
+  }
+  fs::path dir = fs::absolute(path).parent_path();
+  std::error_code ec;
+  while (!fs::exists(dir, ec) && dir.has_relative_path()) dir = dir.parent_path();
+  std::random_device rd;
+  const fs::path probe = dir / (".kinefit-probe-" + std::to_string(::getpid()) + "-" + std::to_string(rd() % 1000000));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    throw InputError::InFile(path.string(), "cannot write into " + dir.string() + ": " + std::strerror(err) + " (choose a writable output location)");
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
 }  // namespace kinefit

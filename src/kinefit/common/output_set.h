@@ -64,6 +64,12 @@ void AddToOutputSet(const std::filesystem::path& dir, const std::filesystem::pat
 // before an output file is committed.
 void RequireFiniteText(std::string_view text, const std::string& file);
 
+// Throws InputError, before any work, unless a single output file (`calibrate -o`) can be
+// written at `path`: not empty, not a directory or a special file, and its directory (or
+// the nearest existing ancestor, for directories still to be created) takes a new file
+// (probed by creating and removing one, so read-only mounts and /proc fail too).
+void RequireWritableFile(const std::filesystem::path& path);
+
 // "20261218T073012Z-12345-9f3a": unique per run, sortable by time.
 std::string NewRunId();
 

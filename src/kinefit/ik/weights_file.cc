@@ -20,11 +20,10 @@ RobustLoss ParseRobustLoss(const std::string& name) {
 }
 
 namespace {
-void ApplyWeights(const std::filesystem::path& path, const Model& model, LmOptions& options) {
-  const std::string file = path.string();
+void ApplyWeights(std::string_view text, const std::string& file, const Model& model, LmOptions& options) {
   YAML::Node root;
   try {
-    root = YAML::Load(ReadFile(path, 16u << 20));
+    root = YAML::Load(std::string(text));
   } catch (const YAML::ParserException& e) {
     throw InputError::AtLine(file, e.mark.line + 1, "YAML syntax error: " + e.msg);
   }
@@ -100,7 +99,12 @@ void ApplyWeights(const std::filesystem::path& path, const Model& model, LmOptio
 }  // namespace
 
 void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmOptions& options) {
-  WithYamlErrors(path.string(), [&] { ApplyWeights(path, model, options); });
+  const std::string text = ReadFile(path, 16u << 20);
+  ApplyWeightsYaml(text, path.string(), model, options);
+}
+
+void ApplyWeightsYaml(std::string_view text, const std::string& file, const Model& model, LmOptions& options) {
+  WithYamlErrors(file, [&] { ApplyWeights(text, file, model, options); });
 }
 
 }  // namespace kinefit

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include "kinefit/ik/lm_solver.h"
 #include "kinefit/model/model.h"
@@ -15,6 +17,8 @@ namespace kinefit {
 // Applies the file to `options` (per-sensor σ vectors sized for `model`). Errors name
 // the file and line: unknown sensor (with close matches), unknown key, non-positive σ.
 void ApplyWeightsFile(const std::filesystem::path& path, const Model& model, LmOptions& options);
+// The same for the file's text (`file` names it in messages; the fuzz target's entry).
+void ApplyWeightsYaml(std::string_view text, const std::string& file, const Model& model, LmOptions& options);
 
 // "huber" | "cauchy" | "none"
 RobustLoss ParseRobustLoss(const std::string& name);

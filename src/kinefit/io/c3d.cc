@@ -100,6 +100,15 @@ std::string TrimC3dString(std::string_view s) {
 // int16 parameter words that hold unsigned quantities (frame counts, offsets).
 double AsUnsigned16(double v) { return v < 0 ? v + 65536.0 : v; }
 
+std::string ProcessorOrderNote(C3dFile::Processor p) {
+  switch (p) {
+    case C3dFile::Processor::kDec: return "DEC byte order: the only one in which the header is self-consistent";
+    case C3dFile::Processor::kMips: return "MIPS byte order: the only one in which the header is self-consistent";
+    case C3dFile::Processor::kIntel: break;
+  }
+  return "Intel byte order";
+}
+
 bool Close(double a, double b, double rel = 1e-6) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
 
 struct RawGroup {
@@ -122,6 +131,7 @@ class Reader {
 
  private:
   void ReadHeaderPointer();
+  C3dFile::Processor HeaderOnlyProcessor() const;
   void ReadParameters();
   void Decode();
   std::optional<int64_t> DeclaredHeaderFrames(unsigned first, unsigned last) const;
@@ -184,6 +194,22 @@ C3dFile Reader::Read() {
   return std::move(out_);
 }
 
+// Without a parameter section nothing names the processor. Take the first byte order,
+// of Intel, DEC and MIPS, in which the header is self-consistent: a data start inside the
+// file, first <= last frame, a rate from 0.01 Hz to 1 MHz and a finite non-zero scale
+// (the wrong order gives 256-fold counts or denormal/zero floats). None: Intel.
+C3dFile::Processor Reader::HeaderOnlyProcessor() const {
+  using P = C3dFile::Processor;
+  for (const P p : {P::kIntel, P::kDec, P::kMips}) {
+    const Bytes b(bytes_, p, file_);
+    const unsigned first = b.U16(6), last = b.U16(8), start = b.U16(16);
+    const double scale = b.F32(12), rate = b.F32(20);
+    const bool start_ok = start >= 2 && (static_cast<std::size_t>(start) - 1) * kBlock <= bytes_.size();
+    if (start_ok && first <= last && std::isfinite(rate) && rate >= 0.01 && rate <= 1e6 && std::isfinite(scale) && scale != 0.0) return p;
+  }
+  return P::kIntel;
+}
+
 void Reader::ReadHeaderPointer() {
   const std::size_t size = bytes_.size();
   if (size == 0) throw InputError::AtByte(file_, 0, "empty file: expected a C3D header of 512 bytes, got 0 bytes");
@@ -199,9 +225,10 @@ void Reader::ReadHeaderPointer() {
   if (param_block <= 1) {
     // Block 1 is the header itself: such files (PhaseSpace) have no parameter section.
     // BTK and ezc3d read their points from the header.
+    out_.processor = HeaderOnlyProcessor();
     Warn(fmt::format("byte 0: the parameter section's block number is {}, so the file has no parameters; "
-                     "reading points, rate and frames from the header (Intel byte order assumed)",
-                     param_block));
+                     "reading points, rate and frames from the header ({})",
+                     param_block, ProcessorOrderNote(out_.processor)));
     header_only_ = true;
     b_.emplace(bytes_, out_.processor, file_);
     return;

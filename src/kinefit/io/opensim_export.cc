@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <iterator>
 
@@ -88,14 +90,121 @@ NumericTable GrfTable(const C3dFile& file, GrfPoint point, std::vector<std::stri
   return t;
 }
 
-std::string FormatExternalLoads(const std::string& name, std::size_t plates, const std::string& datafile) {
+namespace {
+
+std::string Upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// 0 left, 1 right, -1 not a foot marker (see FeetOnPlates).
+int FootMarkerSide(const std::string& label) {
+  std::string u = Upper(label);
+  const auto colon = u.rfind(':');  // "Subject:LHEE"
+  if (colon != std::string::npos) u = u.substr(colon + 1);
+  int side = -1;
+  std::string rest;
+  for (const auto& [prefix, s] : {std::pair{"LEFT", 0}, std::pair{"RIGHT", 1}, std::pair{"L", 0}, std::pair{"R", 1}}) {
+    if (u.rfind(prefix, 0) == 0) {
+      side = s;
+      rest = u.substr(std::string_view(prefix).size());
+      break;
+    }
+  }
+  if (side < 0) return -1;
+  if (!rest.empty() && (rest[0] == '.' || rest[0] == '_' || rest[0] == ' ')) rest.erase(0, 1);
+  for (const char* key : {"HEE", "TOE", "MT", "FOOT", "CAL"}) {
+    if (rest.rfind(key, 0) == 0) return side;
+  }
+  return -1;
+}
+
+}  // namespace
+
+PlateFeet FeetOnPlates(const C3dFile& file, const std::vector<ForcePlate>& plates, const std::string& left_body,
+                       const std::string& right_body, double min_force_N) {
+  PlateFeet out;
+  out.body.assign(plates.size(), "");
+  std::vector<int> markers[2];
+  for (int k = 0; k < file.num_points(); ++k) {
+    const int side = FootMarkerSide(file.point_labels[static_cast<std::size_t>(k)]);
+    if (side >= 0) markers[side].push_back(k);
+  }
+  const int spf = std::max(1, file.analog_samples_per_frame);
+  for (std::size_t i = 0; i < plates.size(); ++i) {
+    const std::string which = fmt::format("plate {}", i + 1);
+    if (markers[0].empty() || markers[1].empty()) {
+      out.notes.push_back(which + ": the file has no foot markers of both sides (HEE, TOE, MT, ... with L/R)");
+      continue;
+    }
+    PlateWrenches w;
+    try {
+      w = ComputeWrenches(file, plates[i], min_force_N);
+    } catch (const InputError& e) {
+      out.notes.push_back(which + ": " + e.what());
+      continue;
+    }
+    const Eigen::Vector3d normal = plates[i].R_lab_plate.col(2);
+    // Contact: above min_force_N and 10 % of the plate's peak (unloaded plates drift by tens of N).
+    double threshold = min_force_N;
+    for (Eigen::Index a = 0; a < w.force_N.rows(); ++a) threshold = std::max(threshold, 0.1 * std::abs(w.force_N.row(a).dot(normal)));
+    int contact = 0, nearer[2] = {0, 0};
+    double distance_sum[2] = {0.0, 0.0};
+    for (int f = 0; f < file.num_frames(); ++f) {
+      const Eigen::Index a = static_cast<Eigen::Index>(f) * spf;
+      if (a >= w.force_N.rows() || std::abs(w.force_N.row(a).dot(normal)) <= threshold) continue;
+      const Eigen::Vector3d cop = w.cop_m.row(a).transpose();
+      double d[2];
+      for (int side = 0; side < 2; ++side) {
+        d[side] = INFINITY;
+        for (int k : markers[side]) {
+          const Eigen::Vector3d p = file.points_m.block<1, 3>(f, 3 * k).transpose();
+          if (!p.allFinite()) continue;
+          const Eigen::Vector3d across = (p - cop) - (p - cop).dot(normal) * normal;
+          d[side] = std::min(d[side], across.norm());
+        }
+      }
+      if (!std::isfinite(d[0]) && !std::isfinite(d[1])) continue;
+      ++contact;
+      const int near = d[0] <= d[1] ? 0 : 1;
+      ++nearer[near];
+      distance_sum[near] += d[near];
+    }
+    if (contact == 0) {
+      out.notes.push_back(which + ": no frame with foot markers where the plate carries more than " + fmt::format("{:g} N", threshold));
+      continue;
+    }
+    const int side = nearer[0] >= nearer[1] ? 0 : 1;
+    const double share = static_cast<double>(nearer[side]) / contact, mean_m = distance_sum[side] / nearer[side];
+    const std::string foot = side == 0 ? "left" : "right";
+    if (share < 0.8) {
+      out.notes.push_back(fmt::format("{}: both feet on it (the {} foot nearer the COP in only {:.0f} % of {} contact frames)",
+                                      which, foot, 100.0 * share, contact));
+    } else if (mean_m > 0.3) {
+      out.notes.push_back(fmt::format("{}: no foot marker near its COP (the {} foot's nearest is {:.0f} mm away on average)",
+                                      which, foot, 1e3 * mean_m));
+    } else {
+      out.body[i] = side == 0 ? left_body : right_body;
+      out.notes.push_back(fmt::format("{}: {} foot ({}) in {:.0f} % of {} contact frames, its markers {:.0f} mm from the COP on average",
+                                      which, foot, out.body[i], 100.0 * share, contact, 1e3 * mean_m));
+    }
+  }
+  return out;
+}
+
+std::string FormatExternalLoads(const std::string& name, const std::vector<std::string>& bodies, const std::string& datafile) {
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n";
   fmt::format_to(std::back_inserter(out), "  <ExternalLoads name=\"{}\">\n    <objects>\n", XmlText(name));
-  for (std::size_t i = 1; i <= plates; ++i) {
+  for (std::size_t i = 1; i <= bodies.size(); ++i) {
+    const std::string& body = bodies[i - 1];
+    if (body.empty()) {
+      fmt::format_to(std::back_inserter(out),
+                     "      <!-- Set applied_to_body to the body that stands on plate {0} (e.g. calcn_r): "
+                     "kinefit could not tell from the markers. -->\n", i);
+    }
     fmt::format_to(std::back_inserter(out),
-                   "      <!-- Set applied_to_body to the body that stands on plate {0} (e.g. calcn_r). -->\n"
                    "      <ExternalForce name=\"plate{0}\">\n"
-                   "        <applied_to_body>SET_BODY_ON_PLATE_{0}</applied_to_body>\n"
+                   "        <applied_to_body>{2}</applied_to_body>\n"
                    "        <force_expressed_in_body>ground</force_expressed_in_body>\n"
                    "        <point_expressed_in_body>ground</point_expressed_in_body>\n"
                    "        <force_identifier>ground_force_{0}_v</force_identifier>\n"
@@ -103,7 +212,7 @@ std::string FormatExternalLoads(const std::string& name, std::size_t plates, con
                    "        <torque_identifier>ground_torque_{0}_</torque_identifier>\n"
                    "        <data_source_name>{1}</data_source_name>\n"
                    "      </ExternalForce>\n",
-                   i, XmlText(datafile));
+                   i, XmlText(datafile), body.empty() ? fmt::format("SET_BODY_ON_PLATE_{}", i) : XmlText(body));
   }
   fmt::format_to(std::back_inserter(out), "    </objects>\n    <groups />\n    <datafile>{}</datafile>\n",
                  XmlText(datafile));

@@ -12,6 +12,10 @@
 namespace kinefit {
 
 namespace {
+constexpr int kJacobiMaxDof = 200;  // real models: 10-40 bodies, up to ~130 DOF
+}  // namespace
+
+namespace {
 
 // A fixed, generic posture: bent joints so that no accidental symmetry (straight knee,
 // sensors aligned with an axis) hides or fakes a rank deficiency. Scalar coordinates move
@@ -93,13 +97,24 @@ ObservabilityReport CheckObservability(const Model& model, const std::vector<boo
     null_basis = Eigen::MatrixXd::Identity(n, n);
     report.rank = 0;
   } else {
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
-    const auto& sv = svd.singularValues();
+    // One-sided Jacobi is the most accurate SVD but its cost grows steeply with the DOF
+    // (a 400-segment chain, 1203 DOF: 28 s); beyond real models' size the divide-and-
+    // conquer SVD (bidiagonalisation, then Jacobi on small blocks) takes over.
+    Eigen::VectorXd sv;
+    if (n <= kJacobiMaxDof) {
+      Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
+      sv = svd.singularValues();
+      null_basis = svd.matrixV();
+    } else {
+      Eigen::BDCSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeFullV);
+      sv = svd.singularValues();
+      null_basis = svd.matrixV();
+    }
     const double tol = 1e-9 * std::max(1.0, sv.size() > 0 ? sv(0) : 1.0);
     int rank = 0;
     for (Eigen::Index i = 0; i < sv.size(); ++i) rank += sv(i) > tol ? 1 : 0;
     report.rank = rank;
-    null_basis = svd.matrixV().rightCols(n - rank);
+    null_basis = null_basis.rightCols(n - rank).eval();
   }
   if (null_basis.cols() == 0) return report;
 

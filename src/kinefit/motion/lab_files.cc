@@ -429,6 +429,34 @@ std::size_t PlateCount(const std::filesystem::path& in, const io::C3dFile& c3d) 
   }
 }
 
+// The body each plate's force is applied to: --loads-body PLATE=BODY, else the foot the
+// markers put on it (io::FeetOnPlates), else a placeholder (noted).
+std::vector<std::string> LoadsBodies(const io::C3dFile& c3d, const ConvertOptions& options, ConvertSummary& s) {
+  const std::vector<io::ForcePlate> plates = io::ReadForcePlates(c3d);
+  std::vector<std::string> given(plates.size());
+  for (const std::string& spec : options.loads_bodies) {
+    const auto eq = spec.find('=');
+    const auto plate = eq == std::string::npos ? std::nullopt : ParseDouble(spec.substr(0, eq));
+    if (!plate || *plate != std::floor(*plate) || *plate < 1 || *plate > static_cast<double>(plates.size()) || eq + 1 == spec.size()) {
+      throw InputError(fmt::format("--loads-body '{}': expected PLATE=BODY with PLATE from 1 to {} (the file's force plates), e.g. 1=calcn_r",
+                                   spec, plates.size()));
+    }
+    given[static_cast<std::size_t>(*plate) - 1] = spec.substr(eq + 1);
+  }
+  const io::PlateFeet feet = io::FeetOnPlates(c3d, plates);
+  std::vector<std::string> bodies(plates.size());
+  for (std::size_t i = 0; i < plates.size(); ++i) {
+    if (!given[i].empty()) {
+      bodies[i] = given[i];
+      s.notes.push_back(fmt::format("ExternalLoads: plate {} on {} (--loads-body)", i + 1, given[i]));
+      continue;
+    }
+    bodies[i] = feet.body[i];
+    s.notes.push_back("ExternalLoads: " + feet.notes[i] + (feet.body[i].empty() ? fmt::format("; applied_to_body is a placeholder: give --loads-body {}=BODY", i + 1) : ""));
+  }
+  return bodies;
+}
+
 // Analog (.sto) or GRF (.mot) of a C3D, every sample: OpenSim reads them at the analog rate.
 std::string C3dChannelsText(const std::filesystem::path& in, const io::C3dFile& c3d, bool grf,
                             const ConvertOptions& options, ConvertSummary& s) {
@@ -457,7 +485,7 @@ ConvertSummary ConvertC3dToOpenSim(const std::filesystem::path& in, const std::f
   if (c3d.num_points() > 0) files.emplace_back(dir / (stem + ".trc"), C3dTrcText(in, c3d, options, stem + ".trc", s));
   if (const std::size_t plates = PlateCount(in, c3d); plates > 0) {
     files.emplace_back(dir / (stem + "_grf.mot"), C3dChannelsText(in, c3d, true, options, s));
-    files.emplace_back(dir / (stem + "_grf.xml"), io::FormatExternalLoads(stem + "_grf", plates, stem + "_grf.mot"));
+    files.emplace_back(dir / (stem + "_grf.xml"), io::FormatExternalLoads(stem + "_grf", LoadsBodies(c3d, options, s), stem + "_grf.mot"));
   }
   if (c3d.analog.cols() > 0) files.emplace_back(dir / (stem + "_analog.sto"), C3dChannelsText(in, c3d, false, options, s));
   files.emplace_back(dir / (stem + "_events.csv"), io::FormatEventsCsv(c3d));

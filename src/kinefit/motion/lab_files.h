@@ -91,6 +91,9 @@ struct ConvertOptions {
   std::string trc_units = "mm";  // units of a TRC output: mm, cm or m
   std::string to;             // "" (by the output's extension) or "opensim" (a directory)
   std::string grf_point = "origin";  // GRF point: "origin" (plate centre) or "cop"
+  // ExternalLoads bodies: "PLATE=BODY" (1-based plate) overrides what the markers say
+  // (io::FeetOnPlates: calcn_l / calcn_r, OpenSim's gait models' feet).
+  std::vector<std::string> loads_bodies;
 };
 struct ConvertSummary {
   LabFormat from = LabFormat::kKinefit;
@@ -98,6 +101,7 @@ struct ConvertSummary {
   std::size_t frames_in = 0, frames_out = 0, sensors_out = 0;
   std::vector<std::filesystem::path> written;  // the files written
   std::vector<std::string> warnings;
+  std::vector<std::string> notes;  // what was decided (which foot on which plate)
 };
 ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesystem::path& out,
                               const ConvertOptions& options);

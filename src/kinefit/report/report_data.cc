@@ -17,6 +17,7 @@
 #include "kinefit/kinematics/state.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/motion/gait_events.h"
 #include "kinefit/motion/measurements.h"
 
 namespace kinefit {
@@ -189,6 +190,145 @@ std::optional<double> Interpolate(const io::NumericTable& ref, int col, double t
   if (i + 1 >= ts.size() || t <= ts[i]) return v0;
   const double u = (t - ts[i]) / (ts[i + 1] - ts[i]);
   return (1.0 - u) * v0 + u * ref.values(static_cast<Eigen::Index>(i + 1), col);
+}
+
+// --- Gait cycles (docs/report.md) ------------------------------------------------------
+
+constexpr int kCyclePoints = 101;  // 0, 1, ..., 100 % of the cycle
+
+// `series` at t, linear between the frames (times strictly increasing); NaN outside.
+double At(const std::vector<double>& time, const std::vector<double>& series, double t) {
+  if (time.empty() || t < time.front() - 1e-9 || t > time.back() + 1e-9) return NAN;
+  const auto it = std::upper_bound(time.begin(), time.end(), t);
+  const std::size_t i = it == time.begin() ? 0 : static_cast<std::size_t>(it - time.begin()) - 1;
+  if (i + 1 >= time.size()) return series[i];
+  const double u = (t - time[i]) / (time[i + 1] - time[i]);
+  return (1.0 - u) * series[i] + u * series[i + 1];
+}
+
+json MeanSd(const std::vector<double>& v, double per_unit) {
+  double sum = 0.0, sum2 = 0.0;
+  int n = 0;
+  for (double x : v) {
+    if (!std::isfinite(x)) continue;
+    sum += x;
+    ++n;
+  }
+  if (n == 0) return {{"mean", nullptr}, {"sd", nullptr}, {"n", 0}};
+  const double mean = sum / n;
+  for (double x : v) if (std::isfinite(x)) sum2 += (x - mean) * (x - mean);
+  return {{"mean", Round(mean, per_unit)}, {"sd", n > 1 ? json(Round(std::sqrt(sum2 / (n - 1)), per_unit)) : json(nullptr)}, {"n", n}};
+}
+
+// Walking alternates: a detected stride of one foot holds exactly one strike of the other
+// (periodic movements that are not gait, such as calibration exercises, fail this).
+bool Alternates(const GaitCycle& c, const std::vector<TrialEvent>& events, GaitSide other) {
+  const std::string context = other == GaitSide::kLeft ? "Left" : "Right";
+  int n = 0;
+  for (const TrialEvent& e : events) {
+    n += e.context == context && e.label == "Foot Strike" && e.time_s > c.strike_s && e.time_s < c.next_strike_s;
+  }
+  return n == 1;
+}
+
+// Cycles per side from the recording's events, else detected from the tracked heels and
+// toes; each angle curve time-normalised over every cycle (mean ± SD at 0..100 %), the
+// foot-off split and the cycle table. Null when the trial holds no whole cycle.
+json GaitJson(const Model& model, const std::vector<double>& time, const std::vector<std::vector<Pose>>& X, const Measurements* data,
+              const std::vector<std::vector<double>>& angles, json& notes) {
+  const double t0 = time.front(), t1 = time.back();
+  std::vector<GaitCycle> cycles[2];
+  std::string source;
+  GaitTracks tracks;
+  std::string why;
+  const bool have_tracks = GaitTracksFromModel(model, time, X, &tracks, &why);
+  if (data && !data->events.empty()) {
+    for (int s = 0; s < 2; ++s) cycles[s] = GaitCyclesFromEvents(data->events, static_cast<GaitSide>(s), t0, t1);
+    if (!cycles[0].empty() || !cycles[1].empty()) source = "events";
+    else notes.push_back("the recording's events give no whole gait cycle (foot strike to foot strike) within the tracked frames");
+  }
+  if (source.empty() && have_tracks) {
+    const std::vector<TrialEvent> detected = DetectGaitEvents(tracks);
+    std::vector<GaitCycle> found[2];
+    for (int s = 0; s < 2; ++s) found[s] = GaitCyclesFromEvents(detected, static_cast<GaitSide>(s), t0, t1);
+    for (int s = 0; s < 2; ++s) {
+      for (const GaitCycle& c : found[s]) {
+        if (std::isfinite(c.foot_off_s) && Alternates(c, detected, static_cast<GaitSide>(1 - s))) cycles[s].push_back(c);
+      }
+    }
+    if (!cycles[0].empty() || !cycles[1].empty()) source = "detected";
+  }
+  if (source.empty()) return nullptr;
+
+  // Forward and up for step lengths: as the detection takes them.
+  Vec3 forward = Vec3::Zero(), up = Vec3::Zero();
+  if (have_tracks) {
+    for (int s = 0; s < 2; ++s) {
+      for (std::size_t f = 0; f < time.size(); ++f) {
+        forward += tracks.toe[s][f] - tracks.heel[s][f];
+        up += tracks.pelvis[f] - tracks.heel[s][f];
+      }
+    }
+    up.normalize();
+    forward -= forward.dot(up) * up;
+    forward.normalize();
+  }
+  auto heel_at = [&](int s, double t) {
+    const long f = NearestFrame(time, t);
+    return tracks.heel[s][static_cast<std::size_t>(std::max(0L, f))];
+  };
+
+  json sides = json::array();
+  std::vector<double> all_strides;
+  for (int s = 0; s < 2; ++s) {
+    json side = {{"side", std::string(ToString(static_cast<GaitSide>(s)))}};
+    json table = json::array();
+    std::vector<double> strides, stances, steps, offs;
+    for (const GaitCycle& c : cycles[s]) {
+      const double stance = std::isfinite(c.foot_off_s) ? 100.0 * (c.foot_off_s - c.strike_s) / c.stride_s() : NAN;
+      // Step length: how far this heel lands in front of the other one.
+      const double step = have_tracks ? (heel_at(s, c.strike_s) - heel_at(1 - s, c.strike_s)).dot(forward) : NAN;
+      table.push_back({{"start_s", Round(c.strike_s, 1e4)},
+                       {"foot_off_s", std::isfinite(c.foot_off_s) ? json(Round(c.foot_off_s, 1e4)) : json(nullptr)},
+                       {"end_s", Round(c.next_strike_s, 1e4)},
+                       {"stride_s", Round(c.stride_s(), 1e4)},
+                       {"stance_pct", std::isfinite(stance) ? json(Round(stance, 100)) : json(nullptr)},
+                       {"step_length_m", std::isfinite(step) ? json(Round(step, kMetre)) : json(nullptr)}});
+      strides.push_back(c.stride_s());
+      all_strides.push_back(c.stride_s());
+      stances.push_back(stance);
+      steps.push_back(step);
+    }
+    side["cycles"] = table;
+    side["stride_s"] = MeanSd(strides, 1e4);
+    side["stance_pct"] = MeanSd(stances, 100);
+    side["step_length_m"] = MeanSd(steps, kMetre);
+    // Each angle over each cycle, then mean and SD per percent.
+    json mean = json::array(), sd = json::array();
+    for (const std::vector<double>& series : angles) {
+      json m = json::array(), d = json::array();
+      for (int p = 0; p < kCyclePoints; ++p) {
+        std::vector<double> v;
+        for (const GaitCycle& c : cycles[s]) v.push_back(At(time, series, c.strike_s + c.stride_s() * p / (kCyclePoints - 1)));
+        const json ms = MeanSd(v, kAngle);
+        m.push_back(ms["mean"]);
+        d.push_back(ms["sd"].is_null() && !ms["mean"].is_null() ? json(0.0) : ms["sd"]);
+      }
+      mean.push_back(std::move(m));
+      sd.push_back(std::move(d));
+    }
+    side["mean"] = std::move(mean);
+    side["sd"] = std::move(sd);
+    sides.push_back(std::move(side));
+  }
+  const json stride = MeanSd(all_strides, 1e4);
+  json gait = {{"source", source},
+               {"percent_points", kCyclePoints},
+               {"sides", sides},
+               {"cadence_steps_per_min", stride["mean"].is_null() ? json(nullptr) : json(Round(120.0 / stride["mean"].get<double>(), 100))}};
+  if (source == "detected") gait["method"] = "Zeni et al. 2008: foot strike where the heel is farthest in front of the pelvis, foot off where the toe is farthest behind it (tracked model sensors)";
+  else gait["method"] = "the recording's events (foot strike, foot off)";
+  return gait;
 }
 
 }  // namespace
@@ -391,6 +531,7 @@ json BuildReportData(const ReportInput& in) {
     }
   }
   json angle_values = json::array(), ref_values = json::array(), units = json::array();
+  std::vector<std::vector<double>> angle_series;  // per label, in the page's units
   int ref_columns = 0;
   for (const std::string& label : labels) {
     const int c = mot.Column(label);
@@ -405,6 +546,7 @@ json BuildReportData(const ReportInput& in) {
       values.push_back(Round(mine[f], angle ? kAngle : kMetre));
     }
     angle_values.push_back(std::move(values));
+    angle_series.push_back(mine);
     const int rc = ref ? ref->Column(label) : -1;
     if (rc < 0) {
       ref_values.push_back(nullptr);
@@ -426,6 +568,8 @@ json BuildReportData(const ReportInput& in) {
     out["angles"]["reference"] = ref_values;
     out["reference_path"] = ref_path.string();
   }
+
+  if (json gait = GaitJson(model, time, X, data, angle_series, notes); !gait.is_null()) out["gait"] = std::move(gait);
 
   // Per-sensor errors: sensor_errors.csv's empty cells are frames without a sample.
   const Csv errors = ReadCsv(dir / "sensor_errors.csv");

@@ -126,9 +126,36 @@ void CalibAnkles(double t, Pose6& q, double t0) {
   }
 }
 
+// Walking overground at 1.2 m/s (gait cycles in the report): six strides of 1.1 s, the
+// left leg half a stride behind the right. The thigh swings from 30° flexion at the
+// start of the cycle to 10° extension, reached at 60 % (the phase is warped so that
+// extension comes late, as at foot off); the knee flexes ≈ 15° in loading and ≈ 60° in
+// swing; the pelvis bobs, sways and rotates a little, so the motion is not planar.
+void Walk(double t, Pose6& q) {
+  constexpr double kStride_s = 1.1, kSpeed_mps = 1.2;
+  Standing(q);
+  const double phase = 2.0 * M_PI * t / kStride_s;
+  q["Pelvis_ty"] = kSpeed_mps * t;
+  q["Pelvis_tz"] = kStandingPelvisHeight_m - 0.03 + 0.012 * std::cos(2.0 * phase);
+  q["Pelvis_tx"] = 0.015 * std::sin(phase);
+  q["Pelvis_2"] = 3.0 * std::sin(phase) * kDeg;
+  q["Pelvis_3"] = 5.0 * std::cos(phase) * kDeg;
+  for (const char* side : {"R", "L"}) {
+    const double u = std::fmod(t / kStride_s + (side[0] == 'L' ? 0.5 : 0.0), 1.0);  // cycle fraction
+    const double w = 2.0 * M_PI * u - 0.347 * (1.0 - std::cos(2.0 * M_PI * u));  // π at u = 0.6
+    const double m = side[0] == 'L' ? 1.0 : -1.0;
+    const std::string S(side);
+    q[S + "Hip_1"] = (10.0 + 20.0 * std::cos(w)) * kDeg;
+    q[S + "Hip_2"] = m * 3.0 * std::sin(w) * kDeg;
+    q[S + "Knee_1"] = -(5.0 + 12.0 * Bump(u, 0.0, 0.3) + 55.0 * Bump(u, 0.55, 1.0)) * kDeg;
+    q[S + "Ankle_1"] = (5.0 * std::sin(w) - 10.0 * Bump(u, 0.5, 0.75)) * kDeg;
+  }
+}
+
 const std::map<std::string, BuiltinMotion>& Builtins() {
   static const std::map<std::string, BuiltinMotion> m{
       {"sit-down", {6.0, SitDown}},
+      {"walk", {6.6, Walk}},
       {"calib-hips", {17.0, [](double t, Pose6& q) { CalibHips(t, q, 0.0); }}},
       {"calib-knees", {13.0, [](double t, Pose6& q) { CalibKnees(t, q, 0.0); }}},
       {"calib-ankles", {13.0, [](double t, Pose6& q) { CalibAnkles(t, q, 0.0); }}},

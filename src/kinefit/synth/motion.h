@@ -20,7 +20,7 @@ struct MotionCurves {
   std::vector<bool> is_angle;  // per label: radians (degrees in files) or metres
 };
 
-std::vector<std::string> BuiltinMotions();  // sit-down, calib-hips, calib-knees, calib-ankles, calib-all
+std::vector<std::string> BuiltinMotions();  // sit-down, walk, calib-hips, calib-knees, calib-ankles, calib-all
 
 // Samples a built-in motion for `model` at `rate_hz` (first sample at t = 0). Built-in
 // motions name the lower-limb model's joints; joints they do not name stay at zero.
