@@ -17,6 +17,9 @@ namespace kinefit::cli {
 // (calibration/settings.h).
 struct CalibrateArgs : CalibrationSettings {
   std::string model = "lower-limb", sensors, map, out, json, name;
+  // The paths printed as written: `run` writes into its staging directory and names the
+  // final place. Empty: out, json.
+  std::string out_shown, json_shown;
   std::vector<std::string> data;
   bool accept_problems = false;
 };

@@ -22,6 +22,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/output_set.h"
 #include "kinefit/common/text.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/opensim/osim_model.h"
@@ -33,6 +34,9 @@
 namespace kinefit::cli {
 
 CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
+  // An unusable output fails now, not after the solve.
+  RequireWritableFile(a.out);
+  if (!a.json.empty()) RequireWritableFile(a.json);
   std::vector<Measurements> raw;
   std::vector<std::string> names, notes;
   for (const std::string& path : a.data) {
@@ -70,14 +74,14 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
     if (!a.json.empty()) WriteCalibrationJson(a.json, r);
     throw InputError(fmt::format("calibration is not trustworthy ({} problem(s)): {}. {} was not written; fix the recordings, or "
                                  "pass --accept-problems to write it anyway",
-                                 r.problems.size(), Join(r.problems, "; "), a.out));
+                                 r.problems.size(), Join(r.problems, "; "), a.out_shown.empty() ? a.out : a.out_shown));
   }
   WriteFileAtomic(a.out, ModelToYaml(r.model, "Subject model calibrated by `kinefit calibrate` from " + Join(names) + " (generic model " +
                                                   r.generic_model_name + "; reference posture " + r.reference + ")."));
-  if (print) fmt::print("wrote {}\n", a.out);
+  if (print) fmt::print("wrote {}\n", a.out_shown.empty() ? a.out : a.out_shown);
   if (!a.json.empty()) {
     WriteCalibrationJson(a.json, r);
-    if (print) fmt::print("wrote {}\n", a.json);
+    if (print) fmt::print("wrote {}\n", a.json_shown.empty() ? a.json : a.json_shown);
   }
   return r;
 }
