@@ -5,15 +5,14 @@
 #include <stdexcept>
 
 #include "kinefit/common/error.h"
+#include "kinefit/math/units.h"
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace kinefit::opensim {
 namespace {
 
 constexpr int kCoefs = 6;
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 
 // d^j/dt^j of t^k at t = 1 (and at t = 0 it is j! when k = j, else 0).
 double PowerDerivativeAtOne(int k, int j) {

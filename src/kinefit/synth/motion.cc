@@ -141,17 +141,17 @@ void Walk(double t, Pose6& q) {
   q["Pelvis_ty"] = kSpeed_mps * t;
   q["Pelvis_tz"] = kStandingPelvisHeight_m - 0.03 + 0.012 * std::cos(2.0 * phase);
   q["Pelvis_tx"] = 0.015 * std::sin(phase);
-  q["Pelvis_2"] = 3.0 * std::sin(phase) * kDeg;
-  q["Pelvis_3"] = 5.0 * std::cos(phase) * kDeg;
+  q["Pelvis_2"] = 3.0 * std::sin(phase) * kRadPerDeg;
+  q["Pelvis_3"] = 5.0 * std::cos(phase) * kRadPerDeg;
   for (const char* side : {"R", "L"}) {
     const double u = std::fmod(t / kStride_s + (side[0] == 'L' ? 0.5 : 0.0), 1.0);  // cycle fraction
     const double w = 2.0 * M_PI * u - 0.347 * (1.0 - std::cos(2.0 * M_PI * u));  // π at u = 0.6
     const double m = side[0] == 'L' ? 1.0 : -1.0;
     const std::string S(side);
-    q[S + "Hip_1"] = (10.0 + 20.0 * std::cos(w)) * kDeg;
-    q[S + "Hip_2"] = m * 3.0 * std::sin(w) * kDeg;
-    q[S + "Knee_1"] = -(5.0 + 12.0 * Bump(u, 0.0, 0.3) + 55.0 * Bump(u, 0.55, 1.0)) * kDeg;
-    q[S + "Ankle_1"] = (5.0 * std::sin(w) - 10.0 * Bump(u, 0.5, 0.75)) * kDeg;
+    q[S + "Hip_1"] = (10.0 + 20.0 * std::cos(w)) * kRadPerDeg;
+    q[S + "Hip_2"] = m * 3.0 * std::sin(w) * kRadPerDeg;
+    q[S + "Knee_1"] = -(5.0 + 12.0 * Bump(u, 0.0, 0.3) + 55.0 * Bump(u, 0.55, 1.0)) * kRadPerDeg;
+    q[S + "Ankle_1"] = (5.0 * std::sin(w) - 10.0 * Bump(u, 0.5, 0.75)) * kRadPerDeg;
   }
 }
 
