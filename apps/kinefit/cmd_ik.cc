@@ -255,7 +255,6 @@ void AddTrackingOptions(CLI::App* c, IkArgs& a) {
                 "Low-pass the marker trajectories first: zero-lag 4th-order Butterworth with this cutoff, Hz (6 is usual "
                 "for walking); gaps split a trajectory")
       ->check(Bounded(0.01, 1e4, "Hz"));
-  c->add_flag("-q,--quiet", a.quiet, "Print only warnings and errors");
   c->add_flag("--strict", a.strict, "Treat every warning as a failure: exit status 4 when any warning is given");
 }
 
@@ -271,6 +270,7 @@ void RegisterIkCommand(CLI::App& app) {
   c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
   c->add_option("-o,--out", a.out, "Output directory")->required();
   AddTrackingOptions(c, a);
+  c->add_flag("-q,--quiet", a.quiet, "Print only warnings (on stderr) and errors");
   c->callback([] {
     if (IsOpenSimRun(a)) return RunOpenSimIk(a);
     if (a.data.empty()) throw InputError("ik: give --data (measurements), or --setup (an OpenSim IK setup)");

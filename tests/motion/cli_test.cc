@@ -73,6 +73,11 @@ TEST(ConvertCli, UnsupportedPairsFailWithoutOutput) {
   EXPECT_EQ(mot.exit_code, 1);
   EXPECT_THAT(mot.output, HasSubstr("kinefit: error: convert: cannot write"));
   EXPECT_THAT(mot.output, HasSubstr("joint angles (.mot) come from 'kinefit ik'"));
+  // A missing file says so; an existing one of an unknown kind names its extension.
+  const auto missing = RunKinefit("convert " + Quoted(dir / "virtual.tsv") + ".xyz " + Quoted(dir / "out.trc"));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.output, HasSubstr("virtual.tsv.xyz: no such file or directory"));
+  std::filesystem::copy_file(dir / "virtual.tsv", dir / "virtual.tsv.xyz");
   const auto in = RunKinefit("convert " + Quoted(dir / "virtual.tsv") + ".xyz " + Quoted(dir / "out.trc"));
   EXPECT_EQ(in.exit_code, 1);
   EXPECT_THAT(in.output, HasSubstr("unknown measurement format '.xyz'"));
