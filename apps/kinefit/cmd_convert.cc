@@ -27,6 +27,7 @@ void RegisterConvertCommand(CLI::App& app) {
   c->add_option("--to", o.to,
                 "opensim: OUT is a directory for STEM.trc, STEM_grf.mot + STEM_grf.xml (ExternalLoads), "
                 "STEM_analog.sto and STEM_events.csv from a C3D");
+  c->add_option("--time-range", o.time_range_s, "T0 T1: only the frames from T0 to T1, seconds")->expected(2);
   c->add_option("--grf-point", o.grf_point, "Point of the GRF in .mot outputs: origin (plate centre) or cop")
       ->capture_default_str();
   c->callback([] {

@@ -8,6 +8,7 @@
 
 #include "faults/fault_util.h"
 #include "kinefit/io/sto.h"
+#include "kinefit/io/trc.h"
 
 namespace kinefit::faults {
 namespace {
@@ -54,6 +55,16 @@ TEST_F(Options, TimeRangeTracksOnlyThoseFrames) {
                              "-o", (dir_ / "none").string()});
   EXPECT_EXIT_CODE(empty, 1);
   EXPECT_THAT(empty.output, HasSubstr("no frame of the trial lies in it (the trial runs from 0 s to 6 s)"));
+}
+
+TEST_F(Options, ConvertTimeRangeKeepsOnlyThoseFrames) {
+  const Outcome r = Run({"convert", (base_ / "data").string(), (dir_ / "cut.trc").string(), "--time-range", "0.98", "2.02"});
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("26 of 151 frames"));
+  const io::MarkerTable t = io::ReadTrc(dir_ / "cut.trc");
+  ASSERT_EQ(t.time_s.size(), 26u);
+  EXPECT_NEAR(t.time_s.front(), 1.0, 1e-9);
+  EXPECT_NEAR(t.time_s.back(), 2.0, 1e-9);
 }
 
 TEST_F(Options, ProvenanceInSummaryAndMotHeader) {

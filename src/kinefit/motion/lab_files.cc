@@ -15,6 +15,7 @@
 #include "kinefit/io/opensim_export.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/motion/filter.h"
 #include "kinefit/motion/sensor_map.h"
 
 namespace kinefit {
@@ -503,6 +504,11 @@ ConvertSummary ConvertC3dToOpenSim(const std::filesystem::path& in, const std::f
 ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesystem::path& out,
                               const ConvertOptions& options) {
   if (options.every < 1) throw InputError(fmt::format("--every must be a whole number >= 1, got {}", options.every));
+  const bool cropped = !options.time_range_s.empty();
+  if (cropped && options.time_range_s.size() != 2) throw InputError("--time-range takes two times in seconds, T0 T1");
+  if (cropped && options.to == "opensim") {
+    throw InputError("--time-range is for measurement outputs (.trc, .c3d, .tsv, .sto), not --to opensim");
+  }
   if (options.to == "opensim") return ConvertC3dToOpenSim(in, out, options);
   if (!options.to.empty()) throw InputError("--to must be opensim (or left out: by the extension), got '" + options.to + "'");
   ConvertSummary s;
@@ -529,6 +535,7 @@ ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesy
   }
 
   // C3D → .sto (analog channels) or .mot (ground reaction forces).
+  if (c3d_channels && cropped) throw InputError("--time-range is for markers and sensors, not a C3D's analog or GRF outputs");
   if (c3d_channels) {
     const io::C3dFile c3d = ReadC3dForConvert(in, s);
     const std::string text = C3dChannelsText(in, c3d, s.to == "mot", options, s);
@@ -538,14 +545,14 @@ ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesy
     return s;
   }
   // C3D → TRC without a map copies every point with its frame numbers, as OpenSim does.
-  if (from_c3d && s.to == "trc" && options.map.empty()) {
+  if (from_c3d && s.to == "trc" && options.map.empty() && !cropped) {
     const io::C3dFile c3d = ReadC3dForConvert(in, s);
     WriteFileAtomic(out, C3dTrcText(in, c3d, options, out.filename().string(), s));
     s.written.push_back(out);
     return s;
   }
   // C3D → C3D as it is: analogs, force-plate parameters and events stay.
-  if (from_c3d && s.to == "c3d" && options.map.empty() && options.every == 1) {
+  if (from_c3d && s.to == "c3d" && options.map.empty() && options.every == 1 && !cropped) {
     const io::C3dFile c3d = ReadC3dForConvert(in, s);
     s.sensors_out = static_cast<std::size_t>(c3d.num_points());
     io::WriteC3d(out, c3d);
@@ -559,6 +566,7 @@ ConvertSummary ConvertLabFile(const std::filesystem::path& in, const std::filesy
   s.frames_in = d.measurements.num_frames();
   Measurements m = std::move(d.measurements);
   if (!options.map.empty()) m = ApplySensorMap(LoadSensorMap(options.map), m, nullptr, &s.warnings);
+  if (cropped) m = CropToTimeRange(m, options.time_range_s[0], options.time_range_s[1]);
   // C3D cannot hold the extra last frame EveryNthFrame keeps: it would break the rate.
   std::vector<std::size_t> frames = EveryNthFrame(m.num_frames(), options.every);
   if (s.to == "c3d" && frames.size() > 1 && (m.num_frames() - 1) % static_cast<std::size_t>(options.every) != 0) {

@@ -91,6 +91,7 @@ struct ConvertOptions {
   std::string trc_units = "mm";  // units of a TRC output: mm, cm or m
   std::string to;             // "" (by the output's extension) or "opensim" (a directory)
   std::string grf_point = "origin";  // GRF point: "origin" (plate centre) or "cop"
+  std::vector<double> time_range_s;  // {T0, T1}: only those frames (markers and sensors; not analogs, GRF, --to opensim)
 };
 struct ConvertSummary {
   LabFormat from = LabFormat::kKinefit;
