@@ -94,6 +94,7 @@ struct ConvertOptions {
   // ExternalLoads bodies: "PLATE=BODY" (1-based plate) overrides what the markers say
   // (io::FeetOnPlates: calcn_l / calcn_r, OpenSim's gait models' feet).
   std::vector<std::string> loads_bodies;
+  std::vector<double> time_range_s;  // {T0, T1}: only those frames (markers and sensors; not analogs, GRF, --to opensim)
 };
 struct ConvertSummary {
   LabFormat from = LabFormat::kKinefit;
