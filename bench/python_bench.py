@@ -15,6 +15,7 @@ import os
 import pathlib
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 
@@ -42,20 +43,25 @@ def median_time(f, runs):
 
 
 def bench_step(model, rec, runs):
+    """Per call, medians (robust to the preemptions of a shared machine): the wall time of
+    step() seen from Python, the C++ solve inside it (last_frame["solve_us"]), and the
+    C++ per-frame solve of track() on the same frames (TrackingResult.solve_us)."""
     whole = kinefit.track(model, rec)
-    cxx_us = statistics.median(whole.solve_us[1:])
-    per_call = []
+    cxx_track_us = statistics.median(whole.solve_us[1:])
+    calls, solves = [], []
     for _ in range(runs):
         tracker = kinefit.Tracker(model, rec.labels, rec.rate)
         frames, times = rec.markers, rec.times
         tracker.step(frames[0], times[0])  # the first frame assembles: not a per-frame cost
-        t0 = time.perf_counter()
         for k in range(1, len(times)):
+            t0 = time.perf_counter()
             tracker.step(frames[k], times[k])
-        per_call.append((time.perf_counter() - t0) / (len(times) - 1) * 1e6)
-    py_us = statistics.median(per_call)
-    print(f"Tracker.step: {py_us:.1f} µs per frame from Python; C++ solve in track(): median {cxx_us:.1f} µs "
-          f"per frame; ratio {py_us / cxx_us:.2f} ({len(rec.times)} frames, median of {runs} runs)")
+            calls.append((time.perf_counter() - t0) * 1e6)
+            solves.append(tracker.last_frame["solve_us"])
+    py_us, solve_us = statistics.median(calls), statistics.median(solves)
+    print(f"Tracker.step: median {py_us:.1f} µs per call from Python, of which the C++ solve {solve_us:.1f} µs; "
+          f"track()'s C++ solve median {cxx_track_us:.1f} µs per frame; step / C++ = {py_us / cxx_track_us:.2f} "
+          f"({len(rec.times)} frames × {runs} runs)")
 
 
 def bench_track(model, trial_dir, runs, label, map_name=None, model_name="lower-limb", sensors="v1-markers"):
@@ -66,19 +72,30 @@ def bench_track(model, trial_dir, runs, label, map_name=None, model_name="lower-
         args = [CLI, "ik", "--model", model_name, "--data", path, "-o", tmp + "/ik", "--no-report"]
         args += ["--sensors", sensors] if sensors else []
         args += ["--map", map_name] if map_name else []
-        cli = median_time(lambda: subprocess.run(args, check=True, capture_output=True), runs)
+        cli = median_time(lambda: subprocess.run(args, capture_output=True).returncode in (0, 4) or sys.exit(f"{args} failed"), runs)
     n = len(kinefit.read(path).times)
     print(f"track ({label}, {n} frames): Python read+track {py * 1e3:.1f} ms, CLI ik {cli * 1e3:.1f} ms; "
           f"Python/CLI {py / cli:.2f} (median of {runs} runs)")
 
 
 def bench_threads(model, rec, runs):
-    trial = (np.concatenate([rec.markers] * 4), rec.labels, rec.rate)
-    one = median_time(lambda: kinefit.track_many(model, [trial, trial], threads=1), runs)
-    two = median_time(lambda: kinefit.track_many(model, [trial, trial], threads=2), runs)
-    print(f"track_many of 2 trials ({len(trial[0])} frames each): threads=1 {one * 1e3:.0f} ms, threads=2 "
-          f"{two * 1e3:.0f} ms; speed-up {one / two:.2f} on {len(os.sched_getaffinity(0))} CPUs "
-          f"(load {os.getloadavg()[0]:.1f}; median of {runs} runs)")
+    """Wall and process CPU time of two trials with threads=1 and threads=2: with the GIL
+    released and two free cores the wall time halves while the CPU time stays."""
+    trial = (np.concatenate([rec.markers] * 8), rec.labels, rec.rate)
+
+    def timed(threads):
+        walls, cpus = [], []
+        for _ in range(runs):
+            c0, w0 = time.process_time(), time.perf_counter()
+            kinefit.track_many(model, [trial, trial], threads=threads)
+            walls.append(time.perf_counter() - w0)
+            cpus.append(time.process_time() - c0)
+        return statistics.median(walls), statistics.median(cpus)
+
+    (w1, c1), (w2, c2) = timed(1), timed(2)
+    print(f"track_many of 2 trials ({len(trial[0])} frames each): threads=1 wall {w1 * 1e3:.0f} ms (CPU {c1 * 1e3:.0f} ms), "
+          f"threads=2 wall {w2 * 1e3:.0f} ms (CPU {c2 * 1e3:.0f} ms); wall speed-up {w1 / w2:.2f}, CPU/wall with 2 "
+          f"threads {c2 / w2:.2f}, on {len(os.sched_getaffinity(0))} CPUs (load {os.getloadavg()[0]:.1f}; median of {runs} runs)")
 
 
 def main():
