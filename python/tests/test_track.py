@@ -53,7 +53,12 @@ def test_coordinates_follow_the_ground_truth(synth_trial):
     summary = result.summary
     assert summary["frames"] == len(result.times)
     assert result.coordinates.flags.writeable is False
-    assert result.segment_poses.shape == (len(result.times), 7, 4, 4)
+    # The segment poses are forward kinematics of the coordinates (joint-coordinate solver).
+    fk = model.forward_kinematics(result.coordinates)
+    np.testing.assert_allclose(result.segment_poses[:, :, :3, 3], fk["p_world_segment"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(result.segment_poses[:, :, :3, :3], fk["R_world_segment"], rtol=0, atol=1e-9)
+    assert np.isnan(result.orientation_errors).all(), "markers measure no orientation"
+    assert len(result.iterations) == len(result.solve_us) == len(result.times) and result.compute_s > 0
 
 
 def test_to_pandas(synth_trial):
