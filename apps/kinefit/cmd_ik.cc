@@ -204,7 +204,7 @@ bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem:
 
 // `ik --setup` or `ik --model X.osim`: OpenSim's IK tool, OpenSim's outputs.
 void RunOpenSimIk(const IkArgs& a) {
-  if (!a.setup.empty() && opensim::SetupToolName(a.setup) == "IMUInverseKinematicsTool") return RunImuIk(a);
+  if (!a.setup.empty() && opensim::SetupToolName(a.setup).starts_with("IMU")) return RunImuIk(a);  // OpenSense's
   opensim::IkToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
   o.marker_file = a.data;

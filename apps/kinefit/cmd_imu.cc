@@ -25,6 +25,9 @@ struct ImuPlaceArgs {
 };
 
 void RunImuPlace(const ImuPlaceArgs& a) {
+  if (opensim::SetupToolName(a.setup) == "IMUInverseKinematicsTool") {
+    throw InputError(a.setup + ": an IMUInverseKinematicsTool setup tracks, it places nothing: run it with kinefit ik --setup " + a.setup);
+  }
   OutputSet set(a.out, "imu-place");
   set.RequireNotReplaced(a.model, "--model");
   set.RequireNotReplaced(a.data, "--data");
@@ -52,6 +55,9 @@ void RunImuPlace(const ImuPlaceArgs& a) {
 }  // namespace
 
 void RunImuIk(const IkArgs& a) {
+  if (opensim::SetupToolName(a.setup) == "IMUPlacer") {
+    throw InputError(a.setup + ": an IMUPlacer setup places IMUs, it tracks nothing: run it with kinefit imu-place --setup " + a.setup);
+  }
   OutputSet set(a.out, "ik");
   RequireInputsKept(set, a);
   opensim::ImuToolOverrides o;

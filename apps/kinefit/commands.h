@@ -45,7 +45,8 @@ struct IkRun {
   RunInfo info;
   std::optional<AngleErrors> truth;
 };
-// `ik --setup` with an IMUInverseKinematicsTool setup: OpenSense's IMU IK (cmd_imu.cc).
+// `ik --setup` with an OpenSense setup: an IMUInverseKinematicsTool runs OpenSense's IMU
+// IK; an IMUPlacer is refused, naming imu-place (cmd_imu.cc).
 void RunImuIk(const IkArgs& args);
 // Tracks into its own output set at args.out (common/output_set.h).
 IkRun RunIk(const IkArgs& args, bool print);

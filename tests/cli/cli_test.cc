@@ -260,6 +260,10 @@ TEST(Cli, ImuPlaceThenIkRunTheOpenSenseSetups) {
   const Result bare = RunKinefit("ik --setup " + (d / "imuInverseKinematics_Setup.xml").string() + " -o " + ik.string());
   EXPECT_EQ(bare.exit_code, 1) << bare.output;
   EXPECT_THAT(bare.output, HasSubstr("--model"));
+  // Each setup given to the other command says which one runs it.
+  const Result swapped = RunKinefit("ik --setup " + (d / "imuPlacer_Setup.xml").string() + " -o " + ik.string());
+  EXPECT_EQ(swapped.exit_code, 1) << swapped.output;
+  EXPECT_THAT(swapped.output, HasSubstr("kinefit imu-place --setup"));
 }
 
 TEST(Cli, IkSetupWithAMissingDataFileNamesTheOverride) {
