@@ -174,9 +174,6 @@ void ToFullState(const ImuIkProblem& p, const State& solved, State& full) {
   EnforceCouplers(p.model, full);
 }
 
-namespace {
-}  // namespace
-
 Mat3 SensorToOpenSimRotation(const Vec3& xyz_rad) {
   return AxisRotation(2, xyz_rad.z()) * AxisRotation(1, xyz_rad.y()) * AxisRotation(0, xyz_rad.x());
 }
