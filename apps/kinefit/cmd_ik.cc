@@ -127,7 +127,7 @@ bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem:
 // outputs (segment poses, errors, summary.json, model.yaml) and report beside them, as one
 // output set.
 void RunOpenSimIk(const IkArgs& a) {
-  if (!a.setup.empty() && opensim::SetupToolName(a.setup) == "IMUInverseKinematicsTool") return RunImuIk(a);
+  if (!a.setup.empty() && opensim::SetupToolName(a.setup).starts_with("IMU")) return RunImuIk(a);  // OpenSense's
   opensim::IkToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
   o.marker_file = a.data;
