@@ -402,7 +402,7 @@ TEST_F(Faults, RunUnderAFileSizeLimitKeepsThePreviousSetAndNamesFinalPaths) {
   EXPECT_THAT(r.output, Not(HasSubstr(".tmp"))) << "a staging path was printed";
   const std::string good = CheckOutputSet(out);
   ChildOptions o;
-  o.file_size_bytes = 16 << 10;  // subject.yaml fits, segment_poses.csv does not
+  o.file_size_bytes = 16 << 10;  // far below segment_poses.csv (~190 KB)
   r = RunKinefit(run, dir_ / "run2.log", o);
   EXPECT_EXIT_CODE(r, kResource);
   EXPECT_THAT(r.output, HasSubstr("File too large"));

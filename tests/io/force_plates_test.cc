@@ -74,12 +74,13 @@ const Truth kTruth{Vec3(30, -45, 700), Vec3(0.05, -0.08, 0), 2.5};
 // float storage of the channels: ~6e-8 relative, on values up to 1e3.
 constexpr double kTol = 1e-4;
 
-void ExpectTruth(const C3dFile& f, int type) {
+// `centre_tol`: corners stored as floats in metres are exact to ~1e-8 only.
+void ExpectTruth(const C3dFile& f, int type, double centre_tol = 1e-9) {
   SCOPED_TRACE(::testing::Message() << "type " << type);
   const std::vector<ForcePlate> plates = ReadForcePlates(f);
   ASSERT_EQ(plates.size(), 1u);
   EXPECT_EQ(plates[0].type, type);
-  EXPECT_TRUE(plates[0].centre_m.isApprox(kCentre_m, 1e-9));
+  EXPECT_TRUE(plates[0].centre_m.isApprox(kCentre_m, centre_tol)) << plates[0].centre_m.transpose();
   const PlateWrenches w = ComputeWrenches(f, plates[0]);
   ASSERT_EQ(w.force_N.rows(), 1);
   EXPECT_LT((w.force_N.row(0).transpose() - ToLab(kTruth.force_N)).norm(), kTol);
@@ -157,7 +158,7 @@ TEST(ForcePlates, UnitsOfPositionsForcesAndMoments) {
     for (const auto& u : v.analog_units) units.chars += (u + "    ").substr(0, 4);
     units.dims = {4, 6};
     if (v.plate_units) b.Chars(3, "UNITS", {v.plate_units}, 2);
-    ExpectTruth(ParseC3d(b.Build(), "units.c3d"), 2);
+    ExpectTruth(ParseC3d(b.Build(), "units.c3d"), 2, 1e-7);
   }
 }
 

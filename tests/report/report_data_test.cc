@@ -257,7 +257,7 @@ TEST(ReportData, FindsTheModelBesideTheMeasurements) {
   EXPECT_EQ(ResolveReportModel(r.ik_dir, "lower-limb", "v1-markers").sensors().size(), r.model.sensors().size());
 }
 
-// The strikes of `side` that the detection finds on the exact kinematics of the walk.
+// The cycles' first strikes of `side` that the detection finds on the exact kinematics.
 std::vector<double> TrueStrikes(const TrackedRun& r, GaitSide side) {
   std::vector<std::vector<Pose>> X;
   KinematicsData kd(r.model);
@@ -288,7 +288,7 @@ TEST(ReportData, GaitCyclesOfAWalkAreDetectedFromTheTrackedFeet) {
     // at the ends are cut off (4 whole strides), the left one has 5.
     const std::vector<double> truth = TrueStrikes(r, s);
     ASSERT_EQ(side["cycles"].size(), s == GaitSide::kLeft ? 5u : 4u);
-    ASSERT_EQ(side["cycles"].size() + 1, truth.size());
+    ASSERT_EQ(side["cycles"].size(), truth.size()) << "as many as on the exact kinematics";
     for (std::size_t k = 0; k < side["cycles"].size(); ++k) {
       const json& c = side["cycles"][k];
       EXPECT_NEAR(c["start_s"].get<double>(), truth[k], 1.0 / 25.0) << "within one frame of the exact kinematics' strike";
