@@ -282,7 +282,7 @@ try {
   const g = await walkPage.evaluate(() => ({
     probe: window.kinefitReport.gait,
     rows: document.querySelectorAll('#gait table.gait-cycles tr').length - 1,
-    canvases: [...document.querySelectorAll('#gait .gait-plot')].filter((b) => b.querySelector('canvas')).length,
+    canvases: [...document.querySelectorAll('#gait .cycle-plot')].filter((b) => b.querySelector('canvas')).length,
     note: (document.querySelector('#gait .note') || {}).textContent || '',
   }));
   const degLabels = walk.angles.units.filter((u) => u === 'deg').length;

@@ -11,6 +11,17 @@ const SIDE_STYLE = {
   right: { color: '#2f9e44', band: 'rgba(47, 158, 68, 0.15)' },
 };
 
+// The side a coordinate belongs to (LHip_1, RKnee_1, hip_flexion_r, knee_angle_l), or
+// null (the pelvis): a side's joint is drawn over that side's cycles only.
+function sideOfLabel(label) {
+  if (/^L[A-Z]/.test(label)) return 'left';
+  if (/^R[A-Z]/.test(label)) return 'right';
+  const tokens = label.toLowerCase().split('_');
+  if (tokens.some((t) => t === 'l' || t === 'left')) return 'left';
+  if (tokens.some((t) => t === 'r' || t === 'right')) return 'right';
+  return null;
+}
+
 const fmt = (v, digits) => (v === null || v === undefined ? '-' : v.toFixed(digits));
 const meanSd = (m, digits, scale = 1) =>
   m.mean === null ? '-' : `${(m.mean * scale).toFixed(digits)}${m.sd === null ? '' : ` \u00B1 ${(m.sd * scale).toFixed(digits)}`}`;
@@ -70,7 +81,7 @@ export function gaitSection(parent, data) {
   parent.append(sec);
   const total = gait.sides.reduce((n, s) => n + s.cycles.length, 0);
   sec.append(
-    el('p', { class: 'note' }, `${total} cycles (foot strike to foot strike of the same foot) from ${gait.method}. Cadence ${fmt(gait.cadence_steps_per_min, 1)} steps/min. Plots: each angle over the cycle, mean \u00B1 SD per side (left red, right green); dashed: mean foot off (stance | swing).`),
+    el('p', { class: 'note' }, `${total} cycles (foot strike to foot strike of the same foot) from ${gait.method}. Cadence ${fmt(gait.cadence_steps_per_min, 1)} steps/min. Plots: each angle over its side\u2019s cycles (the pelvis over both), mean \u00B1 SD (left red, right green); dashed: mean foot off (stance | swing).`),
   );
   sec.append(summaryTable(gait), cycleTable(gait));
   const grid = el('div', { class: 'plot-grid' });
@@ -79,7 +90,7 @@ export function gaitSection(parent, data) {
   const boxes = [];
   data.angles.labels.forEach((label, k) => {
     if (data.angles.units[k] !== 'deg') return;
-    const box = el('div', { class: 'plot gait-plot' });
+    const box = el('div', { class: 'cycle-plot' });
     box.dataset.label = label;
     grid.append(box);
     boxes.push({ box, label, k });
@@ -92,8 +103,9 @@ export function gaitSection(parent, data) {
       const series = [{ label: '%', value: (u, v) => (v == null ? '-' : `${v.toFixed(0)} %`) }];
       const values = [percent];
       const bands = [];
+      const only = sideOfLabel(label);
       for (const side of gait.sides) {
-        if (!side.cycles.length) continue;
+        if (!side.cycles.length || (only && only !== side.side)) continue;
         const style = SIDE_STYLE[side.side];
         const mean = side.mean[k], sd = side.sd[k];
         const at = (sign) => mean.map((m, p) => (m === null || sd[p] === null ? null : m + sign * sd[p]));
