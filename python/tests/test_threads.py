@@ -1,6 +1,6 @@
 """track_many and the GIL: parallel trials give the serial results, and heavy calls let
-other Python threads run."""
-import os
+other Python threads run. How much two threads gain on two cores is a speed figure:
+bench/python_bench.py --threads measures it (bench/RESULTS.md), no test times it."""
 import threading
 import time
 
@@ -58,23 +58,3 @@ def test_track_releases_the_gil(synth_trial):
     # The loop ran during the call: many ticks spread over it, not one burst at its end.
     assert len(inside) > 1000
     assert inside[0] - window["start"] < 0.5 * duration and window["end"] - inside[-1] < 0.5 * duration
-
-
-def test_two_threads_take_about_the_time_of_one(synth_trial):
-    """On two free cores two trials in two threads take well under twice one trial.
-    Skipped when fewer than two CPUs are free (a loaded CI machine): a timing figure, not
-    a pass/fail of the code; bench/python_bench.py measures it properly."""
-    cpus = len(os.sched_getaffinity(0))
-    if cpus < 2 or os.getloadavg()[0] > cpus - 1.5:
-        pytest.skip(f"{cpus} CPUs with load {os.getloadavg()[0]:.1f}: not two free cores to time threads on")
-    model = kinefit.Model.load("lower-limb", sensors="v1-markers")
-    rec = kinefit.read(str(synth_trial))
-    trial = long_trial(rec, 4)
-    t0 = time.perf_counter()
-    kinefit.track_many(model, [trial], threads=1)
-    one = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    kinefit.track_many(model, [trial, trial], threads=2)
-    two = time.perf_counter() - t0
-    # Ideal 1.0 × one; serialised (GIL held, one core) 2.0 ×. Generous: 1.6 ×.
-    assert two < 1.6 * one, f"one trial {one:.3f} s, two in two threads {two:.3f} s"
