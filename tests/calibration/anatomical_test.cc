@@ -56,7 +56,7 @@ TEST(AnatomicalFrames, FromLandmarksInTheSegmentFrames) {
   EXPECT_LT((L.col(1) - Vec3::UnitZ()).norm(), 1e-12);
   EXPECT_LT((L.col(2) - z).norm(), 1e-12);
   EXPECT_LT((L.col(0) - Vec3::UnitZ().cross(z)).norm(), 1e-12);
-  EXPECT_GT(L.col(0).y(), 0.99) << "anterior";
+  EXPECT_GT(L.col(0).y(), 0.95) << "anterior (turned by atan(20/90) = 12.5°)";
   // The pelvis: Z to the right ASIS, X from the sacrum to the ASIS midpoint (forward and
   // down here), Y = Z × X.
   const Mat3 P = FrameOf(frames, 0);

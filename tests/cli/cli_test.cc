@@ -126,7 +126,11 @@ TEST(Cli, RunCalibratesThenTracksEveryTrial) {
   // A virtual subject (longer legs, markers displaced) records the three exercises and two
   // trials; `run` calibrates the generic model and tracks both with it. 25 Hz keeps it quick.
   const auto dir = Temp("run");
-  const std::string synth = "synth --model virtual-subject --rate 25 --noise-mm 1 ";
+  // Bryant angles (truth and tracking): they measure each joint from the reference
+  // posture, so the ~2° bound is about the calibration, not about how the calibrated
+  // segment frames sit against the subject's (the clinical angles add that: 2.3° RMS
+  // ankle inversion).
+  const std::string synth = "synth --model virtual-subject --rate 25 --noise-mm 1 --angles bryant ";
   std::string calibration, trials;
   for (const char* m : {"calib-hips", "calib-knees", "calib-ankles"}) {
     const Result r = RunKinefit(synth + "--motion " + m + " -o " + (dir / m).string());
@@ -140,7 +144,7 @@ TEST(Cli, RunCalibratesThenTracksEveryTrial) {
   }
   const auto out = dir / "out";
   Result r = RunKinefit("run --model lower-limb --sensors v3-clusters --calibration" + calibration + " --data" + trials +
-                        " -o " + out.string() + " --no-report");
+                        " -o " + out.string() + " --no-report --angles bryant");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("LKnee    ok"));
   EXPECT_THAT(r.output, HasSubstr("tracking " + (dir / "trial-b").string()));
