@@ -305,8 +305,14 @@ std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, c
                        st.n_rot ? fmt::format("{:.4f}", st.mean_deg) : "-", st.n_rot ? fmt::format("{:.4f}", st.max_deg) : "-");
   }
   if (truth) {
+    // Clinical columns: flexion, adduction, rotation; Bryant: the axes 1, 2, 3.
+    const bool bryant = !truth->labels.empty() && truth->labels[0].ends_with("_1");
+    const auto head = [&](const char* what, int k) {
+      static constexpr const char* kClinicalAxes[] = {"flex", "add", "rot"};
+      return fmt::format("{} {}", what, bryant ? std::to_string(k + 1) : kClinicalAxes[k]);
+    };
     out += fmt::format("\njoint-angle error vs reference (deg):\n{:<10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "joint",
-                       "rms 1", "rms 2", "rms 3", "max 1", "max 2", "max 3");
+                       head("rms", 0), head("rms", 1), head("rms", 2), head("max", 0), head("max", 1), head("max", 2));
     for (std::size_t k = 0; k + 2 < truth->labels.size(); k += 3) {
       // "hip_flexion_r" → "hip_r", "RKnee_1" → "RKnee".
       const std::string& l = truth->labels[k];
