@@ -63,7 +63,7 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   TrackingInputs in = PrepareTrackingInputs(std::move(loaded), std::move(raw), a.map, a.locks);
   notes.insert(notes.end(), in.notes.begin(), in.notes.end());
   const Model& model = in.model;
-  const Measurements& data = in.data;
+  Measurements& data = in.data;  // cropped and filtered below when asked
   // written beside the outputs when the map gave the model its sensors
   const std::string model_yaml = in.sensors_from_map ? ModelToYaml(model, "the model kinefit ik used: sensors from map " + in.map_source) : "";
   CheckOutputNames(model);

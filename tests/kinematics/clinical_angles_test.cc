@@ -8,11 +8,11 @@
 #include "kinefit/math/so3.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/model/model_spec.h"
+#include "kinefit/math/units.h"
 
 namespace kinefit {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 struct Posed {
   Eigen::VectorXd row;
@@ -94,7 +94,7 @@ TEST(ClinicalAngles, OtherModelsKeepBryantColumns) {
 TEST(ClinicalAngles, PositiveMeansTheSameOnBothSides) {
   const Model m = LoadModel("lower-limb", "v1-markers");
   const AngleColumns cols = AngleColumnsFor(m, AngleConvention::kClinical);
-  const double t = 25 * kDeg;
+  const double t = 25 * kRadPerDeg;
   struct Case {
     const char* joint;
     int axis;       // rotation of the joint about this segment axis (0: right, 1: forward, 2: up)

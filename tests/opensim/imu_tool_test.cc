@@ -16,6 +16,7 @@
 #include "kinefit/opensim/ik_outputs.h"
 #include "kinefit/opensim/ik_tool.h"
 #include "kinefit/opensim/imu_tool.h"
+#include "kinefit/math/units.h"
 #include "test_util.h"
 
 namespace kinefit::opensim {
@@ -23,7 +24,6 @@ namespace {
 
 using kinefit::testing::SharedData;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 const std::string kDir = "imu/opensense";
 const std::vector<std::string> kImus = {"pelvis_imu", "torso_imu", "femur_r_imu", "femur_l_imu",
                                         "tibia_r_imu", "tibia_l_imu", "calcn_r_imu", "calcn_l_imu"};
@@ -105,11 +105,11 @@ std::vector<State> StatesFromMotion(const OsimModel& om, const Model& model, con
   return states;
 }
 
-double MaxAbsDeg(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).cwiseAbs().maxCoeff() / kDeg; }
+double MaxAbsDeg(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).cwiseAbs().maxCoeff() / kRadPerDeg; }
 
 // The same, with angles a whole turn apart taken as equal (one posture).
 double MaxAngleDifferenceDeg(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).unaryExpr([](double d) { return std::abs(std::remainder(d, 2 * std::numbers::pi)); }).maxCoeff() / kDeg;
+  return (a - b).unaryExpr([](double d) { return std::abs(std::remainder(d, 2 * std::numbers::pi)); }).maxCoeff() / kRadPerDeg;
 }
 
 TEST(ImuTool, SensorToOpenSimRotationIsSpaceFixedXyz) {
@@ -166,7 +166,7 @@ TEST(ImuTool, VirtualImusFromAMotGiveItsCoordinatesBack) {
   const Eigen::MatrixXd got = OsimCoordinateValues(p.osim, p.model, r.states);
   for (std::size_t c = 0; c < p.osim.coordinates.size(); ++c) {
     Eigen::Index f = 0;
-    const double e = (got.col(static_cast<Eigen::Index>(c)) - from_file.col(static_cast<Eigen::Index>(c))).cwiseAbs().maxCoeff(&f) / kDeg;
+    const double e = (got.col(static_cast<Eigen::Index>(c)) - from_file.col(static_cast<Eigen::Index>(c))).cwiseAbs().maxCoeff(&f) / kRadPerDeg;
     EXPECT_LT(e, 1e-6) << p.osim.coordinates[c].name << " frame " << f;
   }
   EXPECT_LT(r.orientation_error_rad.maxCoeff(), 1e-8);
@@ -197,11 +197,11 @@ TEST(ImuTool, PlacerRecoversTheMountingsWhicheverWayTheSubjectFaced) {
   for (double facing_deg : {0.0, 137.0, -90.0, 180.0}) {
     State s = State::Reference(model);
     Pose root = RootPose(model, s);
-    root.R = Yaw(facing_deg * kDeg, placed.up) * root.R;
+    root.R = Yaw(facing_deg * kRadPerDeg, placed.up) * root.R;
     SetRootPose(model, root, s);
     const ImuPlacerResult r = PlaceImus(setup, bare, text, VirtualImus(placed, {s}, R_ground_imuworld));
     ASSERT_EQ(r.placements.size(), known.size());
-    const double turned = std::remainder(r.heading_correction_rad + facing_deg * kDeg, 2 * std::numbers::pi);
+    const double turned = std::remainder(r.heading_correction_rad + facing_deg * kRadPerDeg, 2 * std::numbers::pi);
     EXPECT_NEAR(turned, 0.0, 1e-9) << "facing " << facing_deg << "°";
     for (std::size_t k = 0; k < known.size(); ++k) {
       EXPECT_LT(LogSO3(known[k].R_body_imu.transpose() * r.placements[k].R_body_imu).norm(), 1e-9) << known[k].imu;
@@ -305,7 +305,7 @@ TEST(ImuTool, TutorialWalkGivesAPlausibleKneeCurve) {
       TrackTutorialWalk(io::ReadOpenSenseQuaternions(SharedData(kDir + "/placement_orientations.sto")), placer, 10.5, 17.0);
   EXPECT_EQ(run.problem.data.num_frames(), 651u);
   EXPECT_EQ(run.result.not_converged, 0);
-  const Eigen::MatrixXd q = OsimCoordinateValues(run.problem.osim, run.problem.model, run.result.states) / kDeg;
+  const Eigen::MatrixXd q = OsimCoordinateValues(run.problem.osim, run.problem.model, run.result.states) / kRadPerDeg;
   for (const char* knee : {"knee_angle_r", "knee_angle_l"}) {
     const auto c = std::find_if(run.problem.osim.coordinates.begin(), run.problem.osim.coordinates.end(),
                                 [&](const OsimCoordinate& x) { return x.name == knee; }) - run.problem.osim.coordinates.begin();
@@ -343,7 +343,7 @@ TEST(ImuTool, WritesTheMotionAndTheOrientationErrors) {
   const io::NumericTable mot = io::ReadSto(dir / "walk.mot");
   EXPECT_TRUE(mot.in_degrees);
   EXPECT_EQ(mot.labels.size(), placed.coordinates.size());
-  EXPECT_NEAR(mot.values(2, mot.Column("knee_angle_r")), 0.5 / kDeg, 1e-6);
+  EXPECT_NEAR(mot.values(2, mot.Column("knee_angle_r")), 0.5 / kRadPerDeg, 1e-6);
   const io::NumericTable err = io::ReadSto(dir / "walk_orientationErrors.sto");
   EXPECT_EQ(err.labels, p.data.sensor_names);
   EXPECT_LT(err.values.cwiseAbs().maxCoeff(), 1e-8);
