@@ -72,12 +72,15 @@ TEST(Options, BadInputsAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("none of the exercises holds a sensor of model 'lower-limb'"), std::string::npos) << e.what();
   }
-  // Same names, other kinds: the data say combined, the model orientation.
+  // Same names, other kinds: the data say orientation, the model combined (the other way
+  // round is fine: a combined sensor serves an orientation sensor, as in tracking).
+  const VirtualSession imu = Record(Subject("v2-orientation"), std::vector<std::string>{"calib-hips"}, {}, 10.0);
   try {
-    (void)Calibrate(Generic("v2-orientation"), v.exercises);
+    (void)Calibrate(Generic("v2-combined"), imu.exercises);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("sensor 'LThigh' is a combined sensor in the data but a orientation sensor in the model"),
+    EXPECT_NE(std::string(e.what()).find("is a orientation sensor in the data but a combined sensor in the model; load the model "
+                                         "with the sensor set the data were recorded with"),
               std::string::npos)
         << e.what();
   }

@@ -26,8 +26,8 @@ struct ExerciseSamples {
   std::span<const Sample> frame(std::size_t f) const { return {samples.data() + f * num_sensors, num_sensors}; }
 };
 
-// Maps `m` to `model` by sensor name. Throws InputError when a sensor's kind in the data
-// differs from the model's. `unknown` receives data columns the model lacks.
+// `m` in the model's sensor order (MapSensors, motion/map_sensors.h: the rule tracking
+// uses too). `unknown` receives data columns the model lacks; `matched` counts the others.
 ExerciseSamples MapToModel(const Model& model, const Measurements& m, const std::string& name,
                            std::vector<std::string>* unknown, int* matched);
 

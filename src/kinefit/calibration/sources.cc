@@ -10,6 +10,7 @@
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/rigid_fit.h"
 #include "kinefit/math/so3.h"
+#include "kinefit/motion/map_sensors.h"
 
 namespace kinefit::calib {
 
@@ -20,36 +21,15 @@ constexpr double kCollinearTolerance_m = 1e-4;
 
 ExerciseSamples MapToModel(const Model& model, const Measurements& m, const std::string& name,
                            std::vector<std::string>* unknown, int* matched) {
+  std::vector<std::string> not_in_model;
+  Measurements mapped = MapSensors(model, m, &not_in_model, name);
+  if (matched) *matched = static_cast<int>(m.num_sensors() - not_in_model.size());
+  if (unknown) unknown->insert(unknown->end(), not_in_model.begin(), not_in_model.end());
   ExerciseSamples ex;
   ex.name = name;
-  ex.time_s = m.time_s;
+  ex.time_s = std::move(mapped.time_s);
   ex.num_sensors = model.sensors().size();
-  std::vector<int> column(ex.num_sensors, -1);
-  int n_matched = 0;
-  for (std::size_t c = 0; c < m.num_sensors(); ++c) {
-    const int s = model.FindSensor(m.sensor_names[c]);
-    if (s < 0) {
-      if (unknown) unknown->push_back(m.sensor_names[c]);
-      continue;
-    }
-    const Sensor& sensor = model.sensors()[s];
-    if (m.kinds[c] != sensor.kind) {
-      throw InputError(name + ": sensor '" + sensor.name + "' is a " + std::string(ToString(m.kinds[c])) +
-                       " sensor in the data but a " + std::string(ToString(sensor.kind)) +
-                       " sensor in the model; load the model with the sensor set the data were recorded with");
-    }
-    column[s] = static_cast<int>(c);
-    ++n_matched;
-  }
-  if (matched) *matched = n_matched;
-  Sample missing;
-  missing.quality = 0.0;
-  ex.samples.assign(ex.num_frames() * ex.num_sensors, missing);
-  for (std::size_t f = 0; f < ex.num_frames(); ++f) {
-    for (std::size_t s = 0; s < ex.num_sensors; ++s) {
-      if (column[s] >= 0) ex.samples[f * ex.num_sensors + s] = m.at(f, static_cast<std::size_t>(column[s]));
-    }
-  }
+  ex.samples = std::move(mapped.samples);
   return ex;
 }
 

@@ -10,9 +10,11 @@
 #include "kinefit/common/text.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/observability.h"
+#include "kinefit/math/resample.h"
 #include "kinefit/math/rigid_fit.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/math/units.h"
+#include "kinefit/motion/map_sensors.h"
 
 
 namespace kinefit {
@@ -32,11 +34,6 @@ void TrackingOptions::Validate() const {
 }
 
 namespace {
-
-// Does a data sensor of kind `data` serve a model sensor of kind `model`?
-bool KindServes(SensorKind data, SensorKind model) {
-  return data == model || data == SensorKind::kCombined;
-}
 
 Sample Interpolate(const Sample& a, const Sample& b, double t) {
   Sample s;
@@ -72,45 +69,22 @@ void FillGaps(Measurements& m, double max_gap_s, double quality, std::vector<boo
   }
 }
 
-// Frames of a trial resampled at `rate_hz`; refuses rates that leave fewer than 2 frames
-// or make more than kMaxResampledFrames (memory grows with the frames).
-std::size_t ResampledFrames(double duration_s, double rate_hz) {
-  const double n = std::floor(duration_s * rate_hz + 1e-9) + 1.0;
-  if (n < 2.0) {
-    throw InputError(fmt::format("--rate {:g} Hz gives 1 frame over the trial's {:g} s: give at least {:g} Hz", rate_hz,
-                                 duration_s, 1.0 / duration_s));
-  }
-  if (n > static_cast<double>(kMaxResampledFrames)) {
-    throw InputError(fmt::format("--rate {:g} Hz over the trial's {:g} s would make {:.0f} frames, more than the {} "
-                                 "kinefit resamples to: give at most {:g} Hz",
-                                 rate_hz, duration_s, n, kMaxResampledFrames,
-                                 std::floor((kMaxResampledFrames - 1) / duration_s)));
-  }
-  return static_cast<std::size_t>(n);
-}
-
-Measurements Resample(const Measurements& in, double rate_hz) {
+// `in` (at least 2 frames) on the clock of `steps`. Samples interpolate only between two
+// valid ones; a new time on an old frame takes that frame's sample as it is.
+Measurements Resample(const Measurements& in, const std::vector<ResampleStep>& steps) {
   Measurements out;
   out.sensor_names = in.sensor_names;
   out.kinds = in.kinds;
-  const double t0 = in.time_s.front(), t1 = in.time_s.back();
-  const std::size_t n = ResampledFrames(t1 - t0, rate_hz);
-  out.time_s.resize(n);
-  out.samples.resize(n * in.num_sensors());
-  std::size_t i = 0;
-  for (std::size_t f = 0; f < n; ++f) {
-    const double t = t0 + static_cast<double>(f) / rate_hz;
+  out.time_s.resize(steps.size());
+  out.samples.resize(steps.size() * in.num_sensors());
+  for (std::size_t f = 0; f < steps.size(); ++f) {
+    const auto [t, i, u] = steps[f];
     out.time_s[f] = t;
-    while (i + 2 < in.num_frames() && in.time_s[i + 1] <= t) ++i;
-    const double u = in.num_frames() < 2 ? 0.0 : std::clamp((t - in.time_s[i]) / (in.time_s[i + 1] - in.time_s[i]), 0.0, 1.0);
     for (std::size_t s = 0; s < in.num_sensors(); ++s) {
       const Sample& a = in.at(i, s);
-      if (in.num_frames() < 2 || u < 1e-9) {
-        out.at(f, s) = a;
-        continue;
-      }
       const Sample& b = in.at(i + 1, s);
-      if (u > 1.0 - 1e-9) out.at(f, s) = b;
+      if (u < 1e-9) out.at(f, s) = a;
+      else if (u > 1.0 - 1e-9) out.at(f, s) = b;
       else if (a.valid() && b.valid()) out.at(f, s) = Interpolate(a, b, u);
       else out.at(f, s) = Sample{0.0, a.p_world, a.R_world};
     }
@@ -144,46 +118,27 @@ double MaxJointTurn_rad(const Model& model, const State& a, const State& b) {
 Measurements PrepareMeasurements(const Model& model, const Measurements& data, const TrackingOptions& options,
                                  std::vector<std::string>* warnings, std::vector<bool>* gap_filled_frames) {
   if (data.num_frames() == 0) throw InputError("the measurements hold no frames");
-  std::vector<std::string> model_names;
-  for (const Sensor& s : model.sensors()) model_names.push_back(s.name);
-  std::vector<int> column(model.sensors().size(), -1);
-  for (std::size_t c = 0; c < data.num_sensors(); ++c) {
-    const int s = model.FindSensor(data.sensor_names[c]);
-    if (s < 0) {
-      const auto close = CloseMatches(data.sensor_names[c], model_names);
-      throw InputError("the data's sensor '" + data.sensor_names[c] + "' is not a sensor of model '" + model.name() + "'" +
-                       (close.empty() ? "; the model's sensors: " + Join(model_names)
-                                      : "; did you mean " + Join(close, " or ") + "?") +
-                       " (give the model's sensor set with --sensors, or a sensor map)");
-    }
-    if (!KindServes(data.kinds[c], model.sensors()[s].kind)) {
-      throw InputError(fmt::format("sensor '{}': the data measure {} but the model's sensor is {}", data.sensor_names[c],
-                                   ToString(data.kinds[c]), ToString(model.sensors()[s].kind)));
-    }
-    column[s] = static_cast<int>(c);
+  std::vector<std::string> unknown;
+  Measurements m = MapSensors(model, data, &unknown);
+  if (!unknown.empty()) {
+    const auto close = CloseMatches(unknown.front(), m.sensor_names);
+    throw InputError("the data's sensor '" + unknown.front() + "' is not a sensor of model '" + model.name() + "'" +
+                     (close.empty() ? "; the model's sensors: " + Join(m.sensor_names)
+                                    : "; did you mean " + Join(close, " or ") + "?") +
+                     " (give the model's sensor set with --sensors, or a sensor map)");
   }
-  Measurements m;
-  m.sensor_names = model_names;
-  for (const Sensor& s : model.sensors()) m.kinds.push_back(s.kind);
-  m.time_s = data.time_s;
-  m.samples.assign(m.num_frames() * m.num_sensors(), Sample{0.0, Vec3::Zero(), Mat3::Identity()});
   for (std::size_t s = 0; s < m.num_sensors(); ++s) {
-    if (column[s] < 0) {
-      if (warnings) warnings->push_back("sensor '" + model_names[s] + "' has no data: treated as missing in every frame");
-      continue;
+    if (warnings && data.FindSensor(m.sensor_names[s]) < 0) {
+      warnings->push_back("sensor '" + m.sensor_names[s] + "' has no data: treated as missing in every frame");
     }
-    for (std::size_t f = 0; f < m.num_frames(); ++f) m.at(f, s) = data.at(f, static_cast<std::size_t>(column[s]));
   }
   std::vector<bool> filled(m.num_frames(), false);
   if (options.max_gap_fill_s > 0.0) FillGaps(m, options.max_gap_fill_s, options.gap_fill_quality, &filled);
   if (options.rate_hz > 0.0 && m.num_frames() >= 2 && std::abs(options.rate_hz - m.rate_hz()) > 1e-6 * options.rate_hz) {
-    Measurements r = Resample(m, options.rate_hz);
+    const std::vector<ResampleStep> steps = UniformResampling(m.time_s, options.rate_hz);
+    Measurements r = Resample(m, steps);
     std::vector<bool> rf(r.num_frames(), false);
-    std::size_t i = 0;
-    for (std::size_t f = 0; f < r.num_frames(); ++f) {
-      while (i + 1 < m.num_frames() && m.time_s[i + 1] <= r.time_s[f]) ++i;
-      rf[f] = filled[i] || (i + 1 < m.num_frames() && filled[i + 1]);
-    }
+    for (std::size_t f = 0; f < r.num_frames(); ++f) rf[f] = filled[steps[f].frame] || filled[steps[f].frame + 1];
     m = std::move(r);
     filled = std::move(rf);
   }

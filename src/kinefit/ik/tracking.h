@@ -24,9 +24,8 @@ enum class DropoutPolicy {
 
 enum class SolverKind { kLevenbergMarquardt, kPenalty };
 
-// Bounds on the computation rate and on the frames resampling may make (memory).
+// Bound on the computation rate (the frames resampling may make: math/resample.h).
 inline constexpr double kMaxRate_hz = 1e4;
-inline constexpr std::size_t kMaxResampledFrames = 1'000'000;
 
 struct TrackingOptions {
   SolverKind solver = SolverKind::kLevenbergMarquardt;

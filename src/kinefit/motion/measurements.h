@@ -1,6 +1,7 @@
 // Measured sensor data over time (method.md §3): per frame and sensor a quality value,
 // a world position and/or a world orientation. Knows sensor names and kinds, not the
-// Model; MapSensors() ties the two together once, before any per-frame work.
+// Model; MapSensors() (motion/map_sensors.h) ties the two together once, before any
+// per-frame work.
 #pragma once
 
 #include <filesystem>

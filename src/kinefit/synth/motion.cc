@@ -6,6 +6,7 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
+#include "kinefit/math/resample.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/math/units.h"
 
@@ -218,17 +219,13 @@ MotionCurves LoadMotion(const std::string& name, const Model& model, double rate
   MotionCurves in = ReadMotion(name, model);
   if (in.time_s.size() < 2) return in;
   // Resample linearly at rate_hz over the file's time span.
+  const std::vector<ResampleStep> steps = UniformResampling(in.time_s, rate_hz);
   MotionCurves out;
   out.labels = in.labels;
   out.is_angle = in.is_angle;
-  const double t0 = in.time_s.front(), t1 = in.time_s.back();
-  const auto n = static_cast<std::size_t>(std::floor((t1 - t0) * rate_hz + 1e-9)) + 1;
-  out.values.resize(static_cast<Eigen::Index>(n), in.values.cols());
-  std::size_t i = 0;
-  for (std::size_t f = 0; f < n; ++f) {
-    const double t = t0 + static_cast<double>(f) / rate_hz;
-    while (i + 2 < in.time_s.size() && in.time_s[i + 1] < t) ++i;
-    const double a = std::clamp((t - in.time_s[i]) / (in.time_s[i + 1] - in.time_s[i]), 0.0, 1.0);
+  out.values.resize(static_cast<Eigen::Index>(steps.size()), in.values.cols());
+  for (std::size_t f = 0; f < steps.size(); ++f) {
+    const auto [t, i, a] = steps[f];
     out.time_s.push_back(t);
     out.values.row(static_cast<Eigen::Index>(f)) =
         (1.0 - a) * in.values.row(static_cast<Eigen::Index>(i)) + a * in.values.row(static_cast<Eigen::Index>(i + 1));
