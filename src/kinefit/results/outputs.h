@@ -1,4 +1,4 @@
-// What a tracking run writes (docs/outputs.md): joint_angles.mot/.csv, segment_poses.csv,
+// What a tracking run writes (docs/formats.md): joint_angles.mot/.csv, segment_poses.csv,
 // sensor_errors.csv, frames.csv, summary.json, and the console summary (thesis table 9-1).
 #pragma once
 

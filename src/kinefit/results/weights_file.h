@@ -1,4 +1,4 @@
-// Per-sensor weights and robust-loss choices from a YAML file (docs/outputs.md):
+// Per-sensor weights and robust-loss choices from a YAML file (docs/formats.md):
 //   default: {position_sigma_mm: 1, orientation_sigma_deg: 1}
 //   robust: {loss: huber, scale_sigmas: 10, sensors: [LFoot1, LFoot2]}   # sensors: optional
 //   sensors:

@@ -11,8 +11,9 @@
 
 namespace kinefit {
 
-// A motion as curves: column labels are "<root>_tx/_ty/_tz" (m), "<root>_1/_2/_3" and
-// "<joint>_1/_2/_3" (Bryant 1-2-3 angles, degrees in files, radians here).
+// A motion as curves: one column per model coordinate, labelled with its name
+// (CoordinateLabels: a ball joint's Bryant 1-2-3 angles are "<joint>_1/_2/_3"); angles in
+// degrees in files, radians here; translations in metres.
 struct MotionCurves {
   std::vector<std::string> labels;
   std::vector<double> time_s;
