@@ -2,6 +2,7 @@
 // of (model, state). Per-frame buffers live in KinematicsData, allocated once.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "kinefit/kinematics/state.h"
@@ -18,6 +19,14 @@ struct KinematicsData {
   // joint centre (X_world_jointC of its joint) per unit of that tangent entry.
   std::vector<Vec3> col_w, col_v;
   std::vector<int> col_joint;         // per column: its joint (kRootJoint for the root's)
+  // What forward kinematics computes for CalcMotionSubspace, so that no spatial-transform
+  // axis is evaluated twice per posture: per joint (index j + 1; 0 = the root), each
+  // axis' function derivatives per argument and the rotation before each rotation axis.
+  struct TransformAxes {
+    std::array<std::array<double, kMaxAxisArguments>, 6> dfdq{};
+    std::array<Mat3, 3> R_jointP_before{};  // the product of the rotations before axis i
+  };
+  std::vector<TransformAxes> axes;
 };
 
 // Fills data.X_world_segment and the joint frames. No allocation.

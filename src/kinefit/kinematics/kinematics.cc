@@ -9,13 +9,12 @@ namespace kinefit {
 
 namespace {
 
-// A transform axis's function arguments never exceed this (checked when the model is built).
-constexpr std::size_t kMaxArgs = 8;
+using TransformAxes = KinematicsData::TransformAxes;
 
 // s = f(q of the axis's coordinates); dfdq (when not null) per argument.
 double AxisValue(const Model& model, const State& state, const TransformAxis& t, double* dfdq) {
   if (t.coordinates.empty()) return t.function.Evaluate(nullptr, nullptr);
-  std::array<double, kMaxArgs> x{};
+  std::array<double, kMaxAxisArguments> x{};
   const std::size_t n = t.coordinates.size();
   for (std::size_t k = 0; k < n; ++k) x[k] = state.q[model.coordinates()[static_cast<std::size_t>(t.coordinates[k])].q_index];
   return t.function.Evaluate(x.data(), dfdq);
@@ -31,17 +30,16 @@ Vec3 FreeTranslation(const Model& model, const State& state, const Joint& joint)
 
 // The spatial transform: rotations in order (each about its axis as rotated by the ones
 // before), then translations along the parent joint frame's axes (Simbody FunctionBased).
-Pose SpatialTransform(const Model& model, const State& state, const Joint& joint) {
+// With `axes`, also what the motion subspace needs (JointColumns).
+Pose SpatialTransform(const Model& model, const State& state, const Joint& joint, TransformAxes* axes) {
   Pose X;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < 6; ++i) {
     const TransformAxis& t = joint.transform[static_cast<std::size_t>(i)];
-    const double s = AxisValue(model, state, t, nullptr);
-    if (s != 0.0) X.R = X.R * AxisAngle(t.axis, s);
-  }
-  for (int i = 3; i < 6; ++i) {
-    const TransformAxis& t = joint.transform[static_cast<std::size_t>(i)];
-    const double s = AxisValue(model, state, t, nullptr);
-    if (s != 0.0) X.p += s * t.axis;
+    if (axes && i < 3) axes->R_jointP_before[static_cast<std::size_t>(i)] = X.R;
+    const double s = AxisValue(model, state, t, axes ? axes->dfdq[static_cast<std::size_t>(i)].data() : nullptr);
+    if (s == 0.0) continue;
+    if (i < 3) X.R = X.R * AxisAngle(t.axis, s);
+    else X.p += s * t.axis;
   }
   return X;
 }
@@ -49,8 +47,9 @@ Pose SpatialTransform(const Model& model, const State& state, const Joint& joint
 // Motion subspace of one joint: for each of its tangent columns, the angular velocity and
 // the linear velocity of the child frame's origin, expressed in the frame whose rotation
 // is R_out_jointP (world for solvers, the parent joint frame for FitJointTransform).
-void JointColumns(const Model& model, const State& state, const Joint& joint, const Mat3& R_out_jointP,
-                  const Mat3& R_out_jointC, Vec3* w, Vec3* v) {
+// Spatial-transform joints read `axes` from SpatialTransform at the same posture.
+void JointColumns(const Joint& joint, const TransformAxes& axes, const Mat3& R_out_jointP, const Mat3& R_out_jointC,
+                  Vec3* w, Vec3* v) {
   switch (joint.type) {
     case JointType::kBall:
       for (int k = 0; k < 3; ++k) {
@@ -70,19 +69,17 @@ void JointColumns(const Model& model, const State& state, const Joint& joint, co
   }
   const std::size_t nv = joint.velocity_coordinates.size();
   for (std::size_t k = 0; k < nv; ++k) w[k].setZero(), v[k].setZero();
-  Mat3 R_partial = R_out_jointP;  // rotations before axis i
-  std::array<double, kMaxArgs> dfdq{};
   for (int i = 0; i < 6; ++i) {
     const TransformAxis& t = joint.transform[static_cast<std::size_t>(i)];
-    const double s = AxisValue(model, state, t, dfdq.data());
-    const Vec3 dir = (i < 3 ? R_partial : R_out_jointP) * t.axis;
+    if (t.coordinates.empty()) continue;
+    const auto ai = static_cast<std::size_t>(i);
+    const Vec3 dir = i < 3 ? Vec3(R_out_jointP * (axes.R_jointP_before[ai] * t.axis)) : Vec3(R_out_jointP * t.axis);
     for (std::size_t a = 0; a < t.coordinates.size(); ++a) {
       for (std::size_t k = 0; k < nv; ++k) {
         if (joint.velocity_coordinates[k] != t.coordinates[a]) continue;
-        (i < 3 ? w[k] : v[k]) += dfdq[a] * dir;
+        (i < 3 ? w[k] : v[k]) += axes.dfdq[ai][a] * dir;
       }
     }
-    if (i < 3 && s != 0.0) R_partial = R_partial * AxisAngle(t.axis, s);
   }
 }
 
@@ -167,7 +164,7 @@ void Difference(const Model& model, const State& from, const State& to, Eigen::R
 
 void EnforceCouplers(const Model& model, State& state) {
   for (const Coupler& k : model.couplers()) {
-    std::array<double, kMaxArgs> x{};
+    std::array<double, kMaxAxisArguments> x{};
     const std::size_t n = k.independent.size();
     for (std::size_t i = 0; i < n; ++i) x[i] = state.q[model.coordinates()[static_cast<std::size_t>(k.independent[i])].q_index];
     state.q[model.coordinates()[static_cast<std::size_t>(k.dependent)].q_index] =
@@ -222,14 +219,20 @@ State StateFromCoordinateRow(const Model& model, const Eigen::Ref<const Eigen::V
   return s;
 }
 
-Pose JointTransform(const Model& model, const State& state, int j) {
+namespace {
+
+Pose JointTransform(const Model& model, const State& state, int j, TransformAxes* axes) {
   const Joint& joint = model.joint(j);
   switch (joint.type) {
     case JointType::kBall: return {JointRotation(state, j), Vec3::Zero()};
     case JointType::kFree: return {JointRotation(state, j), FreeTranslation(model, state, joint)};
-    default: return SpatialTransform(model, state, joint);
+    default: return SpatialTransform(model, state, joint, axes);
   }
 }
+
+}  // namespace
+
+Pose JointTransform(const Model& model, const State& state, int j) { return JointTransform(model, state, j, nullptr); }
 
 Pose RootPose(const Model& model, const State& state) {
   const Joint& r = model.root_joint();
@@ -259,12 +262,13 @@ void FitJointTransform(const Model& model, int j, const Pose& X_jointP_jointC, S
   using Mat6 = Eigen::Matrix<double, 6, 6>;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   std::array<Vec3, 6> w, v;
+  TransformAxes axes;
   for (int it = 0; it < 30; ++it) {
-    const Pose X = SpatialTransform(model, state, joint);
+    const Pose X = SpatialTransform(model, state, joint, &axes);
     Vec6 r;
     r.head<3>() = LogSO3(X_jointP_jointC.R.transpose() * X.R);
     r.tail<3>() = X.p - X_jointP_jointC.p;
-    JointColumns(model, state, joint, Mat3::Identity(), X.R, w.data(), v.data());
+    JointColumns(joint, axes, Mat3::Identity(), X.R, w.data(), v.data());
     // d log(R_targetᵀ R) ≈ Jr⁻¹ Rᵀ ω (ω in the parent joint frame); translations in that frame.
     const Mat3 M = RightJacobianInverseSO3(r.head<3>()) * X.R.transpose();
     Mat6 H = Mat6::Zero();
@@ -295,7 +299,8 @@ KinematicsData::KinematicsData(const Model& model)
       X_world_jointC(model.joints().size()),
       col_w(static_cast<std::size_t>(model.num_dof())),
       col_v(static_cast<std::size_t>(model.num_dof())),
-      col_joint(static_cast<std::size_t>(model.num_dof())) {
+      col_joint(static_cast<std::size_t>(model.num_dof())),
+      axes(model.joints().size() + 1) {
   ForEachJoint(model, [&](const Joint& joint, int j) {
     for (int k = 0; k < joint.num_velocities; ++k) col_joint[static_cast<std::size_t>(joint.velocity_offset + k)] = j;
   });
@@ -303,24 +308,25 @@ KinematicsData::KinematicsData(const Model& model)
 
 void CalcForwardKinematics(const Model& model, const State& state, KinematicsData& data) {
   const Joint& root = model.root_joint();
-  data.X_world_rootJointC = root.X_parent_jointP * JointTransform(model, state, kRootJoint);
+  data.X_world_rootJointC = root.X_parent_jointP * JointTransform(model, state, kRootJoint, &data.axes[0]);
   data.X_world_segment[0] = data.X_world_rootJointC * root.X_jointC_child;
   // Segments are stored parents first and joint j's child is segment j+1.
   for (std::size_t j = 0; j < model.joints().size(); ++j) {
     const Joint& joint = model.joints()[j];
     const Pose X_world_jointP = data.X_world_segment[joint.parent] * joint.X_parent_jointP;
-    const Pose X_world_jointC = X_world_jointP * JointTransform(model, state, static_cast<int>(j));
+    const Pose X_world_jointC = X_world_jointP * JointTransform(model, state, static_cast<int>(j), &data.axes[j + 1]);
     data.X_world_jointC[j] = X_world_jointC;
     data.X_world_segment[joint.child] = X_world_jointC * joint.X_jointC_child;
   }
 }
 
-void CalcMotionSubspace(const Model& model, const State& state, KinematicsData& data) {
+void CalcMotionSubspace(const Model& model, const State& /*state*/, KinematicsData& data) {
   ForEachJoint(model, [&](const Joint& joint, int j) {
     const Mat3 R_world_jointP = j == kRootJoint ? joint.X_parent_jointP.R
                                                 : Mat3(data.X_world_segment[joint.parent].R * joint.X_parent_jointP.R);
     const auto o = static_cast<std::size_t>(joint.velocity_offset);
-    JointColumns(model, state, joint, R_world_jointP, JointFrame(data, j).R, &data.col_w[o], &data.col_v[o]);
+    const TransformAxes& axes = data.axes[j == kRootJoint ? 0 : static_cast<std::size_t>(j) + 1];
+    JointColumns(joint, axes, R_world_jointP, JointFrame(data, j).R, &data.col_w[o], &data.col_v[o]);
   });
 }
 

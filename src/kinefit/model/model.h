@@ -73,6 +73,9 @@ struct Coupler {
 };
 
 constexpr int kRootJoint = -2;  // Coordinate::joint of the root joint's coordinates
+// The most arguments a transform axis' or a coupler's function takes (BuildModel refuses
+// more), so that evaluating one needs no allocation.
+inline constexpr std::size_t kMaxAxisArguments = 8;
 
 // A joint is a parent frame on the parent segment and a child frame on the child segment;
 // its transform X_jointP_jointC(q) places the child frame in the parent frame (for ball

@@ -285,7 +285,9 @@ class JointBuilder {
                         " arguments but the axis names " + std::to_string(t.coordinates.size()) + " coordinates");
       }
       if (t.function.IsConstant()) t.coordinates.clear();
-      if (t.coordinates.size() > 8) Fail(js.at, what + ": at most 8 coordinates may drive one axis");
+      if (t.coordinates.size() > kMaxAxisArguments) {
+        Fail(js.at, what + ": at most " + std::to_string(kMaxAxisArguments) + " coordinates may drive one axis");
+      }
     }
     joint.velocity_coordinates = joint.coordinates;
   }
@@ -501,7 +503,9 @@ void ModelBuilderAccess::BuildCouplers(const ModelSpec& spec, Model& m) {
     k.dependent = scalar(cs.dependent, cs.at, what);
     for (const std::string& n : cs.independent) k.independent.push_back(scalar(n, cs.at, what));
     if (k.independent.empty()) Fail(cs.at, what + ": names no independent coordinate");
-    if (k.independent.size() > 8) Fail(cs.at, what + ": at most 8 independent coordinates");
+    if (k.independent.size() > kMaxAxisArguments) {
+      Fail(cs.at, what + ": at most " + std::to_string(kMaxAxisArguments) + " independent coordinates");
+    }
     if (cs.function.num_arguments() != static_cast<int>(k.independent.size()) && !cs.function.IsConstant()) {
       Fail(cs.at, what + ": its function takes " + std::to_string(cs.function.num_arguments()) + " arguments but " +
                       std::to_string(k.independent.size()) + " independent coordinates are named");
