@@ -136,6 +136,22 @@ LmSolver::LmSolver(const Model& model, const LmOptions& options)
       limits_.push_back({c.joint, c.index_in_joint, c.range_min, c.range_max});
     }
   }
+  // What BuildReducedColumns needs every iteration but depends on the model only.
+  col_held_.assign(n_, 0);
+  col_couplers_.resize(n_);
+  for (std::size_t ci = 0; ci < model.coordinates().size(); ++ci) {
+    const Coordinate& c = model.coordinates()[ci];
+    if (coordinate_col_[ci] >= 0 && (c.locked || c.coupler >= 0)) col_held_[static_cast<std::size_t>(coordinate_col_[ci])] = 1;
+  }
+  for (std::size_t k = 0; k < model.couplers().size(); ++k) {
+    const Coupler& cp = model.couplers()[k];
+    for (std::size_t a = 0; a < cp.independent.size(); ++a) {
+      const int col = coordinate_col_[static_cast<std::size_t>(cp.independent[a])];
+      if (col < 0) continue;
+      col_couplers_[static_cast<std::size_t>(col)].push_back(
+          {static_cast<int>(k), static_cast<int>(a), coordinate_col_[static_cast<std::size_t>(cp.dependent)]});
+    }
+  }
   rcols_.resize(n_);
   rparent_.assign(n_, -1);
   col_dropped_.assign(n_, 0);
@@ -226,9 +242,7 @@ void LmSolver::ProjectHardLocks(State& state) const {
   EnforceCouplers(model_, state);
 }
 
-// The reduced columns of one ball joint with hard locks: the tangent directions (within
-// its 3 columns) that keep the locked angles fixed.
-void LmSolver::AddBallLockColumns(const State& state, int joint, int o) {
+void LmSolver::AddRotationColumns(const State& state, int joint, int block, int first) {
   Eigen::Matrix3d rows;
   int nlocked = 0;
   for (const ActiveLock& l : active_locks_) {
@@ -241,8 +255,8 @@ void LmSolver::AddBallLockColumns(const State& state, int joint, int o) {
     for (int k = 0; k < 3; ++k) {
       ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
       rc.n = 1;
-      rc.block = o;
-      rc.index[0] = o + k;
+      rc.block = block;
+      rc.index[0] = first + k;
       rc.coef[0] = 1.0;
     }
     return;
@@ -254,9 +268,9 @@ void LmSolver::AddBallLockColumns(const State& state, int joint, int o) {
   for (int k = 0; k < 3 - nlocked; ++k) {
     ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
     rc.n = 3;
-    rc.block = o;
+    rc.block = block;
     for (int i = 0; i < 3; ++i) {
-      rc.index[static_cast<std::size_t>(i)] = o + i;
+      rc.index[static_cast<std::size_t>(i)] = first + i;
       rc.coef[static_cast<std::size_t>(i)] = svd.matrixV()(i, nlocked + k);
     }
   }
@@ -264,11 +278,7 @@ void LmSolver::AddBallLockColumns(const State& state, int joint, int o) {
 
 bool LmSolver::BuildReducedColumns(const State& state) {
   if (!has_constraints_ && !has_hard_locks_) return false;
-  std::fill(col_dropped_.begin(), col_dropped_.end(), 0);
-  for (const Coordinate& c : model_.coordinates()) {
-    const int col = coordinate_col_[static_cast<std::size_t>(&c - model_.coordinates().data())];
-    if (col >= 0 && (c.locked || c.coupler >= 0)) col_dropped_[static_cast<std::size_t>(col)] = 1;
-  }
+  std::copy(col_held_.begin(), col_held_.end(), col_dropped_.begin());
   for (const ActiveLock& l : active_locks_) {
     if (l.hard && !l.ball) col_dropped_[static_cast<std::size_t>(coordinate_col_[static_cast<std::size_t>(l.coordinate)])] = 1;
   }
@@ -282,35 +292,30 @@ bool LmSolver::BuildReducedColumns(const State& state) {
   num_rcols_ = 0;
   auto add_joint = [&](const Joint& joint, int j) {
     if (joint.type == JointType::kBall) {
-      AddBallLockColumns(state, j, joint.velocity_offset);
+      AddRotationColumns(state, j, joint.velocity_offset, joint.velocity_offset);
       return;
     }
-    for (int k = 0; k < joint.num_velocities; ++k) {
+    const int num_scalar = joint.type == JointType::kFree ? 3 : joint.num_velocities;
+    for (int k = 0; k < num_scalar; ++k) {
       const int col = joint.velocity_offset + k;
-      if (joint.type == JointType::kFree && k >= 3) {
-        ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
-        rc = {1, joint.velocity_offset, {col}, {1.0}};
-        continue;
-      }
       if (col_dropped_[static_cast<std::size_t>(col)]) continue;
       ReducedColumn& rc = rcols_[static_cast<std::size_t>(num_rcols_++)];
       rc = {1, joint.velocity_offset, {col}, {1.0}};
-      const int ci = joint.velocity_coordinates[static_cast<std::size_t>(k)];
       // Couplers whose argument this coordinate is: the dependent moves along (chain rule).
-      for (const Coupler& cp : model_.couplers()) {
-        for (std::size_t a = 0; a < cp.independent.size(); ++a) {
-          if (cp.independent[a] != ci || rc.n >= kMaxEntries) continue;
-          std::array<double, 8> x{}, dfdx{};
-          for (std::size_t i = 0; i < cp.independent.size(); ++i) {
-            x[i] = state.q[model_.coordinates()[static_cast<std::size_t>(cp.independent[i])].q_index];
-          }
-          cp.function.Evaluate(x.data(), dfdx.data());
-          rc.index[static_cast<std::size_t>(rc.n)] = coordinate_col_[static_cast<std::size_t>(cp.dependent)];
-          rc.coef[static_cast<std::size_t>(rc.n)] = dfdx[a];
-          ++rc.n;
+      for (const CouplerSlope& cs : col_couplers_[static_cast<std::size_t>(col)]) {
+        if (rc.n >= kMaxEntries) break;
+        const Coupler& cp = model_.couplers()[static_cast<std::size_t>(cs.coupler)];
+        std::array<double, kMaxAxisArguments> x{}, dfdx{};
+        for (std::size_t i = 0; i < cp.independent.size(); ++i) {
+          x[i] = state.q[model_.coordinates()[static_cast<std::size_t>(cp.independent[i])].q_index];
         }
+        cp.function.Evaluate(x.data(), dfdx.data());
+        rc.index[static_cast<std::size_t>(rc.n)] = cs.dependent_col;
+        rc.coef[static_cast<std::size_t>(rc.n)] = dfdx[static_cast<std::size_t>(cs.argument)];
+        ++rc.n;
       }
     }
+    if (joint.type == JointType::kFree) AddRotationColumns(state, j, joint.velocity_offset, joint.velocity_offset + 3);
   };
   add_joint(model_.root_joint(), kRootJoint);
   for (std::size_t j = 0; j < model_.joints().size(); ++j) add_joint(model_.joints()[j], static_cast<int>(j));
@@ -685,6 +690,26 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
   prev_ = state;
   ++solved_frames_;
   return report;
+}
+
+void LmSolver::StepSystem(const FrameTargets& targets, const State& state, Eigen::MatrixXd& C, Eigen::MatrixXd& H,
+                          Eigen::VectorXd& g) {
+  SetUpFrame(targets);
+  Evaluate(targets, state, true, H_, g_);
+  if (!BuildReducedColumns(state)) {
+    C = Eigen::MatrixXd::Identity(n_, n_);
+    H = H_;
+    g = g_;
+    return;
+  }
+  ReducedSystem();
+  C = Eigen::MatrixXd::Zero(n_, num_rcols_);
+  for (int a = 0; a < num_rcols_; ++a) {
+    const ReducedColumn& ra = rcols_[static_cast<std::size_t>(a)];
+    for (int e = 0; e < ra.n; ++e) C(ra.index[static_cast<std::size_t>(e)], a) += ra.coef[static_cast<std::size_t>(e)];
+  }
+  H = Hr_.topLeftCorner(num_rcols_, num_rcols_).selfadjointView<Eigen::Lower>();
+  g = gr_.head(num_rcols_);
 }
 
 double LmSolver::Cost(const FrameTargets& targets, const State& state) {

@@ -97,6 +97,11 @@ class LmSolver final : public FrameSolver {
   // Residual vector and dense Jacobian (rows × num_dof) at `state`, for finite-difference
   // tests of the analytic Jacobian. Allocates: not for the frame loop.
   void ResidualAndJacobian(const FrameTargets& targets, const State& state, Eigen::VectorXd& r, Eigen::MatrixXd& J);
+  // The step's system at `state` as Solve's first iteration builds it, for finite-difference
+  // tests: the allowed directions C (num_dof × m, tangent entries per reduced column), Cᵀ H C
+  // and Cᵀ g (H = JᵀJ and g = Jᵀr of every term). Allocates: not for the frame loop.
+  void StepSystem(const FrameTargets& targets, const State& state, Eigen::MatrixXd& C, Eigen::MatrixXd& H,
+                  Eigen::VectorXd& g);
 
  private:
   struct ActiveLock {
@@ -126,7 +131,9 @@ class LmSolver final : public FrameSolver {
   // bounds drop columns, couplers add the dependent's column to the independent's. False
   // when the step is the full tangent (no constraint is active).
   bool BuildReducedColumns(const State& state);
-  void AddBallLockColumns(const State& state, int joint, int o);
+  // The 3 rotation columns (tangent index `first`) of a ball or free joint, without the
+  // directions that hard locks on its angles forbid; `block` is the joint's first column.
+  void AddRotationColumns(const State& state, int joint, int block, int first);
   void ReducedSystem();
   bool SolveReduced(double mu, double dmax);
   void Predict();  // q_pred_ from the last two solutions
@@ -146,6 +153,11 @@ class LmSolver final : public FrameSolver {
   bool has_hard_locks_ = false;
   bool has_constraints_ = false;               // hard locks, locked or coupled coordinates, clamped ranges
   std::vector<int> coordinate_col_;            // per coordinate: its tangent column (-1 derived)
+  std::vector<char> col_held_;                 // per tangent column: locked or coupled (never a step)
+  struct CouplerSlope {
+    int coupler, argument, dependent_col;      // the coupler, which of its arguments, the dependent's column
+  };
+  std::vector<std::vector<CouplerSlope>> col_couplers_;  // per tangent column: the couplers it drives
   std::vector<int> bounded_;                   // clamped scalar coordinates
   std::vector<JointLimit> limits_;             // options' limits and the model's clamped ball angles
   std::vector<ReducedColumn> rcols_;
