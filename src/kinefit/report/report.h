@@ -4,7 +4,7 @@
 // and an animated 3D view of the model with its body and measured sensors.
 //
 // The page is a template built from report/web/ (uPlot, three.js) and embedded into the
-// binary at build time; the data are computed here from the files a run wrote (ik/
+// binary at build time; the data are computed here from the files a run wrote (results/
 // outputs.h), the model and the measurements, and inlined as JSON. Opening the file needs
 // no network and no node.
 #pragma once
