@@ -43,10 +43,11 @@ def read_csv(path):
 
 @pytest.fixture(scope="session")
 def synth_trial(tmp_path_factory):
-    """A virtual sit-down trial (50 Hz, 1 mm noise, a dropout) and its ground truth."""
+    """A virtual sit-down trial (50 Hz, 1 mm noise, a dropout) and its ground truth, in the
+    model's coordinates (--angles bryant), which is what kinefit.track returns."""
     out = tmp_path_factory.mktemp("synth") / "trial"
     run_cli("synth", "--model", "lower-limb", "--sensors", "v1-markers", "--motion", "sit-down", "--rate", "50",
-            "--noise-mm", "1", "--dropout", "LThigh1:3.0-3.5", "-o", out)
+            "--noise-mm", "1", "--dropout", "LThigh1:3.0-3.5", "--angles", "bryant", "-o", out)
     return out
 
 
@@ -55,5 +56,5 @@ def exact_trial(tmp_path_factory):
     """A virtual trial without noise: markers are forward kinematics of truth.mot."""
     out = tmp_path_factory.mktemp("exact") / "trial"
     run_cli("synth", "--model", "lower-limb", "--sensors", "v1-markers", "--motion", "sit-down", "--rate", "25",
-            "--noise-mm", "0", "-o", out)
+            "--noise-mm", "0", "--angles", "bryant", "-o", out)
     return out

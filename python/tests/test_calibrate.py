@@ -1,4 +1,6 @@
 """kinefit.calibrate: the CLI's subject model from the same exercises, and its messages."""
+import re
+
 import numpy as np
 import pytest
 
@@ -22,13 +24,28 @@ def strip_comments(yaml):
     return "\n".join(line for line in yaml.splitlines() if not line.startswith("#"))
 
 
+def assert_same_yaml(ours, theirs):
+    """The same text, numbers equal to 1e-12 (the two paths may sum in another order: the
+    last bit of a rotation entry can differ)."""
+    def tokens(text):
+        return re.findall(r"[-+]?\d+\.?\d*(?:e[-+]?\d+)?|[^\s\d.+-]+|\S", strip_comments(text))
+    a, b = tokens(ours), tokens(theirs)
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        try:
+            assert abs(float(x) - float(y)) <= 1e-12, (x, y)
+        except ValueError:
+            assert x == y
+
+
 def test_python_and_cli_calibrate_the_same_model(exercises):
     root, paths = exercises
-    run_cli("calibrate", "--model", "lower-limb", "--sensors", "v3-clusters", "--data", *paths, "-o", root / "subject.yaml")
+    run_cli("calibrate", "--model", "lower-limb", "--sensors", "v3-clusters", "--data", *paths, "-o", root / "subject.yaml",
+            "--name", "lower-limb")  # the CLI names a model after its file; Python keeps the generic name
     generic = kinefit.Model.load("lower-limb", sensors="v3-clusters")
     result = kinefit.calibrate(generic, [kinefit.read(str(p)) for p in paths])
     assert result.trusted and result.problems == []
-    assert strip_comments(result.model.to_yaml()) == strip_comments((root / "subject.yaml").read_text())
+    assert_same_yaml(result.model.to_yaml(), (root / "subject.yaml").read_text())
     assert [j["name"] for j in result.joints] == generic.joints
     assert all(j["verdict"] in ("ok", "hinge-like: axis used") for j in result.joints)
     assert "joints" in result.report and "LHip" in result.table

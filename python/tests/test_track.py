@@ -20,7 +20,8 @@ def as_file_units(result):
 
 
 def test_python_and_cli_give_the_same_coordinates_on_a_virtual_trial(synth_trial, tmp_path):
-    run_cli("ik", "--model", "lower-limb", "--sensors", "v1-markers", "--data", synth_trial, "-o", tmp_path / "ik", "--no-report")
+    run_cli("ik", "--model", "lower-limb", "--sensors", "v1-markers", "--data", synth_trial, "-o", tmp_path / "ik", "--no-report",
+            "--angles", "bryant")
     model = kinefit.Model.load("lower-limb", sensors="v1-markers")
     result = kinefit.track(model, kinefit.read(str(synth_trial)))
     times, cli = cli_angles(tmp_path / "ik", result.coordinate_names)
@@ -76,7 +77,7 @@ def test_python_and_cli_agree_on_the_gait2354_walk(tmp_path):
     trc = need_shared(GAIT / "subject01_walk1.trc")
     # Exit 4: the generic model fits some frames of this subject poorly (flagged, outputs complete).
     code, _, _ = run_cli("ik", "--model", "lower-limb", "--map", "gait2354", "--data", trc, "-o", tmp_path / "walk", "--no-report",
-                         expect=None)
+                         "--angles", "bryant", expect=None)
     assert code in (0, 4)
     result = kinefit.track(kinefit.Model.load("lower-limb"), kinefit.read(str(trc)), map="gait2354")
     times, cli = cli_angles(tmp_path / "walk", result.coordinate_names)
