@@ -56,7 +56,7 @@ add_custom_command(
   COMMENT "Embedding built-in models and sensor sets (fuzz)")
 file(GLOB KINEFIT_FUZZ_YAML_SOURCES CONFIGURE_DEPENDS ${KINEFIT_ROOT}/src/kinefit/math/*.cc ${KINEFIT_ROOT}/src/kinefit/model/*.cc
      ${KINEFIT_ROOT}/src/kinefit/motion/*.cc)
-add_library(kinefit_fuzz_yaml STATIC ${KINEFIT_FUZZ_YAML_SOURCES} ${KINEFIT_ROOT}/src/kinefit/ik/weights_file.cc ${fuzz_builtin_cc})
+add_library(kinefit_fuzz_yaml STATIC ${KINEFIT_FUZZ_YAML_SOURCES} ${KINEFIT_ROOT}/src/kinefit/results/weights_file.cc ${fuzz_builtin_cc})
 target_link_libraries(kinefit_fuzz_yaml PUBLIC kinefit_fuzz_io yaml-cpp)
 target_compile_options(kinefit_fuzz_yaml PRIVATE ${KINEFIT_FUZZ_FLAGS})
 

@@ -11,7 +11,7 @@
 
 #include "fuzz_check.h"
 #include "kinefit/common/error.h"
-#include "kinefit/ik/weights_file.h"
+#include "kinefit/results/weights_file.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/model/model_spec.h"
 #include "kinefit/motion/sensor_map.h"
