@@ -29,7 +29,7 @@ void RegisterC3dCommand(CLI::App& app);
 void RegisterImuPlaceCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
-// The tracking settings (solver, locks, weights, ...) are the library's (ik/tracking_setup.h).
+// The tracking settings (solver, locks, weights, ...) are the library's (results/tracking_setup.h).
 struct IkArgs : TrackingSettings {
   std::string model = "lower-limb", sensors, data, out, reference;
   std::string map;  // sensor map for lab files (motion/sensor_map.h)
