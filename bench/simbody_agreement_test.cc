@@ -186,6 +186,8 @@ struct JointCase {
   const char* name;
   const char* joint;
 };
+// gtest prints a parameter it cannot format as its raw bytes.
+void PrintTo(const JointCase& c, std::ostream* os) { *os << c.name; }
 class SimbodyJointAgreement : public ::testing::TestWithParam<JointCase> {};
 
 TEST_P(SimbodyJointAgreement, SameOptimum) { ExpectSameOptimum(OneJointModel(GetParam().joint)); }

@@ -128,9 +128,9 @@ bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem:
 // output set.
 void RunOpenSimIk(const IkArgs& a) {
   if (!a.setup.empty() && opensim::SetupToolName(a.setup).starts_with("IMU")) return RunImuIk(a);  // OpenSense's
-  opensim::IkToolOverrides o;
+  opensim::ToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
-  o.marker_file = a.data;
+  o.data_file = a.data;
   if (!a.time_range_s.empty()) {
     if (a.time_range_s.size() != 2 || !(a.time_range_s[0] <= a.time_range_s[1])) {
       throw InputError("--time-range takes two times in seconds, start ≤ end, e.g. --time-range 0.4 1.6");

@@ -31,9 +31,9 @@ void RunImuPlace(const ImuPlaceArgs& a) {
   OutputSet set(a.out, "imu-place");
   set.RequireNotReplaced(a.model, "--model");
   set.RequireNotReplaced(a.data, "--data");
-  opensim::ImuToolOverrides o;
+  opensim::ToolOverrides o;
   o.model_file = a.model;
-  o.orientations_file = a.data;
+  o.data_file = a.data;
   std::filesystem::path model_name;
   const opensim::ImuPlacerResult r = opensim::RunImuPlacer(a.setup, o, &model_name);
   for (const auto& w : r.warnings) fmt::print("note: {}\n", w);
@@ -60,9 +60,9 @@ void RunImuIk(const IkArgs& a) {
   }
   OutputSet set(a.out, "ik");
   RequireInputsKept(set, a);
-  opensim::ImuToolOverrides o;
+  opensim::ToolOverrides o;
   if (a.model != IkArgs{}.model) o.model_file = a.model;
-  o.orientations_file = a.data;
+  o.data_file = a.data;
   if (!a.time_range_s.empty() && !(a.time_range_s[0] <= a.time_range_s[1])) {
     throw InputError("--time-range takes two times in seconds, start ≤ end, e.g. --time-range 10.5 17");
   }

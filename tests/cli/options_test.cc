@@ -16,31 +16,7 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-class Options : public ::testing::Test {
- protected:
-  static fs::path base_;  // a synth sit-down trial (6 s at 25 Hz), shared read-only
-
-  static void SetUpTestSuite() {
-    base_ = fs::temp_directory_path() / ("kinefit_options_" + std::to_string(getpid()));
-    fs::remove_all(base_);
-    fs::create_directories(base_);
-    const Outcome r = RunKinefit({"synth", "--sensors", "v1-markers", "--rate", "25", "-o", (base_ / "data").string()},
-                                 base_ / "synth.log");
-    ASSERT_EQ(r.code, 0) << r.output;
-  }
-  static void TearDownTestSuite() { fs::remove_all(base_); }
-
-  void SetUp() override {
-    dir_ = base_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::create_directories(dir_);
-  }
-
-  Outcome Run(const std::vector<std::string>& args) { return RunKinefit(args, dir_ / ("run" + std::to_string(++runs_) + ".log")); }
-
-  fs::path dir_;
-  int runs_ = 0;
-};
-fs::path Options::base_;
+class Options : public SynthTrialSuite {};
 
 TEST_F(Options, TimeRangeTracksOnlyThoseFrames) {
   const fs::path out = dir_ / "ik";

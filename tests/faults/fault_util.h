@@ -195,4 +195,33 @@ inline int StagingLeftovers(const fs::path& dir) {
   return n;
 }
 
+// A suite's shared synth sit-down trial (v1 markers, 6 s at 25 Hz, in base_/data), made once
+// per suite and read-only, plus a scratch directory per test and numbered run logs.
+class SynthTrialSuite : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const std::string suite = ::testing::UnitTest::GetInstance()->current_test_suite()->name();
+    base_ = fs::temp_directory_path() / ("kinefit_" + suite + "_" + std::to_string(getpid()));
+    fs::remove_all(base_);
+    fs::create_directories(base_);
+    const Outcome r = RunKinefit({"synth", "--sensors", "v1-markers", "--rate", "25", "-o", (base_ / "data").string()},
+                                 base_ / "synth.log");
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  static void TearDownTestSuite() { fs::remove_all(base_); }
+
+  void SetUp() override {
+    dir_ = base_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::create_directories(dir_);
+  }
+
+  Outcome Run(const std::vector<std::string>& args) {
+    return RunKinefit(args, dir_ / ("run" + std::to_string(++runs_) + ".log"));
+  }
+
+  inline static fs::path base_;
+  fs::path dir_;
+  int runs_ = 0;
+};
+
 }  // namespace kinefit::faults

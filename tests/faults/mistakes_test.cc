@@ -17,25 +17,8 @@ using ::testing::Not;
 
 constexpr int kInput = 1, kPoorFrames = 4;
 
-class Mistakes : public ::testing::Test {
+class Mistakes : public SynthTrialSuite {
  protected:
-  static fs::path base_;  // a synth sit-down trial with markers.trc, shared read-only
-
-  static void SetUpTestSuite() {
-    base_ = fs::temp_directory_path() / ("kinefit_mistakes_" + std::to_string(getpid()));
-    fs::remove_all(base_);
-    fs::create_directories(base_);
-    const Outcome r = RunKinefit({"synth", "--sensors", "v1-markers", "--rate", "25", "-o", (base_ / "data").string()},
-                                 base_ / "synth.log");
-    ASSERT_EQ(r.code, 0) << r.output;
-  }
-  static void TearDownTestSuite() { fs::remove_all(base_); }
-
-  void SetUp() override {
-    dir_ = base_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::create_directories(dir_);
-  }
-
   Outcome Ik(const fs::path& data, std::vector<std::string> extra = {}) {
     std::vector<std::string> args{"ik", "--sensors", "v1-markers", "--no-report", "--data", data.string(), "-o",
                                   (dir_ / ("out" + std::to_string(++runs_))).string()};
@@ -58,10 +41,7 @@ class Mistakes : public ::testing::Test {
     return path;
   }
 
-  fs::path dir_;
-  int runs_ = 0;
 };
-fs::path Mistakes::base_;
 
 Mat3 AboutX(double angle_rad) { return Eigen::AngleAxisd(angle_rad, Vec3::UnitX()).toRotationMatrix(); }
 

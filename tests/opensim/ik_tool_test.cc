@@ -51,7 +51,7 @@ struct Comparison {
   std::vector<std::string> names;
 };
 
-Comparison CompareWithOpenSim(const std::string& dir, const IkToolOverrides& overrides = {}) {
+Comparison CompareWithOpenSim(const std::string& dir, const ToolOverrides& overrides = {}) {
   const IkSetup setup = ReadIkSetup(SharedData(dir + "/subject01_Setup_IK.xml").string());
   const IkProblem p = BuildIkProblem(setup, overrides);
   const IkToolResult r = SolveIkProblem(p);
@@ -107,8 +107,8 @@ TEST(IkTool, Gait2354WalkReachesOpenSimsOptimumOrBetter) {
 TEST(IkTool, Gait2392WalkIsNeverWorseThanOpenSimsCoordinates) {
   KINEFIT_REQUIRE_SHARED(SharedData("opensim/gait2392"));
   KINEFIT_REQUIRE_SHARED(SharedData("gait/opensim-gait2354/subject01_walk1.trc"));
-  IkToolOverrides o;  // MANIFEST: the same TRC as gait2354's, which the 2392 folder lacks
-  o.marker_file = SharedData("gait/opensim-gait2354/subject01_walk1.trc");
+  ToolOverrides o;  // MANIFEST: the same TRC as gait2354's, which the 2392 folder lacks
+  o.data_file = SharedData("gait/opensim-gait2354/subject01_walk1.trc");
   const Comparison c = CompareWithOpenSim("opensim/gait2392", o);
   EXPECT_LE(c.worst_objective_excess, 0.0);
   EXPECT_LT(c.mean_marker_rms_m, c.opensim_marker_rms_m);

@@ -397,7 +397,11 @@ Model ModelBuilderAccess::Build(const ModelSpec& spec) {
       free_root.name = "ground_" + r;
       free_root.type = "free";
       free_root.child = r;
-      for (const char* suffix : {"_tx", "_ty", "_tz", "_1", "_2", "_3"}) free_root.coordinates.push_back({r + suffix});
+      for (const char* suffix : {"_tx", "_ty", "_tz", "_1", "_2", "_3"}) {
+        CoordinateSpec c;
+        c.name = r + suffix;
+        free_root.coordinates.push_back(c);
+      }
       free_root.at = spec.at;
     }
     m.root_joint_ = joints.Build(root_spec ? *root_spec : free_root, kRootJoint);

@@ -4,9 +4,11 @@
 // is an InputError naming it and its line: a misspelt field must not be silently dropped.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +50,13 @@ struct IkToolSetup {
   std::filesystem::path results_directory;  // default: the setup's folder
   // The line of each field given (model_file → 12), for "file not found" messages.
   std::map<std::string, int, std::less<>> lines;
+};
+
+// Command-line values that replace a setup's fields (empty: keep the setup's): the model,
+// the data (markers for IK, orientations for the IMU tools) and IK's time range.
+struct ToolOverrides {
+  std::filesystem::path model_file, data_file;
+  std::optional<std::array<double, 2>> time_range_s;
 };
 
 struct IkSetup : IkToolSetup {

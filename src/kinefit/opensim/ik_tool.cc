@@ -128,10 +128,10 @@ IkProblem Assemble(OsimModel om, const io::MarkerTable& trc, const std::vector<M
 
 }  // namespace
 
-IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& o) {
-  const bool model_given = !o.model_file.empty(), data_given = !o.marker_file.empty();
+IkProblem BuildIkProblem(const IkSetup& setup, const ToolOverrides& o) {
+  const bool model_given = !o.model_file.empty(), data_given = !o.data_file.empty();
   const auto model_file = model_given ? o.model_file : setup.model_file;
-  const auto marker_file = data_given ? o.marker_file : setup.marker_file;
+  const auto marker_file = data_given ? o.data_file : setup.marker_file;
   if (model_file.empty()) throw InputError(setup.file + ": the setup has no <model_file>: give one, or --model");
   if (marker_file.empty()) throw InputError(setup.file + ": the setup has no <marker_file>: give one, or --data");
   RequireFile(model_file, "model file", model_given ? nullptr : &setup, "model_file");
@@ -310,7 +310,7 @@ std::vector<std::filesystem::path> WriteIkToolOutputs(const IkProblem& p, const 
   return written;
 }
 
-IkToolRun RunIkTool(const std::filesystem::path& setup_file, const IkToolOverrides& o, const std::filesystem::path& out_dir) {
+IkToolRun RunIkTool(const std::filesystem::path& setup_file, const ToolOverrides& o, const std::filesystem::path& out_dir) {
   IkToolOutputs outputs;
   std::optional<IkSetup> setup;
   if (!setup_file.empty()) {
@@ -321,11 +321,11 @@ IkToolRun RunIkTool(const std::filesystem::path& setup_file, const IkToolOverrid
     outputs.report_errors = setup->report_errors;
     outputs.report_marker_locations = setup->report_marker_locations;
   } else {
-    if (o.model_file.empty() || o.marker_file.empty()) throw InputError("without a setup, give both --model (.osim) and --data (.trc)");
-    outputs.tool_name = o.marker_file.stem().string();
+    if (o.model_file.empty() || o.data_file.empty()) throw InputError("without a setup, give both --model (.osim) and --data (.trc)");
+    outputs.tool_name = o.data_file.stem().string();
     outputs.motion_file = outputs.tool_name + "_ik.mot";
   }
-  IkToolRun run{setup ? BuildIkProblem(*setup, o) : BuildIkProblem(o.model_file, o.marker_file, o.time_range_s), {}, {}};
+  IkToolRun run{setup ? BuildIkProblem(*setup, o) : BuildIkProblem(o.model_file, o.data_file, o.time_range_s), {}, {}};
   run.result = SolveIkProblem(run.problem);
   run.written = WriteIkToolOutputs(run.problem, run.result, outputs, out_dir);
   return run;

@@ -27,11 +27,6 @@
 namespace kinefit::opensim {
 
 // Command-line values that replace the setup's fields (empty: keep the setup's).
-struct IkToolOverrides {
-  std::filesystem::path model_file, marker_file;
-  std::optional<std::array<double, 2>> time_range_s;
-};
-
 struct IkCoordinateTarget {
   int coordinate = -1;  // model coordinate
   int lock = -1;        // the model lock (soft) that carries the task
@@ -53,7 +48,7 @@ struct IkProblem {
 
 // From a setup. Throws InputError naming the setup's element and line for a file that
 // does not exist, and naming the coordinate file when a from_file task has no column.
-IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& overrides);
+IkProblem BuildIkProblem(const IkSetup& setup, const ToolOverrides& overrides);
 // Without a setup: every model marker that has data, weight 1.
 IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::filesystem::path& marker_file,
                          std::optional<std::array<double, 2>> time_range_s);
@@ -115,6 +110,6 @@ struct IkToolRun {
   IkToolResult result;
   std::vector<std::filesystem::path> written;
 };
-IkToolRun RunIkTool(const std::filesystem::path& setup, const IkToolOverrides& overrides, const std::filesystem::path& out_dir);
+IkToolRun RunIkTool(const std::filesystem::path& setup, const ToolOverrides& overrides, const std::filesystem::path& out_dir);
 
 }  // namespace kinefit::opensim

@@ -226,16 +226,16 @@ ImuPlacerResult PlaceImus(const ImuPlacerSetup& setup, const OsimModel& om, cons
   return r;
 }
 
-ImuPlacerResult RunImuPlacer(const std::filesystem::path& setup_file, const ImuToolOverrides& o,
+ImuPlacerResult RunImuPlacer(const std::filesystem::path& setup_file, const ToolOverrides& o,
                              std::filesystem::path* output_model) {
   RequireFile(setup_file, "setup file", "");
   const ImuPlacerSetup s = ReadImuPlacerSetup(setup_file.string());
   const auto model_file = o.model_file.empty() ? s.model_file : o.model_file;
-  const auto cal_file = o.orientations_file.empty() ? s.orientation_file_for_calibration : o.orientations_file;
+  const auto cal_file = o.data_file.empty() ? s.orientation_file_for_calibration : o.data_file;
   if (model_file.empty()) throw InputError(s.file + ": the setup has no <model_file>: give one, or --model (an .osim)");
   if (cal_file.empty()) throw InputError(s.file + ": the setup has no <orientation_file_for_calibration>: give one, or --data");
   RequireFile(model_file, "model file", o.model_file.empty() ? s.file + ": <model_file>: " : "");
-  RequireFile(cal_file, "calibration orientations", o.orientations_file.empty() ? s.file + ": <orientation_file_for_calibration>: " : "");
+  RequireFile(cal_file, "calibration orientations", o.data_file.empty() ? s.file + ": <orientation_file_for_calibration>: " : "");
   const std::string text = ReadFile(model_file);
   ImuPlacerResult r = PlaceImus(s, ParseOsim(text, model_file.string()), text, io::ReadOpenSenseQuaternions(cal_file));
   if (output_model != nullptr) {
@@ -375,17 +375,17 @@ std::vector<std::filesystem::path> WriteImuIkOutputs(const ImuIkProblem& p, cons
   return written;
 }
 
-ImuIkRun RunImuIkTool(const std::filesystem::path& setup_file, const ImuToolOverrides& o, const std::filesystem::path& out_dir) {
+ImuIkRun RunImuIkTool(const std::filesystem::path& setup_file, const ToolOverrides& o, const std::filesystem::path& out_dir) {
   RequireFile(setup_file, "setup file", "");
   const ImuIkSetup s = ReadImuIkSetup(setup_file.string());
   const auto model_file = o.model_file.empty() ? s.model_file : o.model_file;
-  const auto data_file = o.orientations_file.empty() ? s.orientations_file : o.orientations_file;
+  const auto data_file = o.data_file.empty() ? s.orientations_file : o.data_file;
   if (model_file.empty()) {
     throw InputError(s.file + ": the setup has no <model_file>: give one, or --model (the model kinefit imu-place wrote)");
   }
   if (data_file.empty()) throw InputError(s.file + ": the setup has no <orientations_file>: give one, or --data");
   RequireFile(model_file, "model file", o.model_file.empty() ? FieldWhere(s, "model_file") : "");
-  RequireFile(data_file, "orientations file", o.orientations_file.empty() ? FieldWhere(s, "orientations_file") : "");
+  RequireFile(data_file, "orientations file", o.data_file.empty() ? FieldWhere(s, "orientations_file") : "");
   const auto range = o.time_range_s.value_or(std::array<double, 2>{s.t_begin_s, s.t_end_s});
   ImuIkOutputs outputs;
   if (!s.name.empty()) outputs.tool_name = s.name;

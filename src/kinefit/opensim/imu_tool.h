@@ -56,16 +56,10 @@ struct ImuPlacerResult {
 ImuPlacerResult PlaceImus(const ImuPlacerSetup& setup, const OsimModel& model, const std::string& osim_text,
                           const io::OrientationTable& calibration);
 
-// Command-line values that replace the setup's fields (empty: keep the setup's).
-struct ImuToolOverrides {
-  std::filesystem::path model_file, orientations_file;
-  std::optional<std::array<double, 2>> time_range_s;  // IMU IK only
-};
-
 // The placer as OpenSense runs it: reads the setup, its model and calibration file.
 // `output_model` receives the file name to write (the setup's output_model_file, else
 // "calibrated_<model file name>").
-ImuPlacerResult RunImuPlacer(const std::filesystem::path& setup, const ImuToolOverrides& overrides,
+ImuPlacerResult RunImuPlacer(const std::filesystem::path& setup, const ToolOverrides& overrides,
                              std::filesystem::path* output_model);
 
 // ---- IMU inverse kinematics -------------------------------------------------------------
@@ -137,7 +131,7 @@ struct ImuIkRun {
   ImuIkResult result;
   std::vector<std::filesystem::path> written;
 };
-ImuIkRun RunImuIkTool(const std::filesystem::path& setup, const ImuToolOverrides& overrides,
+ImuIkRun RunImuIkTool(const std::filesystem::path& setup, const ToolOverrides& overrides,
                       const std::filesystem::path& out_dir);
 
 }  // namespace kinefit::opensim

@@ -302,7 +302,10 @@ class Reader {
       }
       frames_[PathOf(b)] = {name, "", {}, {}, b};
       bodies_.push_back(b);
-      out_.spec.segments.push_back({name, std::nullopt, At(b)});
+      SegmentSpec segment;
+      segment.name = name;
+      segment.at = At(b);
+      out_.spec.segments.push_back(segment);
     }
   }
 
