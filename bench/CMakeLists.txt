@@ -51,3 +51,7 @@ endif()
 add_executable(imu_benchmark imu_benchmark.cc)
 target_link_libraries(imu_benchmark PRIVATE kinefit_opensim_ik benchmark::benchmark)
 target_compile_definitions(imu_benchmark PRIVATE KINEFIT_SHARED_DIR="${KINEFIT_SHARED_DIR}")
+# Issues 16 and 18: whole trials in parallel threads on one shared model (speed-up 1 → 2 threads).
+add_executable(thread_benchmark thread_benchmark.cc)
+target_link_libraries(thread_benchmark PRIVATE kinefit_ik kinefit_synth kinefit_opensim benchmark::benchmark)
+target_compile_definitions(thread_benchmark PRIVATE KINEFIT_SHARED_DIR="${KINEFIT_SHARED_DIR}")

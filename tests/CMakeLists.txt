@@ -18,7 +18,7 @@ function(kinefit_test name)
   gtest_discover_tests(${name} TEST_PREFIX "${T_PREFIX}" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module common math model kinematics motion io opensim synth calibration ik report cli faults)
+foreach(module common math model kinematics motion io opensim synth calibration ik report cli faults batch)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

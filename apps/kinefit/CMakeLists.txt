@@ -2,7 +2,7 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_executable(kinefit ${cli_sources})
 target_link_libraries(kinefit PRIVATE kinefit_opensim_ik kinefit_synth kinefit_kinematics kinefit_model kinefit_io CLI11::CLI11 fmt::fmt)
-foreach(optional calibration ik results report)
+foreach(optional calibration ik results report batch)
   if(TARGET kinefit_${optional})
     target_link_libraries(kinefit PRIVATE kinefit_${optional})
   endif()

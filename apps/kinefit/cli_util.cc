@@ -82,6 +82,8 @@ void NoteTrackingQuality(const TrackingResult& result, bool strict) {
   if (strict && !result.warnings.empty()) g_exit_status = kExitPoorFrames;
 }
 
+void NoteFlaggedOutputs() { g_exit_status = kExitPoorFrames; }
+
 const char* CurrentStage() { return g_stage; }
 Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) { g_stage = what; }
 // Unwinding keeps the stage that failed, for main's message.

@@ -27,6 +27,7 @@ void RegisterCalibrateCommand(CLI::App& app);
 void RegisterRunCommand(CLI::App& app);
 void RegisterC3dCommand(CLI::App& app);
 void RegisterImuPlaceCommand(CLI::App& app);
+void RegisterBatchCommand(CLI::App& app);
 
 // `kinefit ik`, callable from other commands (demo, run).
 // The tracking settings (solver, locks, weights, ...) are the library's (results/tracking_setup.h).
@@ -89,6 +90,8 @@ constexpr int kExitResource = 5;      // out of memory, disk full, file-size lim
 // axis, solve quality), or with `strict` any warning at all; else 0.
 int ExitStatus();
 void NoteTrackingQuality(const TrackingResult& result, bool strict);
+// Outputs were written, but some are flagged or failed (batch): exit status kExitPoorFrames.
+void NoteFlaggedOutputs();
 
 // "built-in models: lower-limb, ...", one line each for models, sensor sets, maps, motions.
 std::string BuiltinsText();

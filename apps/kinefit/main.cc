@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   kinefit::cli::RegisterConvertCommand(app);
   kinefit::cli::RegisterC3dCommand(app);
   kinefit::cli::RegisterImuPlaceCommand(app);
+  kinefit::cli::RegisterBatchCommand(app);
   const char* stage = "starting";
   try {
     app.parse(argc, argv);
