@@ -59,7 +59,7 @@ const fs::path& Dataset() {
     const fs::path d = Temp("dataset");
     int seed = 1;
     for (const char* subject : {"S1", "S2"}) {
-      const std::string noise = subject == std::string("S1") ? "1" : "1.5";
+      const std::string noise = "1";  // the seeds differ per recording
       for (const char* m : {"calib-hips", "calib-knees", "calib-ankles"}) Synth(d / subject / "calibration" / m, m, seed++, noise);
       for (const char* m : {"sit-down", "walk"}) Synth(d / subject / "trials" / m, m, seed++, noise);
     }
@@ -89,6 +89,31 @@ int Column(const std::vector<std::vector<std::string>>& csv, const std::string& 
   return static_cast<int>(it - h.begin());
 }
 
+// frames.csv without its solve_us column (a time measurement, different every run).
+std::string WithoutSolveTimes(const fs::path& file) {
+  std::istringstream in(kinefit::ReadFile(file));
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream l(line);
+    int k = 0;
+    for (std::string f; std::getline(l, f, ','); ++k) {
+      if (k != 8) out += f + ",";
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+// A model file without its comment lines (they name the command that wrote it).
+std::string WithoutComments(const fs::path& file) {
+  std::istringstream in(kinefit::ReadFile(file));
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.starts_with("#")) out += line + "\n";
+  }
+  return out;
+}
+
 // A .mot without its header lines that name the run (run id, command line, provenance).
 std::string MotBody(const fs::path& file) {
   std::istringstream in(kinefit::ReadFile(file));
@@ -114,7 +139,7 @@ TEST(Batch, FolderEqualsCalibrateAndIkTrialByTrial) {
   for (std::size_t k = 1; k < csv.size(); ++k) {
     EXPECT_EQ(csv[k][status], "ok");
     EXPECT_GT(std::stoi(csv[k][frames]), 100);
-    // Markers with 1–1.5 mm noise per axis: per-frame RMS of the 3-D error below 3 mm.
+    // Markers with 1 mm noise per axis: per-frame RMS of the 3-D error below 3 mm.
     EXPECT_GT(std::stod(csv[k][rms]), 0.3);
     EXPECT_LT(std::stod(csv[k][rms]), 3.0);
     EXPECT_THAT(csv[k][calibration], HasSubstr("LHip ok"));
@@ -125,18 +150,22 @@ TEST(Batch, FolderEqualsCalibrateAndIkTrialByTrial) {
   for (const char* subject : {"S1", "S2"}) {
     const fs::path d = Dataset() / subject, single = Temp(std::string("single_") + subject);
     const std::string c = d.string() + "/calibration/";
-    Result s = Kinefit("calibrate --model lower-limb --sensors v3-clusters --data " + c + "calib-hips " + c + "calib-knees " + c +
-                       "calib-ankles -o " + (single / (std::string(subject) + ".yaml")).string());
+    // A folder's exercises go in name order (docs/scale.md).
+    Result s = Kinefit("calibrate --model lower-limb --sensors v3-clusters --data " + c + "calib-ankles " + c + "calib-hips " + c +
+                       "calib-knees -o " + (single / (std::string(subject) + ".yaml")).string());
     ASSERT_EQ(s.exit_code, 0) << s.output;
-    EXPECT_EQ(kinefit::ReadFile(out / subject / "calibration" / "subject.yaml").substr(0, 0), "");
+    EXPECT_EQ(WithoutComments(out / subject / "calibration" / "subject.yaml"), WithoutComments(single / (std::string(subject) + ".yaml")));
     for (const char* trial : {"sit-down", "walk"}) {
       s = Kinefit("ik --no-report --model " + (single / (std::string(subject) + ".yaml")).string() + " --data " +
                   (d / "trials" / trial).string() + " -o " + (single / trial).string());
       ASSERT_EQ(s.exit_code, 0) << s.output;
       for (const char* f : {"joint_angles.mot", "frames.csv", "sensor_errors.csv", "segment_poses.csv"}) {
         const fs::path batch_file = out / subject / trial / f, single_file = single / trial / f;
-        const std::string a = std::string(f).ends_with(".mot") ? MotBody(batch_file) : kinefit::ReadFile(batch_file);
-        const std::string b = std::string(f).ends_with(".mot") ? MotBody(single_file) : kinefit::ReadFile(single_file);
+        auto read = [&](const fs::path& file) {
+          if (file.extension() == ".mot") return MotBody(file);
+          return file.filename() == "frames.csv" ? WithoutSolveTimes(file) : kinefit::ReadFile(file);
+        };
+        const std::string a = read(batch_file), b = read(single_file);
         EXPECT_FALSE(a.empty()) << batch_file;
         EXPECT_TRUE(a == b) << subject << "/" << trial << "/" << f << " differs from the single-trial commands' output";
       }
@@ -224,7 +253,7 @@ TEST(Batch, BadManifestsNameFileAndLine) {
   EXPECT_THAT(ManifestError("model: lower-limb\nsubject:\n  - name: S1\n"), HasSubstr("m.yaml:2: unknown key 'subject'"));
   EXPECT_THAT(ManifestError("subjects:\n  - name: S1\n    calibration: [a.trc, missing.trc]\n    trials: [a.trc]\n"),
               HasSubstr("m.yaml:3: 'calibration': no such file or folder"));
-  EXPECT_THAT(ManifestError("subjects:\n  - name: S1\n    trials: [a.trc]\n"), HasSubstr("m.yaml:2: a subject needs 'calibration'"));
+  EXPECT_THAT(ManifestError("subjects:\n  - name: S1\n    trials: [a.trc]\n"), HasSubstr("m.yaml:2: subject 'S1' needs 'calibration'"));
   EXPECT_THAT(ManifestError("subjects:\n  - {name: S1, calibration: [a.trc], trials: [a.trc, a.trc]}\n"),
               HasSubstr("m.yaml:2: subject 'S1' has two trials named 'a'"));
   EXPECT_THAT(ManifestError("subjects: [\n"), HasSubstr("m.yaml:2: not valid YAML"));

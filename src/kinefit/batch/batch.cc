@@ -207,6 +207,8 @@ void Track(const SubjectSource& s, const SubjectRun& subject, const TrialSource&
   fs::path reference;
   const std::optional<AngleErrors> truth = CompareWithTruth(model, r, t.data, &reference);
   WriteTrackingOutputs(stage, model, r, info, truth ? &*truth : nullptr);
+  // as `kinefit run` does: the report shows the subject's calibration table
+  WriteFileAtomic(stage / "calibration.json", ReadFile(out / s.name / "calibration" / "calibration.json"));
   if (in.sensors_from_map) WriteFileAtomic(stage / "model.yaml", "# kinefit run " + set.run_id() + "\n" + ModelToYaml(model, "the model kinefit batch used: sensors from map " + in.map_source));
   row->frames = static_cast<int>(r.frames.size());
   row->failed_frames = r.failed_frames;
