@@ -53,6 +53,21 @@ Measurements MeasurementsFromArray(const py::array& markers, const std::vector<s
                                    const std::optional<py::array>& times_s);
 // A trial argument of track/calibrate: a Recording, or (markers, labels, rate[, times]).
 Measurements TrialFromObject(const py::handle& trial, const char* what);
+// The same in two steps, so that track_many builds the measurements in its worker threads
+// (copying long trials was most of its serial, GIL-held part: bench/RESULTS.md). The
+// input is checked (InputError) and its buffers kept alive with the GIL held;
+// ToMeasurements touches no Python object.
+struct TrialInput {
+  py::object keep;                          // the Recording, or the contiguous markers array
+  const Measurements* recording = nullptr;  // a Recording's measurements
+  const double* xyz_m = nullptr;            // (frames, labels, 3) row-major
+  py::ssize_t frames = 0;
+  std::vector<std::string> labels;
+  std::vector<double> time_s;               // empty: frames at rate_hz
+  double rate_hz = 0.0;
+};
+TrialInput TrialInputFromObject(const py::handle& trial, const char* what);
+Measurements ToMeasurements(const TrialInput& in);
 
 // Keyword options with the CLI's names → the library's settings. Unknown names raise.
 TrackingSettings TrackingSettingsFromKwargs(const py::kwargs& kwargs, std::string* map);

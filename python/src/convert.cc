@@ -32,8 +32,8 @@ std::string Shape(const py::array& a) {
 }
 }  // namespace
 
-Measurements MeasurementsFromArray(const py::array& markers_in, const std::vector<std::string>& labels, std::optional<double> rate_hz,
-                                   const std::optional<py::array>& times_in) {
+TrialInput CheckedTrial(const py::array& markers_in, const std::vector<std::string>& labels, std::optional<double> rate_hz,
+                        const std::optional<py::array>& times_in) {
   const Array markers = Array::ensure(markers_in);
   if (!markers || markers.ndim() != 3 || markers.shape(2) != 3) {
     throw InputError("markers must be a float array of shape (frames, markers, 3) in metres, got shape " +
@@ -50,50 +50,74 @@ Measurements MeasurementsFromArray(const py::array& markers_in, const std::vecto
     if (l.empty()) throw InputError("labels: an empty label; every marker needs a name");
     if (!seen.insert(l).second) throw InputError("labels: '" + l + "' appears twice; every marker needs its own name");
   }
-  io::MarkerTable t;
-  t.marker_names = labels;
-  t.units = "m";
+  TrialInput in;
+  in.keep = markers;
+  in.xyz_m = markers.data();
+  in.frames = nf;
+  in.labels = labels;
   if (times_in) {
     const Array times = Array::ensure(*times_in);
     if (!times || times.ndim() != 1 || times.shape(0) != nf) {
       throw InputError(fmt::format("times must be a 1-D array of {} times in seconds (one per frame), got shape {}", nf,
                                    times ? Shape(times) : std::string("(not numeric)")));
     }
-    t.time_s.assign(times.data(), times.data() + nf);
+    in.time_s.assign(times.data(), times.data() + nf);
     for (py::ssize_t f = 0; f < nf; ++f) {
-      if (!std::isfinite(t.time_s[f])) throw InputError(fmt::format("times[{}] is {}: times must be finite seconds", f, t.time_s[f]));
+      if (!std::isfinite(in.time_s[f])) throw InputError(fmt::format("times[{}] is {}: times must be finite seconds", f, in.time_s[f]));
     }
-  } else {
-    if (!rate_hz || !(*rate_hz > 0.0) || !std::isfinite(*rate_hz)) {
-      throw InputError(fmt::format("rate must be the recording's frame rate, a positive number of Hz, got {}",
-                                   rate_hz ? fmt::format("{:g}", *rate_hz) : std::string("None")));
-    }
-    for (py::ssize_t f = 0; f < nf; ++f) t.time_s.push_back(static_cast<double>(f) / *rate_hz);
+  } else if (!rate_hz || !(*rate_hz > 0.0) || !std::isfinite(*rate_hz)) {
+    throw InputError(fmt::format("rate must be the recording's frame rate, a positive number of Hz, got {}",
+                                 rate_hz ? fmt::format("{:g}", *rate_hz) : std::string("None")));
   }
-  t.data_rate_hz = rate_hz.value_or(0.0);
+  in.rate_hz = rate_hz.value_or(0.0);
+  return in;
+}
+
+Measurements ToMeasurements(const TrialInput& in) {
+  if (in.recording) return *in.recording;
+  const auto nf = in.frames, nm = static_cast<py::ssize_t>(in.labels.size());
+  io::MarkerTable t;
+  t.marker_names = in.labels;
+  t.units = "m";
+  t.time_s = in.time_s;
+  if (t.time_s.empty()) {
+    for (py::ssize_t f = 0; f < nf; ++f) t.time_s.push_back(static_cast<double>(f) / in.rate_hz);
+  }
+  t.data_rate_hz = in.rate_hz;
   t.xyz_m.resize(nf, 3 * nm);
-  const double* p = markers.data();
   for (py::ssize_t f = 0; f < nf; ++f) {
-    for (py::ssize_t k = 0; k < 3 * nm; ++k) t.xyz_m(f, k) = p[f * 3 * nm + k];
+    for (py::ssize_t k = 0; k < 3 * nm; ++k) t.xyz_m(f, k) = in.xyz_m[f * 3 * nm + k];
   }
   Measurements m = MeasurementsFromMarkers(t);
   DropImplausibleSamples(m, nullptr);
   return m;
 }
 
-Measurements TrialFromObject(const py::handle& trial, const char* what) {
-  if (py::isinstance<Recording>(trial)) return trial.cast<const Recording&>().m;
+Measurements MeasurementsFromArray(const py::array& markers, const std::vector<std::string>& labels, std::optional<double> rate_hz,
+                                   const std::optional<py::array>& times_s) {
+  return ToMeasurements(CheckedTrial(markers, labels, rate_hz, times_s));
+}
+
+TrialInput TrialInputFromObject(const py::handle& trial, const char* what) {
+  if (py::isinstance<Recording>(trial)) {
+    TrialInput in;
+    in.keep = py::reinterpret_borrow<py::object>(trial);
+    in.recording = &trial.cast<const Recording&>().m;
+    return in;
+  }
   if (py::isinstance<py::tuple>(trial) || py::isinstance<py::list>(trial)) {
     const py::sequence s = trial.cast<py::sequence>();
     if (s.size() == 3 || s.size() == 4) {
       std::optional<py::array> times;
       if (s.size() == 4 && !s[3].is_none()) times = s[3].cast<py::array>();
       const std::optional<double> rate = s[2].is_none() ? std::nullopt : std::optional<double>(s[2].cast<double>());
-      return MeasurementsFromArray(s[0].cast<py::array>(), s[1].cast<std::vector<std::string>>(), rate, times);
+      return CheckedTrial(s[0].cast<py::array>(), s[1].cast<std::vector<std::string>>(), rate, times);
     }
   }
   throw InputError(std::string(what) + ": expected a kinefit.Recording (from kinefit.read) or a tuple (markers, labels, rate[, times])");
 }
+
+Measurements TrialFromObject(const py::handle& trial, const char* what) { return ToMeasurements(TrialInputFromObject(trial, what)); }
 
 TrackResult MakeTrackResult(Model model, TrackingResult r) {
   TrackResult out{std::move(model), std::move(r), {}, {}, {}, {}};

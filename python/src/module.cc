@@ -327,26 +327,33 @@ Measurements DataArgument(const py::object& data, const py::object& labels, cons
 
 std::vector<TrackResult> TrackMany(const Model& model, const py::list& trials, int threads, const py::kwargs& kwargs) {
   if (threads < 0) throw InputError("threads must be >= 1 (0: one per CPU)");
-  std::vector<TrackJob> jobs;
+  // With the GIL: only what reads Python objects (checks, buffers, options). Building the
+  // measurements and the job is per trial and runs in the threads.
+  std::string map;
+  const TrackingSettings settings = TrackingSettingsFromKwargs(kwargs, &map);
+  std::vector<TrialInput> inputs;
   for (std::size_t k = 0; k < trials.size(); ++k) {
     const std::string name = "trials[" + std::to_string(k) + "]";
     try {
-      jobs.push_back(PrepareJob(model, TrialFromObject(trials[k], name.c_str()), kwargs));
+      inputs.push_back(TrialInputFromObject(trials[k], name.c_str()));
     } catch (const InputError& e) {
       throw InputError(name + ": " + e.what());
     }
   }
-  std::vector<TrackResult> results(jobs.size(), TrackResult{model, {}, {}, {}, {}, {}});
-  std::vector<std::string> errors(jobs.size());
-  std::vector<std::exception_ptr> other(jobs.size());
+  std::vector<std::optional<TrackResult>> results(inputs.size());
+  std::vector<std::string> errors(inputs.size());
+  std::vector<std::exception_ptr> other(inputs.size());
   {
     py::gil_scoped_release release;
     const unsigned n = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
     std::atomic<std::size_t> next{0};
     auto work = [&] {
-      for (std::size_t k; (k = next++) < jobs.size();) {
+      for (std::size_t k; (k = next++) < inputs.size();) {
         try {
-          results[k] = RunJob(jobs[k]);
+          TrackingInputs in = PrepareTrackingInputs(model, ToMeasurements(inputs[k]), map, settings.locks);
+          const TrackingOptions options = MakeTrackingOptions(settings, in.model);  // may throw: not inside the braces (PR66139)
+          TrackJob job{std::move(in.model), std::move(in.data), options, std::move(in.notes)};
+          results[k] = RunJob(job);
         } catch (const InputError& e) {
           errors[k] = e.what();
         } catch (...) {
@@ -355,14 +362,16 @@ std::vector<TrackResult> TrackMany(const Model& model, const py::list& trials, i
       }
     };
     std::vector<std::thread> pool;
-    for (unsigned t = 0; t < std::min<std::size_t>(n, jobs.size()); ++t) pool.emplace_back(work);
+    for (unsigned t = 0; t < std::min<std::size_t>(n, inputs.size()); ++t) pool.emplace_back(work);
     for (auto& t : pool) t.join();
   }
-  for (std::size_t k = 0; k < jobs.size(); ++k) {
+  std::vector<TrackResult> out;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
     if (!errors[k].empty()) throw InputError("trials[" + std::to_string(k) + "]: " + errors[k]);
     if (other[k]) std::rethrow_exception(other[k]);
+    out.push_back(std::move(*results[k]));
   }
-  return results;
+  return out;
 }
 
 py::dict Flags(const TrackingResult& r) {
