@@ -84,18 +84,19 @@ def bench_threads(model, rec, runs):
     trial = (np.concatenate([rec.markers] * 8), rec.labels, rec.rate)
 
     def timed(threads):
-        walls, cpus = [], []
+        walls, cpus, mains = [], [], []
         for _ in range(runs):
-            c0, w0 = time.process_time(), time.perf_counter()
+            c0, w0, m0 = time.process_time(), time.perf_counter(), time.thread_time()
             kinefit.track_many(model, [trial, trial], threads=threads)
             walls.append(time.perf_counter() - w0)
             cpus.append(time.process_time() - c0)
-        return statistics.median(walls), statistics.median(cpus)
+            mains.append(time.thread_time() - m0)  # the calling thread: the serial part
+        return statistics.median(walls), statistics.median(cpus), statistics.median(mains)
 
-    (w1, c1), (w2, c2) = timed(1), timed(2)
+    (w1, c1, m1), (w2, c2, m2) = timed(1), timed(2)
     print(f"track_many of 2 trials ({len(trial[0])} frames each): threads=1 wall {w1 * 1e3:.0f} ms (CPU {c1 * 1e3:.0f} ms), "
           f"threads=2 wall {w2 * 1e3:.0f} ms (CPU {c2 * 1e3:.0f} ms); wall speed-up {w1 / w2:.2f}, CPU/wall with 2 "
-          f"threads {c2 / w2:.2f}, on {len(os.sched_getaffinity(0))} CPUs (load {os.getloadavg()[0]:.1f}; median of {runs} runs)")
+          f"threads {c2 / w2:.2f}, calling thread's CPU {m1 * 1e3:.1f} ms (serial part), on {len(os.sched_getaffinity(0))} CPUs (load {os.getloadavg()[0]:.1f}; median of {runs} runs)")
 
 
 def main():

@@ -37,7 +37,9 @@ const Trial& Scenario(int which) {
   static const std::unique_ptr<Trial> gait = [] {
     if (!bench::HaveGait2354()) return std::unique_ptr<Trial>();
     const bench::Scenario sc = bench::Gait2354Scenario(1e-3);
-    return std::make_unique<Trial>(Trial{sc.model, sc.data.measurements, {}});
+    TrackingOptions o;
+    o.allow_underdetermined = true;  // the locked mtp angles carry no marker
+    return std::make_unique<Trial>(Trial{sc.model, sc.data.measurements, o});
   }();
   return which == 0 ? *lower : *gait;
 }
