@@ -257,6 +257,8 @@ TEST(Batch, BadManifestsNameFileAndLine) {
   EXPECT_THAT(ManifestError("subjects:\n  - {name: S1, calibration: [a.trc], trials: [a.trc, a.trc]}\n"),
               HasSubstr("m.yaml:2: subject 'S1' has two trials named 'a'"));
   EXPECT_THAT(ManifestError("subjects: [\n"), HasSubstr("m.yaml:2: not valid YAML"));
+  EXPECT_THAT(ManifestError("subjects:\n  - {calibration: [a.trc], trials: [a.trc],\n     name: ../up}\n"),
+              HasSubstr("m.yaml:3: subject name '../up' cannot be an output folder name"));
   EXPECT_THAT(ManifestError("ik: -o x\nsubjects:\n  - {name: S1, calibration: [a.trc], trials: [a.trc]}\n"),
               HasSubstr("m.yaml:1: 'ik' cannot set -o"));
 }

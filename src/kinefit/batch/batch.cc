@@ -46,6 +46,16 @@ std::string InputHash(const std::string& path_or_builtin) {
   return h;
 }
 
+// The option words, and the content of every file they name (--weights FILE).
+std::string OptionsText(const std::vector<std::string>& words) {
+  std::string text = Join(words, " ");
+  std::error_code ec;
+  for (const std::string& w : words) {
+    if (fs::is_regular_file(w, ec)) text += " " + HashFile(w);
+  }
+  return text;
+}
+
 std::string Key(const std::vector<std::string>& parts) {
   std::string all;
   for (const std::string& p : parts) all += p + '\x1f';
@@ -55,12 +65,12 @@ std::string Key(const std::vector<std::string>& parts) {
 std::string CalibrationKey(const SubjectSource& s, const std::string& version) {
   std::vector<std::string> parts{"kinefit " + version, "calibrate", s.name, InputHash(s.model), InputHash(s.sensors), InputHash(s.map)};
   for (const std::string& e : s.calibration) parts.push_back(InputHash(e));
-  parts.push_back(Join(s.calibrate_options, " "));
+  parts.push_back(OptionsText(s.calibrate_options));
   return Key(parts);
 }
 
-std::string TrialKey(const std::string& calibration_key, const SubjectSource& s, const TrialSource& t) {
-  return Key({calibration_key, "ik", t.name, InputHash(t.data), Join(s.ik_options, " ")});
+std::string TrialKey(const std::string& calibration_key, const SubjectSource& s, const TrialSource& t, bool no_report) {
+  return Key({calibration_key, "ik", t.name, InputHash(t.data), OptionsText(s.ik_options), no_report ? "no report" : "report"});
 }
 
 // A finished set's batch.json when its key is `key`.
@@ -338,7 +348,7 @@ BatchResult RunBatch(const Dataset& dataset, const std::vector<SubjectSettings>&
     const Clock::time_point t0 = Clock::now();
     if (!subject.ok) {
       row.message = subject.error;
-    } else if (const std::string key = TrialKey(subject.key, s, t); const auto done = Finished(options.out / s.name / t.name, key)) {
+    } else if (const std::string key = TrialKey(subject.key, s, t, settings[trials[k].subject].tracking.no_report); const auto done = Finished(options.out / s.name / t.name, key)) {
       RowFromJson(done->value("row", nlohmann::json::object()), &row);
       row.resumed = true;
     } else {

@@ -118,6 +118,9 @@ SubjectSource ReadSubject(const Ctx& ctx, const YAML::Node& n, const SubjectSour
   s.origin = ctx.Where(n);
   if (!n["name"]) ctx.Fail(n, "a subject needs 'name' (its output folder)");
   s.name = Scalar(ctx, n["name"], "name");
+  if (s.name.empty() || s.name.find('/') != std::string::npos || s.name[0] == '.') {
+    ctx.Fail(n["name"], "subject name '" + s.name + "' cannot be an output folder name (not empty, no '/', no leading '.')");
+  }
   ReadCommon(ctx, n, &s);
   if (!n["calibration"]) ctx.Fail(n, "subject '" + s.name + "' needs 'calibration': its calibration exercises, the static trial first");
   s.calibration = Paths(ctx, n["calibration"], "calibration");
