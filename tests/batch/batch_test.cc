@@ -13,6 +13,7 @@
 #include <string>
 
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include "kinefit/batch/dataset.h"
 #include "kinefit/common/error.h"
@@ -54,9 +55,10 @@ void Synth(const fs::path& dir, const std::string& motion, int seed, const std::
   ASSERT_EQ(r.exit_code, 0) << r.output;
 }
 
+// One per process: ctest runs each test in its own process, several at once.
 const fs::path& Dataset() {
   static const fs::path dir = [] {
-    const fs::path d = Temp("dataset");
+    const fs::path d = Temp("dataset_" + std::to_string(::getpid()));
     int seed = 1;
     for (const char* subject : {"S1", "S2"}) {
       const std::string noise = "1";  // the seeds differ per recording
@@ -66,6 +68,9 @@ const fs::path& Dataset() {
     kinefit::WriteFileAtomic(d / "batch.yaml", "model: lower-limb\nsensors: v3-clusters\n");
     return d;
   }();
+  static const struct RemoveAtExit {
+    ~RemoveAtExit() { std::error_code ec; fs::remove_all(dir, ec); }
+  } remove_at_exit;
   return dir;
 }
 

@@ -61,7 +61,7 @@ struct TrialRow {
   double marker_rms_mm = 0.0;         // per-frame RMS of the marker errors, mean over frames
   std::string calibration;            // "LHip ok; LKnee hinge-like: axis used; ..."
   int calibration_problems = 0;
-  double time_s = 0.0;                // wall time of this trial's tracking (and its calibration's share: no)
+  double time_s = 0.0;                // wall time of this trial (read, track, write; its subject's calibration not included)
   std::string report;                 // relative to OUT; empty: none
   std::string message;                // why it failed, or the first warning
 };
