@@ -113,6 +113,9 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
                 "JOINT=harrington|davis|bell: that hip's centre by a regression on the pelvic markers of the reference posture "
                 "(Harrington 2007, Davis 1991, Bell 1990; repeatable)");
   c->add_option("--pelvis-landmarks", a.pelvis_landmarks, "LASI,RASI,PSIS[,PSIS]: the markers --hip-regression uses");
+  c->add_option("--foot-landmarks", a.foot_landmarks,
+                "FOOT=HEEL,TOE,LATERAL,MEDIAL: that foot's anatomical frame for the ankle angles, from the heel to the toe marker and "
+                "across the lateral and medial markers (repeatable)");
   c->add_option("--leg-length-mm", a.leg_length_mm, "Leg length (ASIS to medial malleolus) for --hip-regression davis (and harrington's "
                                                     "leg-length equations), mm");
   c->add_option("--time-range", a.time_ranges,

@@ -186,6 +186,6 @@ def calibrate(model: Model, exercises: Sequence[Trial], *, map: Optional[str] = 
               epsilon_k: float = 2.0, keep_unmoved: bool = False, no_refine: bool = False, refine_centres: bool = False,
               refine_frames: int = 1000, refine_iterations: int = 100, landmarks: Union[str, Sequence[str], None] = None,
               hip_regressions: Union[str, Sequence[str], None] = None, pelvis_landmarks: str = "",
-              leg_length_mm: float = 0.0, time_ranges: Union[str, Sequence[str], None] = None,
+              foot_landmarks: Union[str, Sequence[str], None] = None, leg_length_mm: float = 0.0, time_ranges: Union[str, Sequence[str], None] = None,
               hinge_tolerance: float = 0.02) -> CalibrationResult:
     """Calibrates a subject model from exercises; options as `kinefit calibrate`'s (reference_exercise from 1, epsilon_k mm)."""

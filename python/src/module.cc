@@ -511,6 +511,7 @@ CalibrationSettings CalibrationSettingsFromKwargs(const py::kwargs& kwargs, std:
     else if (key == "landmarks") s.landmarks = strings(value);
     else if (key == "hip_regressions") s.hip_regressions = strings(value);
     else if (key == "pelvis_landmarks") s.pelvis_landmarks = value.cast<std::string>();
+    else if (key == "foot_landmarks") s.foot_landmarks = strings(value);
     else if (key == "leg_length_mm") s.leg_length_mm = value.cast<double>();
     else if (key == "time_ranges") s.time_ranges = strings(value);
     else if (key == "hinge_tolerance") s.hinge_tolerance = value.cast<double>();
@@ -518,7 +519,7 @@ CalibrationSettings CalibrationSettingsFromKwargs(const py::kwargs& kwargs, std:
       throw InputError("unknown option '" + key + "': the options are `kinefit calibrate`'s: map, name, reference_exercise, "
                        "reference_at, reference_duration, frame_selection, knee_axis, min_rotation_change, epsilon_k, "
                        "keep_unmoved, no_refine, refine_centres, refine_frames, refine_iterations, landmarks, "
-                       "hip_regressions, pelvis_landmarks, leg_length_mm, time_ranges, hinge_tolerance");
+                       "hip_regressions, pelvis_landmarks, foot_landmarks, leg_length_mm, time_ranges, hinge_tolerance");
     }
   }
   return s;

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include "calib_test_util.h"
+#include "test_util.h"
+#include "kinefit/calibration/settings.h"
 #include "kinefit/calibration/steps.h"
 #include "kinefit/kinematics/clinical_angles.h"
 
@@ -67,6 +69,55 @@ TEST(AnatomicalFrames, FromLandmarksInTheSegmentFrames) {
   // Without landmarks: nothing.
   what.clear();
   EXPECT_TRUE(calib::AnatomicalFramesFromLandmarks(m, CalibrationOptions{}, &what).empty());
+}
+
+// The feet: X from the heel to the toe, Z to the right across the lateral and medial
+// markers (their mirror image on the left foot), Y = Z × X.
+TEST(AnatomicalFrames, FeetFromHeelToeAndTheMetatarsalHeads) {
+  const Model base = WithLandmarks(LoadModel("lower-limb", "v1-markers"));
+  std::vector<SensorSpec> sensors = ToSpec(base).sensors;
+  for (const auto& [foot, side] : {std::pair{"RFoot", 1.0}, std::pair{"LFoot", -1.0}}) {
+    const std::string s = foot[0] == 'R' ? "R" : "L";
+    // The toe marker 10 mm below the heel's height over 200 mm: X turned 2.86° toe-down;
+    // the lateral marker 10 mm further forward than the medial one (the fifth metatarsal
+    // head is behind the first on a real foot; here the other way round, to see the sign).
+    sensors.push_back(Marker(s + "HEE", foot, {0.0, -0.05, -0.06}));
+    sensors.push_back(Marker(s + "TOE", foot, {0.0, 0.15, -0.07}));
+    sensors.push_back(Marker(s + "MT5", foot, {side * 0.04, 0.13, -0.07}));
+    sensors.push_back(Marker(s + "MT1", foot, {-side * 0.04, 0.12, -0.07}));
+  }
+  const Model m = WithSensors(base, sensors);
+  CalibrationOptions o;
+  o.foot_landmarks = {{"RFoot", "RHEE", "RTOE", "RMT5", "RMT1"}, {"LFoot", "LHEE", "LTOE", "LMT5", "LMT1"}};
+  std::vector<std::string> what;
+  const auto frames = calib::AnatomicalFramesFromLandmarks(m, o, &what);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(what[0], "RFoot: RHEE, RTOE, RMT5, RMT1");
+  const Vec3 x = Vec3(0.0, 0.20, -0.01).normalized();
+  for (const auto& [foot, side] : {std::pair{"RFoot", 1.0}, std::pair{"LFoot", -1.0}}) {
+    const Mat3 R = FrameOf(frames, m.FindSegment(foot));
+    EXPECT_LT((R.col(0) - x).norm(), 1e-12) << foot;
+    // Z: lateral − medial (right foot) or medial − lateral (left), made orthogonal to X.
+    const Vec3 across = side * Vec3(side * 0.08, 0.01, 0.0);
+    const Vec3 z = (across - across.dot(x) * x).normalized();
+    EXPECT_LT((R.col(2) - z).norm(), 1e-12) << foot;
+    EXPECT_GT(R.col(2).x(), 0.99) << foot << ": to the subject's right on both feet";
+    EXPECT_LT((R.col(1) - z.cross(x)).norm(), 1e-12) << foot;
+    EXPECT_GT(R.col(1).z(), 0.99) << foot << ": up";
+    EXPECT_NEAR((R.transpose() * R - Mat3::Identity()).norm(), 0.0, 1e-12);
+  }
+  // Markers that are not on that foot, an unknown foot, a wrong form: errors naming them.
+  o.foot_landmarks = {{"RFoot", "RHEE", "LTOE", "RMT5", "RMT1"}};
+  EXPECT_TRUE(kinefit::testing::ThrowsInputError([&] { calib::AnatomicalFramesFromLandmarks(m, o, &what); }, {"'LTOE' is not a marker on RFoot"}));
+  o.foot_landmarks = {{"RFot", "RHEE", "RTOE", "RMT5", "RMT1"}};
+  EXPECT_TRUE(kinefit::testing::ThrowsInputError([&] { calib::AnatomicalFramesFromLandmarks(m, o, &what); }, {"unknown segment 'RFot'; did you mean RFoot"}));
+  CalibrationSettings settings;
+  settings.foot_landmarks = {"RFoot=RHEE,RTOE,RMT5"};
+  EXPECT_TRUE(kinefit::testing::ThrowsInputError([&] { MakeCalibrationOptions(settings, {"static"}); }, {"expected SEGMENT=HEEL,TOE,LATERAL,MEDIAL"}));
+  settings.foot_landmarks = {"RFoot=RHEE,RTOE,RMT5,RMT1"};
+  const CalibrationOptions parsed = MakeCalibrationOptions(settings, {"static"});
+  ASSERT_EQ(parsed.foot_landmarks.size(), 1u);
+  EXPECT_EQ(parsed.foot_landmarks[0].medial, "RMT1");
 }
 
 }  // namespace

@@ -88,5 +88,37 @@ TEST(RefineHolds, LongStaticTrialDoesNotPullFunctionalCentres) {
   EXPECT_LT((hips[1] - hips[3]).norm(), 2e-4);
 }
 
+// Issue 13's hip-width question: on the public functional recordings the hips come out
+// 0.208 m apart with the centre held relative to the pelvis markers (the rule since issue
+// 13) and 0.195 m with the midpoint of the pelvis-side and thigh-side predictions in the
+// static posture, whose thigh markers sit 13 mm off where the exercises see them. Here the
+// same situation with a known answer: the static trial's thigh clusters 13 mm lateral of
+// the exercises' (skin and plates re-applied), every exercise exact. The pelvis-side
+// prediction does not see the thigh markers, so the hip width stays the truth's; a
+// midpoint would be 6.5 mm off per side (13 mm in all, as on the real recordings).
+TEST(RefineHolds, HipWidthIsThePelvisSidePredictionWhenTheStaticThighMarkersDiffer) {
+  const Model truth = Subject("v3-clusters");
+  SynthOptions shifted;
+  for (const char* s : {"LThigh1", "LThigh2", "LThigh3"}) shifted.misplacements.push_back({s, Vec3(-0.013, 0.0, 0.0), Vec3::Zero()});
+  for (const char* s : {"RThigh1", "RThigh2", "RThigh3"}) shifted.misplacements.push_back({s, Vec3(0.013, 0.0, 0.0), Vec3::Zero()});
+  VirtualSession v = Record(truth, ThreeExercises(), SynthOptions{});
+  v.exercises.insert(v.exercises.begin(), StaticTrial(truth, 2.0, shifted));
+  v.names.insert(v.names.begin(), "static");
+  const double width = truth.segments()[static_cast<std::size_t>(truth.FindSegment("Pelvis"))].length_m;
+  for (const bool refine : {false, true}) {
+    const CalibrationResult r = CalibrateSession(Generic("v3-clusters"), v, CalibrationOptions{}, refine);
+    SCOPED_TRACE(FormatCalibrationTable(r));
+    const double got = r.model.segments()[static_cast<std::size_t>(r.model.FindSegment("Pelvis"))].length_m;
+    EXPECT_NEAR(got, width, 1e-4) << (refine ? "refined" : "per-joint solution");
+    // The thighs: the knee centre is held on the thigh's (shifted) markers, which moves it
+    // across the bone, hardly along it (measured 0.24 / 0.26 mm).
+    for (const char* thigh : {"LThigh", "RThigh"}) {
+      EXPECT_NEAR(r.model.segments()[static_cast<std::size_t>(r.model.FindSegment(thigh))].length_m,
+                  truth.segments()[static_cast<std::size_t>(truth.FindSegment(thigh))].length_m, 1e-3)
+          << thigh;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace kinefit::test

@@ -4,5 +4,5 @@
 file(GLOB realdata_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
 if(realdata_sources)
   kinefit_test(realdata_test SOURCES ${realdata_sources}
-               DEPS kinefit_calibration kinefit_results kinefit_motion kinefit_io kinefit_kinematics kinefit_model)
+               DEPS kinefit_calibration kinefit_opensim kinefit_results kinefit_motion kinefit_io kinefit_kinematics kinefit_model)
 endif()

@@ -4,7 +4,10 @@
 // frames ride on them (Segment::R_segment_anatomical) for the clinical angles.
 #include <fmt/format.h>
 
+#include <array>
+
 #include "kinefit/calibration/steps.h"
+#include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
 
 namespace kinefit::calib {
@@ -36,6 +39,18 @@ Pose TibiaFrameIsb(const Vec3& knee_centre, const Vec3& lateral_malleolus, const
   const Vec3 im = 0.5 * (lateral_malleolus + medial_malleolus);
   const Vec3 to_right = right ? Vec3(lateral_malleolus - medial_malleolus) : Vec3(medial_malleolus - lateral_malleolus);
   return FrameFromLongAxis(im, knee_centre - im, to_right);
+}
+
+Pose FootFrame(const Vec3& heel, const Vec3& toe, const Vec3& lateral, const Vec3& medial, bool right) {
+  const Vec3 e1 = (toe - heel).normalized();
+  const Vec3 across = right ? Vec3(lateral - medial) : Vec3(medial - lateral);
+  const Vec3 e3 = (across - across.dot(e1) * e1).normalized();
+  Pose X;
+  X.p = heel;
+  X.R.col(0) = e1;
+  X.R.col(1) = e3.cross(e1);
+  X.R.col(2) = e3;
+  return X;
 }
 
 std::vector<std::pair<int, Mat3>> AnatomicalFramesFromLandmarks(const Model& m, const CalibrationOptions& o,
@@ -76,6 +91,27 @@ std::vector<std::pair<int, Mat3>> AnatomicalFramesFromLandmarks(const Model& m, 
     out.emplace_back(g, FrameFromLongAxis(distal, proximal - distal, across).R);
     descriptions->push_back(fmt::format("{}: {} centre, {}, {}", seg.name, m.joints()[static_cast<std::size_t>(seg.parent_joint)].name,
                                         lc.sensors[0], lc.sensors[1]));
+  }
+  for (const FootLandmarks& fl : o.foot_landmarks) {
+    const int g = m.FindSegment(fl.segment);
+    if (g < 0) {
+      std::vector<std::string> segments;
+      for (const Segment& seg : m.segments()) segments.push_back(seg.name);
+      const auto close = CloseMatches(fl.segment, segments);
+      throw InputError("foot landmarks: unknown segment '" + fl.segment + "'" +
+                       (close.empty() ? "; segments: " + Join(segments) : "; did you mean " + Join(close, " or ") + "?"));
+    }
+    std::array<Vec3, 4> p;
+    const std::array<const std::string*, 4> names = {&fl.heel, &fl.toe, &fl.lateral, &fl.medial};
+    for (std::size_t k = 0; k < 4; ++k) {
+      const auto x = on(*names[k], g);
+      if (!x) throw InputError("foot landmarks of " + fl.segment + ": '" + *names[k] + "' is not a marker on " + fl.segment);
+      p[k] = *x;
+    }
+    // The side from the landmarks themselves: lateral lies to the right on a right foot.
+    const bool right = (p[2] - p[3]).x() >= 0.0;
+    out.emplace_back(g, FootFrame(p[0], p[1], p[2], p[3], right).R);
+    descriptions->push_back(fmt::format("{}: {}, {}, {}, {}", fl.segment, fl.heel, fl.toe, fl.lateral, fl.medial));
   }
   return out;
 }

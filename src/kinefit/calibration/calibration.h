@@ -86,6 +86,17 @@ struct RegressionCentre {
   double marker_radius_m = 0.007;  // Davis: the ASIS markers' radius
 };
 
+// A foot's anatomical frame from four markers on it in the reference posture, as gait labs
+// define it: X (anterior) from the heel to the toe marker (toe tip or second metatarsal
+// head), Z to the subject's right in the plane of X and the lateral and medial markers
+// (fifth and first metatarsal heads, or the toe's lateral and medial markers), Y = Z × X
+// (up, perpendicular to the sole's long axis). The clinical ankle angles are measured
+// from the tibia's frame to this one.
+struct FootLandmarks {
+  std::string segment;  // the foot segment, e.g. RFoot
+  std::string heel, toe, lateral, medial;
+};
+
 struct CalibrationOptions {
   // --- reference posture (segment frames, sensor placement, IMU placer) ---
   // The exercise that starts with (or is) the reference posture.
@@ -150,6 +161,8 @@ struct CalibrationOptions {
   // regression"); like landmark centres, the functional fit still runs for the gap and
   // the refinement keeps them where the regression put them.
   std::vector<RegressionCentre> regression_centres;
+  // Feet given an anatomical frame from landmarks (otherwise they keep the built-in axes).
+  std::vector<FootLandmarks> foot_landmarks;
 
   // --- segment frames ---
   // Default kHipLine: it is method.md §2's rule, always defined, and the frames it gives

@@ -111,6 +111,14 @@ CalibrationOptions MakeCalibrationOptions(const CalibrationSettings& a, const st
     }
     o.landmark_centres.push_back({l.substr(0, eq), CommaList(l.substr(eq + 1))});
   }
+  for (const std::string& f : a.foot_landmarks) {
+    const auto eq = f.find('=');
+    const std::vector<std::string> m = eq == std::string::npos ? std::vector<std::string>{} : CommaList(f.substr(eq + 1));
+    if (eq == 0 || m.size() != 4) {
+      throw InputError("--foot-landmarks '" + f + "': expected SEGMENT=HEEL,TOE,LATERAL,MEDIAL, e.g. RFoot=RHEE,RTOE,RMT5,RMT1");
+    }
+    o.foot_landmarks.push_back({f.substr(0, eq), m[0], m[1], m[2], m[3]});
+  }
   for (const std::string& h : a.hip_regressions) o.regression_centres.push_back(ParseHipRegression(h, a));
   for (const std::string& t : a.time_ranges) AddTimeRange(t, names.size(), &o);
   o.Validate();

@@ -22,6 +22,7 @@ struct CalibrationSettings {
   std::vector<std::string> landmarks;        // JOINT=SENSOR[,SENSOR...]
   std::vector<std::string> hip_regressions;  // JOINT=harrington|davis|bell
   std::string pelvis_landmarks;              // LASI,RASI,PSIS[,PSIS]
+  std::vector<std::string> foot_landmarks;   // SEGMENT=HEEL,TOE,LATERAL,MEDIAL
   double leg_length_mm = 0.0;
   std::vector<std::string> time_ranges;      // T0:T1 (every exercise) or N=T0:T1 (exercise N, from 1)
   double hinge_tolerance = 0.02;             // CalibrationOptions::singular_ratio_tolerance

@@ -84,6 +84,10 @@ Pose PelvisFrameIsb(const Vec3& left_asis, const Vec3& right_asis, const Vec3& p
 // knee centre, 3-axis in the malleoli's plane to the right. (anatomical.cc)
 Pose FemurFrameIsb(const Vec3& hip_centre, const Vec3& lateral_epicondyle, const Vec3& medial_epicondyle, bool right);
 Pose TibiaFrameIsb(const Vec3& knee_centre, const Vec3& lateral_malleolus, const Vec3& medial_malleolus, bool right);
+// Foot frame (CalibrationOptions::FootLandmarks): origin at the heel, 1-axis from the heel
+// to the toe, 3-axis in the plane of that axis and the lateral − medial direction, to the
+// subject's right, 2-axis = 3 × 1.
+Pose FootFrame(const Vec3& heel, const Vec3& toe, const Vec3& lateral, const Vec3& medial, bool right);
 // The centre in that frame (metres); side +1 right, −1 left; leg_length_m 0: not given.
 Vec3 HipCentreInPelvisIsb(HipRegression method, double side, double pelvis_width_m, double pelvis_depth_m, double leg_length_m,
                           double marker_radius_m);
@@ -97,7 +101,8 @@ GivenCentre HipCentreByRegression(const Model& generic, const RegressionCentre& 
 //     and posterior markers; a segment whose distal joint's centre is the midpoint of two
 //     landmarks on it (epicondyles on the thigh, malleoli on the shank) with its long axis
 //     from that centre to its proximal joint and its 3-axis along the landmarks to the
-//     right. Returns (segment, rotation) and a description per segment.
+//     right; a foot from its FootLandmarks. Returns (segment, rotation) and a description
+//     per segment. Throws InputError for foot landmarks that are not markers on that foot.
 std::vector<std::pair<int, Mat3>> AnatomicalFramesFromLandmarks(const Model& subject, const CalibrationOptions& o,
                                                                 std::vector<std::string>* descriptions);
 
