@@ -7,6 +7,7 @@
 // Errors are kinefit::InputError, which main.cc prints to stderr with a non-zero exit.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -32,6 +33,48 @@
 #include "kinefit/motion/sensor_map.h"
 
 namespace kinefit::cli {
+
+const std::string& CommandLine();  // as typed (cli_util.cc; commands.h)
+
+namespace {
+
+// Where a calibration came from (issue 14): kinefit version, command line, generic model,
+// the input files with their content hashes, and every setting; the same record as
+// summary.json's "provenance" of a tracking run.
+nlohmann::json CalibrationProvenance(const CalibrateArgs& a) {
+  nlohmann::json inputs = nlohmann::json::object();
+  std::error_code ec;
+  std::vector<std::string> paths = a.data;
+  for (const std::string* p : {&a.model, &a.sensors, &a.map}) paths.push_back(*p);
+  for (const std::string& path : paths) {
+    if (!path.empty() && std::filesystem::exists(path, ec)) inputs[path] = HashFile(path);  // built-ins: named by the version
+  }
+  nlohmann::json o = {{"reference_exercise", a.reference_exercise}, {"reference_duration_s", a.reference_duration_s},
+                      {"frame_selection", a.frame_selection},       {"knee_axis", a.lateral_axis},
+                      {"refine", !a.no_refine},                     {"refine_centres", a.refine_centres},
+                      {"refine_frames", a.refine_frames},           {"refine_iterations", a.refine_iterations},
+                      {"hinge_tolerance", a.hinge_tolerance},       {"keep_unmoved", a.keep_unmoved}};
+  if (!std::isnan(a.reference_at_s)) o["reference_at_s"] = a.reference_at_s;
+  if (a.frame_selection == "rotation") o["min_rotation_change_deg"] = a.min_rotation_change_deg;
+  if (a.frame_selection == "distance") o["epsilon_k_mm"] = a.epsilon_k_mm;
+  if (!a.landmarks.empty()) o["landmarks"] = a.landmarks;
+  if (!a.hip_regressions.empty()) o["hip_regressions"] = a.hip_regressions;
+  if (!a.pelvis_landmarks.empty()) o["pelvis_landmarks"] = a.pelvis_landmarks;
+  if (!a.foot_landmarks.empty()) o["foot_landmarks"] = a.foot_landmarks;
+  if (a.leg_length_mm > 0.0) o["leg_length_mm"] = a.leg_length_mm;
+  if (!a.time_ranges.empty()) o["time_ranges"] = a.time_ranges;
+  if (a.accept_problems) o["accept_problems"] = true;
+  return {{"version", KINEFIT_VERSION}, {"command", CommandLine()}, {"model", a.model}, {"inputs", inputs}, {"options", o}};
+}
+
+// calibration.json with the provenance added.
+void WriteJsonWithProvenance(const std::string& path, const CalibrationResult& r, const nlohmann::json& provenance) {
+  nlohmann::json j = nlohmann::json::parse(FormatCalibrationJson(r));
+  j["provenance"] = provenance;
+  WriteFileAtomic(path, j.dump(2) + "\n");
+}
+
+}  // namespace
 
 CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
   // An unusable output fails now, not after the solve.
@@ -68,19 +111,21 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
     r.model = BuildModel(spec);
   }
   if (print) fmt::print("{}", FormatCalibrationTable(r));
+  const nlohmann::json provenance = CalibrationProvenance(a);
   if (!r.problems.empty() && !a.accept_problems) {
     // A result that failed a check is not written as a model to track with; the JSON
     // (when asked for) is, to inspect it.
-    if (!a.json.empty()) WriteCalibrationJson(a.json, r);
+    if (!a.json.empty()) WriteJsonWithProvenance(a.json, r, provenance);
     throw InputError(fmt::format("calibration is not trustworthy ({} problem(s)): {}. {} was not written; fix the recordings, or "
                                  "pass --accept-problems to write it anyway",
                                  r.problems.size(), Join(r.problems, "; "), a.out_shown.empty() ? a.out : a.out_shown));
   }
   WriteFileAtomic(a.out, ModelToYaml(r.model, "Subject model calibrated by `kinefit calibrate` from " + Join(names) + " (generic model " +
-                                                  r.generic_model_name + "; reference posture " + r.reference + ")."));
+                                                  r.generic_model_name + "; reference posture " + r.reference + ").\nkinefit_provenance: " +
+                                                  provenance.dump()));
   if (print) fmt::print("wrote {}\n", a.out_shown.empty() ? a.out : a.out_shown);
   if (!a.json.empty()) {
-    WriteCalibrationJson(a.json, r);
+    WriteJsonWithProvenance(a.json, r, provenance);
     if (print) fmt::print("wrote {}\n", a.json_shown.empty() ? a.json : a.json_shown);
   }
   return r;

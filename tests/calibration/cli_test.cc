@@ -9,10 +9,16 @@
 
 #include "calib_test_util.h"
 #include "kinefit/common/error.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 
 namespace kinefit::cli {
 void RegisterCalibrateCommand(CLI::App& app);
+// main.cc records the command line (cli_util.cc); this harness has a fixed one.
+const std::string& CommandLine() {
+  static const std::string line = "kinefit calibrate (test harness)";
+  return line;
+}
 }
 
 namespace kinefit::test {
@@ -72,6 +78,23 @@ TEST_F(CalibrateCommand, WritesTheSubjectModelAndTheJson) {
   EXPECT_EQ(j["joints"].size(), 6u);
   EXPECT_EQ(j["exercises"][2]["name"], "measurements.tsv");
   EXPECT_EQ(j["joints"][0]["verdict"], "ok");
+  // Provenance (issue 14): version, command line, model, every input file with its hash,
+  // the settings; the same record as a comment line of the subject model.
+  const nlohmann::json& p = j["provenance"];
+  EXPECT_EQ(p["version"], KINEFIT_VERSION);
+  EXPECT_EQ(p["command"], "kinefit calibrate (test harness)");
+  EXPECT_EQ(p["model"], "lower-limb");
+  const std::string tsv = (dir_ / "calib-ankles" / "measurements.tsv").string();
+  EXPECT_EQ(p["inputs"][tsv], HashFile(tsv));
+  EXPECT_EQ(p["inputs"][(dir_ / "calib-hips").string()], HashFile(dir_ / "calib-hips" / "measurements.tsv"));
+  EXPECT_EQ(p["inputs"].size(), 3u) << p.dump() << ": the three --data inputs; built-in model and sensors are named by the version";
+  EXPECT_EQ(p["options"]["frame_selection"], "rotation");
+  EXPECT_EQ(p["options"]["refine"], true);
+  const std::string yaml = ReadFile(out);
+  const auto at = yaml.find("# kinefit_provenance: ");
+  ASSERT_NE(at, std::string::npos) << yaml.substr(0, 400);
+  const std::string line = yaml.substr(at + 22, yaml.find('\n', at) - at - 22);
+  EXPECT_EQ(nlohmann::json::parse(line), p);
 }
 
 TEST_F(CalibrateCommand, ErrorsAreReportedWithNonZeroExit) {
