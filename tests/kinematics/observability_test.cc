@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "general_model.h"
+#include "random_tree_model.h"
 #include "kinefit/model/model_file.h"
 
 namespace kinefit {
@@ -89,6 +90,65 @@ TEST(Observability, LongChainsAreJudgedAsShortOnes) {
     for (const UnobservedDof& u : r.unobserved) EXPECT_EQ(u.segment, n - 1) << u.message;
     for (int s = 0; s < n; ++s) EXPECT_EQ(r.segment_observable[static_cast<std::size_t>(s)], s != n - 1) << s;
   }
+}
+
+// The tree form against the dense rank test it replaced: the same rank, the same segments,
+// the same unobserved (segment, joint, axis) entries in the same order, on random trees of
+// every joint type with every sensor mix, with locks, locked coordinates and couplers, and
+// with random sensors missing (which makes many of them unobservable).
+void ExpectSameAsDense(const Model& m, const std::vector<bool>& present, int* unobservable) {
+  const ObservabilityReport tree = CheckObservability(m, present);
+  const ObservabilityReport dense = CheckObservabilityDense(m, present);
+  EXPECT_EQ(tree.num_dof, dense.num_dof);
+  ASSERT_EQ(tree.rank, dense.rank);
+  EXPECT_EQ(tree.segment_observable, dense.segment_observable);
+  ASSERT_EQ(tree.unobserved.size(), dense.unobserved.size());
+  for (std::size_t i = 0; i < tree.unobserved.size(); ++i) {
+    EXPECT_EQ(tree.unobserved[i].segment, dense.unobserved[i].segment) << dense.unobserved[i].message;
+    EXPECT_EQ(tree.unobserved[i].joint, dense.unobserved[i].joint) << dense.unobserved[i].message;
+    EXPECT_EQ(tree.unobserved[i].axis, dense.unobserved[i].axis) << dense.unobserved[i].message;
+  }
+  *unobservable += dense.AllObservable() ? 0 : 1;
+}
+
+TEST(Observability, TreeFormEqualsDenseRankTestOnRandomModels) {
+  std::mt19937 rng(20);
+  int cases = 0, unobservable = 0;
+  for (const testing::SensorMix mix : {testing::SensorMix::kMarkers, testing::SensorMix::kOrientations, testing::SensorMix::kMixed}) {
+    for (int trial = 0; trial < 40; ++trial) {
+      testing::RandomTreeOptions o;
+      o.segments = 2 + trial % 12;
+      o.sensors = mix;
+      o.min_sensors_per_segment = trial % 2 == 0 ? 2 : 0;
+      o.max_sensors_per_segment = 1 + trial % 4;
+      o.locks = trial % 3 != 0;
+      o.couplers = trial % 4 == 1;
+      o.ball_only = trial % 5 == 4;
+      const Model m = testing::RandomTreeModel(rng, o);
+      SCOPED_TRACE(::testing::Message() << "mix " << static_cast<int>(mix) << " trial " << trial);
+      ExpectSameAsDense(m, {}, &unobservable);
+      std::vector<bool> present(m.sensors().size());
+      for (std::size_t s = 0; s < present.size(); ++s) present[s] = rng() % 3 != 0;
+      ExpectSameAsDense(m, present, &unobservable);
+      cases += 2;
+    }
+  }
+  // Both outcomes are exercised, not just one.
+  EXPECT_GT(unobservable, cases / 5);
+  EXPECT_LT(unobservable, cases - cases / 10);
+}
+
+TEST(Observability, TreeFormEqualsDenseOnTheBuiltinAndAllJointModels) {
+  int unobservable = 0;
+  const Model all = testing::AllJoints();
+  ExpectSameAsDense(all, {}, &unobservable);
+  std::vector<bool> present(all.sensors().size(), true);
+  for (const char* s : {"s8_m0", "s8_m1", "s8_m2"}) present[static_cast<std::size_t>(all.FindSensor(s))] = false;
+  ExpectSameAsDense(all, present, &unobservable);
+  const Model m = LoadModel("lower-limb", "v1-markers");
+  ExpectSameAsDense(m, Without(m, {"LLowerLeg1", "LLowerLeg2"}), &unobservable);
+  ExpectSameAsDense(m, Without(m, {"LFoot2"}), &unobservable);
+  EXPECT_EQ(unobservable, 3);
 }
 
 }  // namespace

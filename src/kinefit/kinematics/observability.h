@@ -3,6 +3,8 @@
 // so that any mix of position, orientation and combined sensors, and locks, is judged
 // by one test: a direction of motion that moves no sensor (a null vector) is a DOF the
 // data cannot fix. Each such DOF is reported with the joint axis whose lock would fix it.
+// The test runs on the tree (6-column blocks per segment, observability.cc), linear in the
+// model size; the dense rank test it replaces stays as the reference the tests compare with.
 #pragma once
 
 #include <string>
@@ -32,5 +34,10 @@ struct ObservabilityReport {
 // `time_s` count as constraints (hard or soft alike).
 ObservabilityReport CheckObservability(const Model& model, const std::vector<bool>& sensor_present = {},
                                        double time_s = 0.0);
+
+// The same answer from one SVD of the whole sensor Jacobian: O(n³), the reference that the
+// tree form is tested against; not for production use.
+ObservabilityReport CheckObservabilityDense(const Model& model, const std::vector<bool>& sensor_present = {},
+                                            double time_s = 0.0);
 
 }  // namespace kinefit
