@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <new>
 
 #include "bench_scenarios.h"
@@ -135,29 +136,40 @@ void BM_ModelSize(benchmark::State& s) {
   s.counters["dof"] = sc.model.num_dof();
 }
 
-// Long chains (issue 20, defect 6): a 200-segment chain of ball joints (603 DOF, two
-// markers per segment; tests/general_model.h) tracked frame by frame, and the
-// observability test of a 400-segment chain (1203 DOF), which `model show` runs.
-void BM_Chain200PerFrame(benchmark::State& s) {
-  static const Scenario sc = [] {
-    const Model model = testing::ChainModel(200);
-    const MotionCurves motion = bench::GenericMotion(model, 50.0, 0.4);
-    Scenario out{model, Synthesize(model, motion, {}), {}};
-    for (std::size_t f = 0; f < out.data.measurements.num_frames(); ++f) {
-      std::vector<Sample> x(model.sensors().size());
-      for (std::size_t k = 0; k < x.size(); ++k) x[k] = out.data.measurements.at(f, k);
-      out.frames.push_back(x);
-    }
-    return out;
-  }();
-  RunTrial(s, sc);
+// Model size (issue 20, defect 6): chains (depth n) and binary trees (depth log2 n) of
+// ball joints, two markers per segment (tests/general_model.h), tracked frame by frame
+// with the dense step (mode 0) and the O(n) tree step (mode 1, ik/tree_step.h); and the
+// observability test that `model show` runs, tree form and the dense reference.
+Scenario SizeScenario(bool chain, int n) {
+  const Model model = chain ? testing::ChainModel(n) : testing::BinaryTreeModel(n);
+  const MotionCurves motion = bench::GenericMotion(model, 50.0, 0.4);
+  Scenario out{model, Synthesize(model, motion, {}), {}};
+  for (std::size_t f = 0; f < out.data.measurements.num_frames(); ++f) {
+    std::vector<Sample> x(model.sensors().size());
+    for (std::size_t k = 0; k < x.size(); ++k) x[k] = out.data.measurements.at(f, k);
+    out.frames.push_back(x);
+  }
+  return out;
+}
+void SizePerFrame(benchmark::State& s, bool chain) {
+  const Scenario sc = SizeScenario(chain, static_cast<int>(s.range(0)));
+  LmOptions o;
+  o.tree_step_min_dof = s.range(1) == 1 ? 0 : std::numeric_limits<int>::max();
+  RunTrial(s, sc, o);
   s.counters["dof"] = sc.model.num_dof();
 }
-void BM_Chain400Observability(benchmark::State& s) {
-  const Model model = testing::ChainModel(400);
-  for (auto _ : s) benchmark::DoNotOptimize(CheckObservability(model).rank);
+void BM_ChainPerFrame(benchmark::State& s) { SizePerFrame(s, true); }
+void BM_TreePerFrame(benchmark::State& s) { SizePerFrame(s, false); }
+void SizeObservability(benchmark::State& s, bool chain) {
+  const int n = static_cast<int>(s.range(0));
+  const Model model = chain ? testing::ChainModel(n) : testing::BinaryTreeModel(n);
+  for (auto _ : s) {
+    benchmark::DoNotOptimize(s.range(1) == 1 ? CheckObservability(model).rank : CheckObservabilityDense(model).rank);
+  }
   s.counters["dof"] = model.num_dof();
 }
+void BM_ChainObservability(benchmark::State& s) { SizeObservability(s, true); }
+void BM_TreeObservability(benchmark::State& s) { SizeObservability(s, false); }
 
 // The gait2354 subject from ../shared on OpenSim's own walk (bench_scenarios.h), and the
 // gait2354-like model built in code, which runs without ../shared (issues 11, 12).
@@ -226,8 +238,10 @@ BENCHMARK(BM_GaitLikeConsistent)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_GaitLikeNoise1mm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_IkToolGait2354Setup)->Arg(12)->Arg(10)->Arg(9)->Arg(8)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StartupGait2354)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Chain200PerFrame)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Chain400Observability)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_ChainPerFrame)->ArgsProduct({{25, 50, 100, 200, 400}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TreePerFrame)->ArgsProduct({{25, 50, 100, 200, 400}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ChainObservability)->ArgsProduct({{25, 50, 100, 200, 400}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TreeObservability)->ArgsProduct({{25, 50, 100, 200, 400}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace kinefit

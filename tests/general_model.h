@@ -118,4 +118,23 @@ inline Model ChainModel(int n) {
   return BuildModel(ParseModelYaml(yaml, "chain.yaml"));
 }
 
+// A binary tree of `n` segments (segment k hangs from segment (k − 1) / 2, left or right)
+// joined by ball joints, 0.1 m each, two markers per segment and three on the first:
+// observable, 6 + 3 (n − 1) DOF, depth log2(n) where a chain's is n.
+inline Model BinaryTreeModel(int n) {
+  std::string yaml = "kinefit_model: 1\nname: binary-tree\nsegments:\n";
+  for (int k = 0; k < n; ++k) yaml += fmt::format("  - {{name: s{}, length: 0.1}}\n", k);
+  yaml += "joints:\n";
+  for (int k = 1; k < n; ++k) {
+    yaml += fmt::format("  - {{name: j{0}, type: ball, parent: s{1}, child: s{0}, parent_frame: {{position: [{2}, 0, -0.1]}}}}\n", k,
+                        (k - 1) / 2, k % 2 == 1 ? 0.03 : -0.03);
+  }
+  yaml += "sensors:\n  - {name: base, type: position, segment: s0, position: [0.03, 0.01, 0]}\n";
+  for (int k = 0; k < n; ++k) {
+    yaml += fmt::format("  - {{name: a{0}, type: position, segment: s{0}, position: [0.02, 0, -0.05]}}\n", k);
+    yaml += fmt::format("  - {{name: b{0}, type: position, segment: s{0}, position: [0, 0.02, -0.07]}}\n", k);
+  }
+  return BuildModel(ParseModelYaml(yaml, "binary-tree.yaml"));
+}
+
 }  // namespace kinefit::testing

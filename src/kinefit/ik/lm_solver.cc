@@ -67,6 +67,7 @@ void LmOptions::Validate(int num_sensors) const {
     throw InputError("robust_sensors: expected one flag per sensor");
   }
   if (max_iterations < 1) throw InputError("max_iterations must be at least 1");
+  if (tree_step_min_dof < 0) throw InputError("tree_step_min_dof must be >= 0");
   if (!(step_tolerance > 0.0)) throw InputError("step_tolerance must be positive");
   if (!(predicted_tolerance >= 0.0)) throw InputError("predicted_tolerance must be >= 0");
   if (!(prior_sigma > 0.0)) throw InputError("prior σ must be positive");
@@ -168,6 +169,12 @@ LmSolver::LmSolver(const Model& model, const LmOptions& options)
   delta_.resize(n_);
   xi_.resize(n_);
   Hdelta_.resize(n_);
+  // Couplers move two joints per column, which the tree step does not handle: dense path.
+  if (n_ >= options_.tree_step_min_dof && model.couplers().empty()) {
+    tree_.emplace(model);
+    H_.setZero();
+    Ht_.setZero();
+  }
 }
 
 void LmSolver::Reset(const State& state) {
@@ -386,6 +393,19 @@ bool LmSolver::SolveReduced(double mu, double dmax) {
   return true;
 }
 
+bool LmSolver::TreeSolve(bool reduced, double mu, double dmax) {
+  if (!reduced) {
+    tree_->UseFullBasis();
+  } else {
+    tree_->ClearBasis();
+    for (int a = 0; a < num_rcols_; ++a) {
+      const ReducedColumn& rc = rcols_[static_cast<std::size_t>(a)];
+      if (!tree_->AddColumn(rc.index.data(), rc.coef.data(), rc.n)) return false;  // not reached without couplers
+    }
+  }
+  return tree_->Solve(H_, g_, mu, dmax, delta_);
+}
+
 void LmSolver::PrepareColumns(const State& state) {
   CalcMotionSubspace(model_, state, kd_);
   // Twists about a reference point near the model (the root origin) rather than the world
@@ -406,7 +426,8 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
   CalcForwardKinematics(model_, state, kd_);
   double cost = 0.0;
   if (jacobian) {
-    H.setZero();
+    if (tree_) tree_->ZeroJointBlocks(H);
+    else H.setZero();
     g.setZero();
     PrepareColumns(state);
   }
@@ -482,7 +503,8 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       const int seg = col_segment_[c1];
       const Vec6 T = M_seg_[seg] * col_twist_[c1];
       g(c1) += col_twist_[c1].dot(f_seg_[seg]);
-      for (int c2 = c1; c2 >= 0; c2 = col_parent_[c2]) H(c1, c2) += col_twist_[c2].dot(T);
+      // The tree step needs only the joint's own block (same segment).
+      for (int c2 = c1; c2 >= 0 && (!tree_ || col_segment_[c2] == seg); c2 = col_parent_[c2]) H(c1, c2) += col_twist_[c2].dot(T);
     }
   }
   // Soft locks and range limits: residuals on Bryant angles of ball rotations, or on
@@ -550,7 +572,12 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       for (const Joint& joint : model_.joints()) prior_joint(joint);
     }
   }
-  if (jacobian) H.triangularView<Eigen::StrictlyUpper>() = H.transpose().triangularView<Eigen::StrictlyUpper>();
+  if (jacobian && tree_) {
+    tree_->MirrorJointBlocks(H);
+    tree_->Capture(col_twist_, M_seg_, &H == &Ht_);
+  } else if (jacobian) {
+    H.triangularView<Eigen::StrictlyUpper>() = H.transpose().triangularView<Eigen::StrictlyUpper>();
+  }
   return cost;
 }
 
@@ -583,7 +610,9 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
     const bool reduced = BuildReducedColumns(state);
     bool solved = false;
     while (!solved) {
-      if (reduced) {
+      if (tree_) {
+        solved = TreeSolve(reduced, mu, dmax);
+      } else if (reduced) {
         solved = SolveReduced(mu, dmax);
       } else {
         Hr_ = H_;
@@ -605,7 +634,8 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
     }
     const double step = delta_.cwiseAbs().maxCoeff();
     // A step below tolerance is the last one: its trial point needs the cost only.
-    Hdelta_.noalias() = H_ * delta_;
+    if (tree_) tree_->Multiply(H_, delta_, Hdelta_);
+    else Hdelta_.noalias() = H_ * delta_;
     const double predicted = -(delta_.dot(g_) + 0.5 * delta_.dot(Hdelta_));
     const bool last = step < options_.step_tolerance ||
                       (predicted < options_.predicted_tolerance && predicted < 1e-3 * cost);
@@ -622,6 +652,7 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
       if (!last) {
         H_.swap(Ht_);
         g_.swap(gt_);
+        if (tree_) tree_->AcceptTrial();
       }
       gradient_stale = last;
       const double rho = predicted > 0.0 ? actual / predicted : 1.0;
@@ -697,7 +728,11 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
 void LmSolver::StepSystem(const FrameTargets& targets, const State& state, Eigen::MatrixXd& C, Eigen::MatrixXd& H,
                           Eigen::VectorXd& g) {
   SetUpFrame(targets);
+  // The dense system, whatever the step mode (the tree mode fills joint blocks only).
+  std::optional<TreeStep> tree;
+  tree.swap(tree_);
   Evaluate(targets, state, true, H_, g_);
+  tree.swap(tree_);
   if (!BuildReducedColumns(state)) {
     C = Eigen::MatrixXd::Identity(n_, n_);
     H = H_;

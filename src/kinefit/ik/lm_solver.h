@@ -18,9 +18,11 @@
 #include <Eigen/SVD>
 #include <array>
 #include <chrono>
+#include <optional>
 #include <vector>
 
 #include "kinefit/ik/frame_solver.h"
+#include "kinefit/ik/tree_step.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/jacobian.h"
 #include "kinefit/math/units.h"
@@ -79,6 +81,10 @@ struct LmOptions {
   bool extrapolate = true;          // warm start from the constant-velocity prediction
   double time_budget_us = 0.0;      // > 0: stop when exceeded (real-time mode)
   double initial_damping = 1e-6;    // μ: the step solves (JᵀJ + μ·diag(JᵀJ)) δ = −Jᵀr
+  // Models with at least this many DOF (and no couplers) take the O(n) tree step
+  // (ik/tree_step.h) instead of factorising JᵀJ: the same step, cheaper on long chains
+  // (bench/RESULTS.md: the break-even). 0: always (tests).
+  int tree_step_min_dof = 150;
 
   // Throws InputError naming the violated rule.
   void Validate(int num_sensors) const;
@@ -136,6 +142,7 @@ class LmSolver final : public FrameSolver {
   void AddRotationColumns(const State& state, int joint, int block, int first);
   void ReducedSystem();
   bool SolveReduced(double mu, double dmax);
+  bool TreeSolve(bool reduced, double mu, double dmax);  // the step by tree_ (reduced: over rcols_)
   void Predict();  // q_pred_ from the last two solutions
 
   const Model& model_;
@@ -175,6 +182,7 @@ class LmSolver final : public FrameSolver {
   std::vector<Mat6> M_seg_;                    // per segment, then per subtree: Σ AᵀA
   std::vector<Vec6> f_seg_;                    // per segment, then per subtree: Σ Aᵀr
   Vec3 p_ref_ = Vec3::Zero();
+  std::optional<TreeStep> tree_;               // set: the O(n) step, H_ holds only joint blocks
   Eigen::MatrixXd H_, Ht_, Hr_;                     // Ht_/gt_: at the trial point, swapped in on acceptance
   Eigen::VectorXd g_, gt_, gr_, delta_, xi_, Hdelta_;
 };
