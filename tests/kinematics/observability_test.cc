@@ -71,9 +71,9 @@ TEST(Observability, ThighWithoutMarkersIsReported) {
 }
 
 
-// The small chain (Jacobi's SVD) and the 400-segment one (the divide-and-conquer SVD
-// beyond 200 DOF) give the same answer: all observable; without the last segment's
-// markers, exactly that segment's three rotations are free.
+// The small chain and the 400-segment one (1203 DOF) give the same answer: all
+// observable; without the last segment's markers, exactly that segment's three rotations
+// are free.
 TEST(Observability, LongChainsAreJudgedAsShortOnes) {
   for (const int n : {6, 400}) {
     SCOPED_TRACE(n);
