@@ -9,7 +9,7 @@ namespace kinefit::cli {
 
 namespace {
 struct ReportArgs {
-  std::string dir, model, sensors, data, reference, out;
+  std::string dir, model, sensors, data, reference, normal, out;
 };
 
 void PrintResult(const ReportResult& r) {
@@ -37,6 +37,7 @@ void RegisterReportCommand(CLI::App& app) {
   c->add_option("--sensors", a.sensors, "Sensor set of the run (built-in or file)");
   c->add_option("--data", a.data, "Measurements of the run (default: summary.json's \"data\")");
   c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
+  c->add_option("--normal", a.normal, "Normative band for the gait-cycle plots: CSV of percent,<angle>_mean,<angle>_sd (docs/report.md)");
   c->add_option("-o,--out", a.out, "Report file (default: DIR/report.html)");
   c->callback([] {
     ReportInput in;
@@ -44,6 +45,7 @@ void RegisterReportCommand(CLI::App& app) {
     in.model = ResolveReportModel(a.dir, a.model, a.sensors);
     in.data = a.data;
     in.reference = a.reference;
+    in.normal = a.normal;
     in.out = a.out;
     const std::filesystem::path out = a.out.empty() ? std::filesystem::path(a.dir) / "report.html" : std::filesystem::path(a.out);
     ReportResult r;

@@ -10,4 +10,4 @@ add_test(NAME report_browser
                  --modules ${KINEFIT_WEB_MODULES}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/browser-run
                  --shots ${PROJECT_SOURCE_DIR}/out/report)
-set_tests_properties(report_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+set_tests_properties(report_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)

@@ -36,6 +36,7 @@ if (!existsSync(chromiumPath)) {
 const { chromium } = createRequire(join(modules, 'noop.js'))('playwright-core');
 
 let passed = 0;
+const timings = [];
 const failures = [];
 const tStart = Date.now();
 function check(ok, what, detail = '') {
@@ -50,10 +51,34 @@ function run(cmd, argv) {
   execFileSync(cmd, argv, { cwd: work, stdio: ['ignore', 'ignore', 'inherit'] });
 }
 
-// The JSON the C++ side inlined: the expectations come from it, not from the page.
-function embeddedData(html) {
+// The JSON the C++ side inlined, its packed arrays unpacked (the C++ test checks the
+// packing against its own decoder): the expectations come from it, not from the page.
+const { unpackReportData } = await import(new URL('../../report/web/src/packed.js', import.meta.url));
+async function embeddedData(html) {
   const m = html.match(/<script id="kinefit-data" type="application\/json">([\s\S]*?)<\/script>/);
-  return JSON.parse(m[1]);
+  return unpackReportData(JSON.parse(m[1]));
+}
+
+// A long walk for the size and speed bounds: one stride of the built-in walk's truth
+// (`from` to `to` seconds, strike to strike of one foot) repeated for `duration` seconds,
+// its translations carried on by the stride's progression each time.
+function repeatStride(motText, from, to, duration, rate) {
+  const lines = motText.split('\n');
+  const end = lines.findIndex((l) => l.trim().toLowerCase() === 'endheader');
+  const header = lines.slice(0, end + 1).map((l) => (/^nRows=/.test(l) ? `nRows=${Math.round(duration * rate) + 1}` : l));
+  const columns = lines[end + 1].split('\t');
+  const rows = lines.slice(end + 2).filter((l) => l.trim()).map((l) => l.split('\t').map(Number));
+  const near = (t) => rows.reduce((best, r) => (Math.abs(r[0] - t) < Math.abs(best[0] - t) ? r : best));
+  const first = near(from), last = near(to);
+  const stride = last[0] - first[0];
+  const start = rows.indexOf(first), n = rows.indexOf(last) - start;
+  const moves = columns.map((c) => /_t[xyz]$/.test(c));
+  const out = [...header, columns.join('\t')];
+  for (let f = 0; f <= Math.round(duration * rate); f++) {
+    const k = Math.floor(f / n), r = rows[start + (f % n)];
+    out.push([f / rate, ...r.slice(1).map((v, c) => (moves[c + 1] ? v + k * (last[c + 1] - first[c + 1]) : v))].map((v) => v.toFixed(6)).join('\t'));
+  }
+  return { text: `${out.join('\n')}\n`, stride };
 }
 
 rmSync(work, { recursive: true, force: true });
@@ -87,6 +112,7 @@ const userData = mkdtempSync(join(tmpdir(), 'kinefit-report-chromium-'));
 const context = await chromium.launchPersistentContext(userData, {
   executablePath: chromiumPath,
   headless: true,
+  acceptDownloads: true,
   viewport: { width: 1440, height: 1000 },
   // No network here: without these Chromium keeps trying to reach its services.
   // SwiftShader gives WebGL without a GPU.
@@ -101,7 +127,7 @@ async function openReport(file) {
   const requests = [];
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   page.on('pageerror', (e) => errors.push(String(e)));
-  page.on('request', (r) => { if (r.url() !== url && !r.url().startsWith('data:')) requests.push(r.url()); });
+  page.on('request', (r) => { if (r.url() !== url && !/^(data|blob):/.test(r.url())) requests.push(r.url()); });
   const t0 = Date.now();
   await page.goto(url);
   await page.waitForFunction(() => document.body.dataset.ready === '1', null, { timeout: 20000 });
@@ -109,6 +135,7 @@ async function openReport(file) {
   const timing = await page.evaluate(() => ({
     paintMs: (performance.getEntriesByName('first-contentful-paint')[0] || {}).startTime,
     readyMs: window.kinefitReport.readyMs,
+    stages: window.kinefitReport.stages,
   }));
   return { page, errors, requests, wallMs, ...timing };
 }
@@ -136,13 +163,31 @@ function canvasStats(page) {
   });
 }
 
+// A quantity as a clinician reads it: the label without its side (hip_flexion_l and
+// hip_flexion_r, LHip_1 and RHip_1 are one plot each).
+const quantityOf = (label) => label.replace(/_(l|r)$/, '').replace(/^(L|R)(?=[A-Z])/, '');
+
 function expectedPlots(data) {
-  const refs = data.angles.reference ? data.angles.reference.filter(Boolean).length : 0;
-  return { angles: data.angles.labels.length, sensors: data.sensor_errors.length, refs };
+  const a = data.angles;
+  const quantities = new Map();
+  a.labels.forEach((label, k) => {
+    const key = `${quantityOf(label)}|${a.units[k]}`;
+    quantities.set(key, [...(quantities.get(key) ?? []), k]);
+  });
+  const hasRef = (k) => !!(a.reference && a.reference[k]);
+  const groups = [...quantities.values()];
+  return {
+    angles: groups.length,
+    sensors: data.sensor_errors.length,
+    refs: groups.filter((ks) => ks.some(hasRef)).length,
+    series: groups.map((ks) => ks.length + ks.filter(hasRef).length),
+    degQuantities: [...quantities.keys()].filter((k) => k.endsWith('|deg')).length,
+  };
 }
 
 async function checkCommon(name, file, data) {
-  const { page, errors, requests, wallMs, paintMs, readyMs } = await openReport(file);
+  const { page, errors, requests, wallMs, paintMs, readyMs, stages } = await openReport(file);
+  timings.push({ name, paintMs, readyMs, stages, kib: statSync(file).size / 1024 });
   check(errors.length === 0, `${name}: no console errors`, errors.join(' | '));
   check(requests.length === 0, `${name}: no network requests`, requests.slice(0, 3).join(' '));
   console.log(`     ${name}: first paint ${Math.round(paintMs)} ms, everything drawn ${Math.round(readyMs)} ms after navigation ` +
@@ -156,11 +201,13 @@ async function checkCommon(name, file, data) {
   const plots = await page.evaluate(() => window.kinefitReport.plots);
   const bySection = (s) => plots.filter((p) => p.section === s);
   const exp = expectedPlots(data);
-  check(bySection('angles').length === exp.angles, `${name}: one joint-angle plot per coordinate`, `${bySection('angles').length} of ${exp.angles}`);
+  check(bySection('angles').length === exp.angles, `${name}: one joint-angle plot per quantity (left and right together)`, `${bySection('angles').length} of ${exp.angles}`);
+  check(bySection('angle-differences').length === exp.refs, `${name}: a difference plot under each angle plot with a reference`, `${bySection('angle-differences').length} of ${exp.refs}`);
   check(bySection('sensors').length === exp.sensors, `${name}: one error plot per sensor`, `${bySection('sensors').length} of ${exp.sensors}`);
   check(bySection('diagnostics').length >= 3, `${name}: diagnostics plots`, `${bySection('diagnostics').length}`);
-  const withRef = bySection('angles').filter((p) => p.series === 3).length;
-  check(withRef === exp.refs, `${name}: kinefit, reference and difference series where a reference exists`, `${withRef} of ${exp.refs}`);
+  check(JSON.stringify(bySection('angles').map((p) => p.series)) === JSON.stringify(exp.series), `${name}: each side's curve and, where there is one, its reference`,
+    JSON.stringify(bySection('angles').map((p) => p.series)));
+  check(bySection('angles').every((p) => p.labels.every((l, k) => p.dashed[k] === l.endsWith('reference'))), `${name}: references dashed, kinefit solid`);
   const wantSensorSeries = data.sensor_errors.map((e) => (e.position_mm ? 1 : 0) + (e.orientation_deg ? 1 : 0));
   check(JSON.stringify(bySection('sensors').map((p) => p.series)) === JSON.stringify(wantSensorSeries), `${name}: sensor plots have their error series`);
   // What uPlot drew: its legend has one row per series plus the time.
@@ -180,7 +227,7 @@ try {
   const demoHtml = readFileSync(demoFile, 'utf8');
   check(statSync(demoFile).size < 4 * 1024 * 1024, 'the demo report is under 4 MB', `${(statSync(demoFile).size / 1024).toFixed(0)} KiB`);
   check(!/<script[^>]+src=|<link[^>]+href="(?!data:)/i.test(demoHtml), 'the report references no external script or style');
-  const demo = embeddedData(demoHtml);
+  const demo = await embeddedData(demoHtml);
   check(demo.angles.reference && demo.reference_path.endsWith('truth.mot'), 'the demo report compares with truth.mot');
   const page = await checkCommon('demo', demoFile, demo);
 
@@ -226,6 +273,78 @@ try {
   const played = await page.evaluate(() => window.kinefitReport.view().frame);
   check(played > clicked, 'play advances the frames', `${clicked} -> ${played}`);
 
+  // Clinical names, left and right overlaid (left red, right green as in Vicon's reports).
+  const demoPlots = await page.evaluate(() => window.kinefitReport.plots);
+  const angleTitles = demoPlots.filter((p) => p.section === 'angles').map((p) => p.title);
+  for (const t of ['Pelvic tilt (anterior +)', 'Hip flexion (+) / extension', 'Knee flexion (+) / extension', 'Ankle dorsiflexion (+) / plantarflexion']) {
+    check(angleTitles.includes(t), `demo: a plot titled "${t}"`);
+  }
+  check(angleTitles.every((t) => !/^[A-Za-z]+_[A-Za-z0-9_]+$/.test(t)), 'demo: no plot is titled with a file column name', angleTitles.join(' | '));
+  const hip = demoPlots.find((p) => p.title === 'Hip flexion (+) / extension');
+  check(hip && JSON.stringify(hip.labels) === JSON.stringify(['left', 'left reference', 'right', 'right reference']), 'demo: the hip flexion plot overlays left, right and their references',
+    hip && hip.labels.join(', '));
+  check(hip && hip.colors[0] === '#d6336c' && hip.colors[2] === '#2f9e44', 'demo: left red, right green', hip && hip.colors.join(' '));
+
+  // Exports: the CSV of a plot holds its curves frame by frame; the PNG is a picture.
+  const hipIndex = demoPlots.indexOf(hip);
+  const hipBox = page.locator('.plot').nth(hipIndex);
+  await hipBox.scrollIntoViewIfNeeded();
+  const readDownload = async (button) => {
+    const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 5000 }), hipBox.locator(button).click()]);
+    return { name: dl.suggestedFilename(), bytes: readFileSync(await dl.path()) };
+  };
+  const parseCsv = (text) => text.trim().split('\n').map((line) => line.split(','));
+  const hipLeft = demo.angles.labels.indexOf('hip_flexion_l'), hipRight = demo.angles.labels.indexOf('hip_flexion_r');
+  const csv = parseCsv((await readDownload('.export-csv')).bytes.toString('utf8'));
+  const sameAsData = csv.slice(1).every((row, f) => Math.abs(Number(row[0]) - demo.time_s[f]) < 1e-9 &&
+    Number(row[1]) === demo.angles.values[hipLeft][f] && Number(row[3]) === demo.angles.values[hipRight][f] &&
+    Number(row[2]) === demo.angles.reference[hipLeft][f]);
+  check(csv[0].join(',') === 'time_s,left,left reference,right,right reference' && csv.length === demo.time_s.length + 1 && sameAsData,
+    'demo: CSV export of the hip plot is its curves at every frame', `${csv.length - 1} rows, header ${csv[0].join(',')}`);
+  const png = await readDownload('.export-png');
+  check(png.name.endsWith('.png') && png.bytes.subarray(1, 4).toString() === 'PNG' && png.bytes.length > 2000, 'demo: PNG export of a plot', `${png.name}, ${png.bytes.length} bytes`);
+
+  // Zoom: a drag across one plot zooms every time plot to that span; the CSV then holds
+  // only the shown frames; a double click shows the whole trial again.
+  const hipOver = await hipBox.locator('.u-over').boundingBox();
+  const tEnd = demo.time_s[demo.time_s.length - 1];
+  await page.mouse.move(hipOver.x + hipOver.width * 0.25, hipOver.y + hipOver.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(hipOver.x + hipOver.width * 0.5, hipOver.y + hipOver.height / 2, { steps: 6 });
+  await page.mouse.up();
+  const spans = await page.evaluate(() => window.kinefitReport.spans());
+  const [z0, z1] = spans[hipIndex];
+  check(Math.abs(z0 - 0.25 * tEnd) < 0.05 * tEnd && Math.abs(z1 - 0.5 * tEnd) < 0.05 * tEnd, 'demo: dragging zooms the plot to the dragged span', `${z0.toFixed(2)}-${z1.toFixed(2)} s of ${tEnd} s`);
+  check(spans.every(([a, b]) => a === z0 && b === z1), 'demo: every time plot shows the same span');
+  const zoomedCsv = parseCsv((await readDownload('.export-csv')).bytes.toString('utf8'));
+  const inSpan = demo.time_s.filter((t) => t >= z0 && t <= z1).length;
+  check(zoomedCsv.length - 1 === inSpan && Number(zoomedCsv[1][0]) >= z0, 'demo: the CSV of a zoomed plot holds the shown frames', `${zoomedCsv.length - 1} rows, ${inSpan} frames shown`);
+  await page.mouse.dblclick(hipOver.x + hipOver.width * 0.5, hipOver.y + hipOver.height / 2);
+  const reset = await page.evaluate(() => window.kinefitReport.spans());
+  check(reset.every(([a, b]) => a <= demo.time_s[0] + 1e-9 && b >= tEnd - 1e-9), 'demo: a double click shows the whole trial in every plot');
+
+  // The 3D view: a legend with the sides, preset views, names on hover.
+  const legend = await page.locator('#view3d .legend').textContent();
+  check(/left/.test(legend) && /right/.test(legend) && /joint centre/.test(legend), 'demo: the 3D view has a legend of sides and markers', legend);
+  await page.evaluate(() => window.scrollTo(0, 0));
+  const viewOf = async (name) => {
+    await page.locator(`#view3d button[data-view="${name}"]`).click();
+    return page.evaluate(() => window.kinefitReport.view());
+  };
+  const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  const sag = await viewOf('sagittal'), front = await viewOf('frontal'), top = await viewOf('transverse');
+  check(Math.abs(dot(sag.cameraDirection, sag.forward)) < 0.05 && Math.abs(sag.cameraDirection[2]) < 0.05, 'demo: the sagittal view looks from the side', JSON.stringify(sag.cameraDirection));
+  check(dot(front.cameraDirection, front.forward) > 0.99, 'demo: the frontal view looks from the front', JSON.stringify(front.cameraDirection));
+  check(top.cameraDirection[2] > 0.99, 'demo: the transverse view looks from above', JSON.stringify(top.cameraDirection));
+  const marker = demo.model.sensors.findIndex((x) => x.name === 'LThigh1');
+  await viewOf('frontal');
+  const [mx, my] = await page.evaluate((k) => window.kinefitReport.screenOfSensor(k), marker);
+  await page.mouse.move(mx, my);
+  await page.waitForTimeout(150);
+  const hovered = await page.evaluate(() => ({ probe: window.kinefitReport.view().hovered, tip: document.querySelector('#view3d .tip').textContent }));
+  check(hovered.probe && hovered.probe.startsWith('LThigh1') && hovered.tip === hovered.probe, 'demo: hovering a marker names it', JSON.stringify(hovered));
+  await viewOf('oblique');
+
   // The picture for docs/ and CI: the top of the page at the middle of the trial, with
   // the mouse away from the plots (their hover cursor would show).
   await page.mouse.move(2, 2);
@@ -249,7 +368,7 @@ try {
 
   // --- Orientation sensors and the penalty solver ------------------------------------
   const orientFile = join(work, 'orient-ik', 'report.html');
-  const orient = embeddedData(readFileSync(orientFile, 'utf8'));
+  const orient = await embeddedData(readFileSync(orientFile, 'utf8'));
   check(orient.summary.solver === 'penalty', 'the orientation run used the penalty solver');
   check(orient.sensor_errors.filter((e) => e.position_mm).length === 1, 'orientation-only set: only the combined sensor has position errors');
   const orientPage = await checkCommon('orientation/penalty', orientFile, orient);
@@ -257,7 +376,7 @@ try {
 
   // --- A dropout ------------------------------------------------------------------------
   const dropFile = join(work, 'dropout-ik', 'report.html');
-  const drop = embeddedData(readFileSync(dropFile, 'utf8'));
+  const drop = await embeddedData(readFileSync(dropFile, 'utf8'));
   const lthigh = drop.sensor_errors.find((e) => e.name === 'LThigh1');
   check(lthigh.missing_frames >= 29 && lthigh.missing_frames <= 32, 'the dropout leaves LThigh1 without samples for 0.6 s', `${lthigh.missing_frames} frames`);
   const dropPage = await checkCommon('dropout', dropFile, drop);
@@ -272,11 +391,13 @@ try {
   // The main job calibrates before it tracks: its report shows the real calibration table.
   const demoCal = await page.evaluate(() => [...document.querySelectorAll('#calibration table.calibration')].map((t) => t.tBodies[0].rows.length));
   check(demoCal.length >= 1 && demoCal[0] === 6, 'the demo report shows the calibration of its 6 joints', JSON.stringify(demoCal));
+  const demoCalibrated = await page.evaluate(() => window.kinefitReport.view().calibratedJoints);
+  check(demoCalibrated === 6, 'the demo\'s 3D view shows its 6 calibrated joint centres', String(demoCalibrated));
 
   // --- Gait cycles ----------------------------------------------------------------------
   check((await page.locator('#gait').count()) === 0, 'the sit-down demo has no gait-cycle section');
   const walkFile = join(work, 'walk-ik', 'report.html');
-  const walk = embeddedData(readFileSync(walkFile, 'utf8'));
+  const walk = await embeddedData(readFileSync(walkFile, 'utf8'));
   check(walk.gait && walk.gait.source === 'detected', 'the walk\'s gait cycles are detected from its feet', JSON.stringify(walk.gait && walk.gait.source));
   const walkPage = await checkCommon('walk', walkFile, walk);
   const g = await walkPage.evaluate(() => ({
@@ -285,13 +406,43 @@ try {
     canvases: [...document.querySelectorAll('#gait .cycle-plot')].filter((b) => b.querySelector('canvas')).length,
     note: (document.querySelector('#gait .note') || {}).textContent || '',
   }));
-  const degLabels = walk.angles.units.filter((u) => u === 'deg').length;
+  const degQuantities = expectedPlots(walk).degQuantities;
   check(g.probe && g.probe.cycles.left === 5 && g.probe.cycles.right === 4, 'the walk has 5 left and 4 right cycles', JSON.stringify(g.probe));
   check(g.rows === 9, 'the cycle table lists every cycle', `${g.rows} rows`);
-  check(g.probe && g.probe.plots === degLabels && g.canvases === degLabels, 'one cycle plot per joint angle, drawn', `${g.canvases} of ${degLabels}`);
+  check(g.probe && g.probe.plots === degQuantities && g.canvases === degQuantities, 'one cycle plot per joint-angle quantity, drawn', `${g.canvases} of ${degQuantities}`);
+  const kneeCycle = g.probe.series[g.probe.titles.indexOf('Knee flexion (+) / extension over the gait cycle')];
+  check(kneeCycle && kneeCycle.includes('left mean') && kneeCycle.includes('right mean'), 'the knee\'s cycle plot overlays left and right', JSON.stringify(kneeCycle));
+
+  // The camera follows the walking subject: its root stays near the middle of the view.
+  const ndcAt = async (f) => {
+    await walkPage.evaluate((k) => window.kinefitReport.timeline.setFrame(k), f);
+    await walkPage.waitForTimeout(50);
+    return walkPage.evaluate(() => window.kinefitReport.view().rootNdc);
+  };
+  const ndcs = [await ndcAt(0), await ndcAt(Math.floor(walk.time_s.length / 2)), await ndcAt(walk.time_s.length - 1)];
+  check(ndcs.every(([x, y]) => Math.abs(x) < 0.5 && Math.abs(y) < 0.7), 'the 3D camera follows the walking subject', JSON.stringify(ndcs.map((p) => p.map((v) => +v.toFixed(2)))));
   check(/Cadence 10\d\.\d steps\/min/.test(g.note), 'the section states the cadence (about 109 steps/min)', g.note);
   await walkPage.locator('#gait').scrollIntoViewIfNeeded();
   await walkPage.locator('#gait').screenshot({ path: join(shots, 'report-gait.png') });
+  await walkPage.close();
+
+  // --- A 10-minute walk at 50 Hz: size, opening time, its cycles ---------------------
+  const stride = walk.gait.sides.find((x) => x.side === 'left').cycles[1];
+  const long = repeatStride(readFileSync(join(work, 'walk-data', 'truth.mot'), 'utf8'), stride.start_s, stride.end_s, 600, 50);
+  writeFileSync(join(work, 'long.mot'), long.text);
+  run(kinefit, ['synth', '--sensors', 'v1-markers', '--motion', 'long.mot', '--rate', '50', '--noise-mm', '1', '-o', 'long-data']);
+  run(kinefit, ['ik', '--sensors', 'v1-markers', '--data', 'long-data', '-o', 'long-ik']);
+  const longFile = join(work, 'long-ik', 'report.html');
+  const longMb = statSync(longFile).size / (1024 * 1024);
+  check(longMb <= 5, 'a 10-minute walk at 50 Hz makes a report of at most 5 MB', `${longMb.toFixed(2)} MB`);
+  const longData = await embeddedData(readFileSync(longFile, 'utf8'));
+  check(longData.time_s.length === 30001, 'the long report holds every frame', `${longData.time_s.length} frames`);
+  const longPage = await checkCommon('10-minute walk', longFile, longData);
+  const longGait = await longPage.evaluate(() => window.kinefitReport.gait.cycles);
+  const wantCycles = 600 / long.stride;
+  check(Math.abs(longGait.left - wantCycles) <= 2 && Math.abs(longGait.right - wantCycles) <= 2, 'the long walk\'s cycles: one per stride',
+    `${JSON.stringify(longGait)}, ${wantCycles.toFixed(1)} strides of ${long.stride.toFixed(3)} s`);
+  await longPage.close();
 } catch (e) {
   check(false, 'the browser test ran to its end', e && e.stack ? e.stack : String(e));
 } finally {
@@ -299,5 +450,6 @@ try {
   rmSync(userData, { recursive: true, force: true });
 }
 
+for (const t of timings) console.log(`     timing ${t.name}: ${t.kib.toFixed(0)} KiB, first paint ${Math.round(t.paintMs)} ms, ready ${Math.round(t.readyMs)} ms (data parsed ${Math.round(t.stages.parsed)}, unpacked ${Math.round(t.stages.unpacked)}, page built ${Math.round(t.stages.built)})`);
 console.log(`report browser test: ${passed} passed, ${failures.length} failed`);
 process.exit(failures.length ? 1 : 0);

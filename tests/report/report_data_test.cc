@@ -4,16 +4,19 @@
 #include "kinefit/report/report.h"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 #include "kinefit/results/outputs.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/kinematics/forward_kinematics.h"
+#include "kinefit/math/types.h"
 #include "kinefit/motion/gait_events.h"
 #include "kinefit/synth/synth.h"
 
@@ -76,6 +79,16 @@ Vec3 Point(const json& flat, std::size_t f) {
   return {flat[3 * f].get<double>(), flat[3 * f + 1].get<double>(), flat[3 * f + 2].get<double>()};
 }
 
+Vec3 Vec(const json& a) { return {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()}; }
+
+// A point given on segment `seg` in world coordinates at frame f, as the page places it:
+// the segment's pose from the data (x y z qw qx qy qz per frame) applied to the offset.
+Vec3 OnSegment(const json& d, std::size_t seg, const Vec3& p_segment, std::size_t f) {
+  const json& pose = d["motion"]["segment_poses"][seg];
+  const Quat q(pose[7 * f + 3].get<double>(), pose[7 * f + 4].get<double>(), pose[7 * f + 5].get<double>(), pose[7 * f + 6].get<double>());
+  return Vec3(pose[7 * f].get<double>(), pose[7 * f + 1].get<double>(), pose[7 * f + 2].get<double>()) + q.normalized() * p_segment;
+}
+
 TEST(ReportData, EverySeriesHasOneValuePerFrame) {
   const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
   const json d = Build(r);
@@ -101,14 +114,12 @@ TEST(ReportData, EverySeriesHasOneValuePerFrame) {
   const json& m = d["motion"];
   ASSERT_EQ(m["segment_poses"].size(), nseg);
   for (const auto& s : m["segment_poses"]) EXPECT_EQ(s.size(), 7 * nf);
-  ASSERT_EQ(m["joint_centres"].size(), nj);
-  for (const auto& j : m["joint_centres"]) EXPECT_EQ(j.size(), 3 * nf);
-  ASSERT_EQ(m["body_sensors"].size(), ns);
+  EXPECT_FALSE(m.contains("joint_centres")) << "the page places joint centres on their segments";
+  for (const auto& j : d["model"]["joints"]) EXPECT_EQ(j["centre_on_parent_m"].size(), 3);
   ASSERT_EQ(m["measured_sensors"].size(), ns);
   for (std::size_t s = 0; s < ns; ++s) {
-    EXPECT_EQ(m["body_sensors"][s].size(), 3 * nf);
     EXPECT_EQ(m["measured_sensors"][s].size(), 3 * nf);
-    EXPECT_TRUE(m["body_sensor_quats"][s].is_null()) << "position sensors have no orientation";
+    EXPECT_FALSE(d["model"]["sensors"][s].contains("orientation_on_segment")) << "position sensors have no orientation";
   }
 
   ASSERT_EQ(d["sensor_errors"].size(), ns);
@@ -155,14 +166,18 @@ TEST(ReportData, JointCentresAndSensorsAreWhereTheyShouldBe) {
   double worst_centre = 0.0, worst_error = 0.0;
   for (std::size_t f = 0; f < nf; ++f) {
     for (std::size_t j = 0; j < r.model.joints().size(); ++j) {
-      worst_centre = std::max(worst_centre, (Point(m["joint_centres"][j], f) - r.synth.joint_centres_world[f][j]).norm());
+      const json& joint = d["model"]["joints"][j];
+      const Vec3 centre = OnSegment(d, joint["parent"].get<std::size_t>(), Vec(joint["centre_on_parent_m"]), f);
+      worst_centre = std::max(worst_centre, (centre - r.synth.joint_centres_world[f][j]).norm());
     }
     for (std::size_t s = 0; s < r.model.sensors().size(); ++s) {
       // The measured point is the data's sample; its distance from the body sensor is the
       // error the run wrote.
       const Vec3 measured = Point(m["measured_sensors"][s], f);
       EXPECT_NEAR((measured - r.synth.measurements.at(f, s).p_world).norm(), 0.0, 1e-5);
-      const double gap_mm = (measured - Point(m["body_sensors"][s], f)).norm() * 1e3;
+      const json& sensor = d["model"]["sensors"][s];
+      const Vec3 body = OnSegment(d, sensor["segment"].get<std::size_t>(), Vec(sensor["position_on_segment_m"]), f);
+      const double gap_mm = (measured - body).norm() * 1e3;
       worst_error = std::max(worst_error, std::abs(gap_mm - d["sensor_errors"][s]["position_mm"][f].get<double>()));
     }
   }
@@ -218,8 +233,7 @@ TEST(ReportData, OrientationSensorsAndThePenaltySolver) {
     ASSERT_TRUE(e.contains("orientation_deg")) << sensor.name;
     EXPECT_EQ(e["orientation_deg"].size(), nf);
     EXPECT_EQ(d["motion"]["measured_sensors"][s].is_null(), !MeasuresPosition(sensor.kind)) << sensor.name;
-    ASSERT_FALSE(d["motion"]["body_sensor_quats"][s].is_null()) << sensor.name;
-    EXPECT_EQ(d["motion"]["body_sensor_quats"][s].size(), 4 * nf);
+    ASSERT_EQ(d["model"]["sensors"][s]["orientation_on_segment"].size(), 4) << sensor.name;
     EXPECT_EQ(d["motion"]["measured_sensor_quats"][s].size(), 4 * nf);
     with_positions += MeasuresPosition(sensor.kind);
   }
@@ -385,6 +399,166 @@ TEST(ReportHtml, WritesReportHtmlIntoTheRunDirectory) {
   EXPECT_EQ(fs::file_size(out.path), out.bytes);
   EXPECT_LT(out.bytes, 3u << 20) << "a 6 s trial at 25 Hz stays far below a few MB";
   EXPECT_TRUE(out.notes.empty());
+}
+
+}  // namespace
+}  // namespace kinefit
+
+namespace kinefit {
+namespace {
+
+// The test's own reading of the packed layout (docs/report.md), independent of the page's.
+std::string Gunzip(const std::string& gz) {
+  z_stream z{};
+  EXPECT_EQ(inflateInit2(&z, 15 + 16), Z_OK);
+  std::string out;
+  char buf[1 << 15];
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(gz.data()));
+  z.avail_in = static_cast<uInt>(gz.size());
+  int rc = Z_OK;
+  while (rc == Z_OK) {
+    z.next_out = reinterpret_cast<Bytef*>(buf);
+    z.avail_out = sizeof buf;
+    rc = inflate(&z, Z_NO_FLUSH);
+    out.append(buf, sizeof buf - z.avail_out);
+  }
+  EXPECT_EQ(rc, Z_STREAM_END);
+  inflateEnd(&z);
+  return out;
+}
+
+std::string FromBase64(const std::string& s) {
+  const std::string digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  uint32_t acc = 0;
+  int bits = 0;
+  for (char c : s) {
+    if (c == '=') break;
+    acc = (acc << 6) | static_cast<uint32_t>(digits.find(c));
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<char>((acc >> bits) & 0xff));
+    }
+  }
+  return out;
+}
+
+void Unpack(json& j, const std::vector<uint32_t>& codes) {
+  if (j.is_object() && j.contains("$packed")) {
+    const auto p = j["$packed"].get<std::vector<std::size_t>>();
+    const std::size_t first = p[0], count = p[1], stride = p[2], order = p[4];
+    const double scale = std::pow(10.0, static_cast<double>(p[3]));
+    json out(json::value_t::array);
+    for (std::size_t i = 0; i < count; ++i) out.push_back(nullptr);
+    std::size_t at = first;
+    for (std::size_t c = 0; c < stride; ++c) {
+      double q = 0.0, delta = 0.0;
+      for (std::size_t i = c; i < count; i += stride) {
+        const uint32_t u = codes[at++];
+        if (u == 0) continue;
+        const uint64_t z = u - 1;
+        const double d = (z & 1) ? -static_cast<double>((z + 1) / 2) : static_cast<double>(z / 2);
+        delta = order == 2 ? delta + d : d;
+        q += delta;
+        out[i] = q / scale;
+      }
+    }
+    j = std::move(out);
+    return;
+  }
+  if (j.is_array() || j.is_object()) for (auto& v : j) Unpack(v, codes);
+}
+
+json UnpackAll(json packed) {
+  if (!packed.contains("$packed_stream")) return packed;
+  const std::string planes = Gunzip(FromBase64(packed["$packed_stream"]["gzip_base64"].get<std::string>()));
+  const std::size_t n = packed["$packed_stream"]["values"].get<std::size_t>();
+  EXPECT_EQ(planes.size(), 4 * n);
+  std::vector<uint32_t> codes(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t b = 0; b < 4; ++b) codes[i] |= static_cast<uint32_t>(static_cast<uint8_t>(planes[b * n + i])) << (8 * b);
+  }
+  packed.erase("$packed_stream");
+  Unpack(packed, codes);
+  return packed;
+}
+
+TEST(ReportHtml, PackingGivesBackEveryValueExactly) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {{"LThigh1", 1.0, 1.4}});
+  const json d = Build(r);
+  const json packed = PackReportData(d);
+  ASSERT_TRUE(packed.contains("$packed_stream"));
+  EXPECT_TRUE(packed["motion"]["segment_poses"][0].contains("$packed")) << "the long arrays are packed";
+  EXPECT_EQ(packed["motion"]["segment_poses"][0]["$packed"][4], 2) << "smooth poses: second differences";
+  EXPECT_EQ(packed["frames"]["failed"]["$packed"][4], 1) << "flags: first differences";
+  EXPECT_EQ(packed["motion"]["bounds_m"], d["motion"]["bounds_m"]) << "short arrays stay as they are";
+  EXPECT_EQ(UnpackAll(packed), d) << "lossless: the same numbers, nulls where they were";
+  EXPECT_LT(packed.dump().size() * 4, d.dump().size()) << "and at least 4 times smaller";
+}
+
+TEST(ReportHtml, PackingKeepsWhatItCannotRepresent) {
+  // Values with more than 9 decimals, huge jumps, mixed with text: left as they are.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  json irrational = json::array(), jumps = json::array(), mixed = json::array(), ints = json::array();
+  for (int k = 0; k < 64; ++k) {
+    irrational.push_back(u(rng));
+    jumps.push_back(k % 2 ? 4e9 : -4e9);
+    mixed.push_back(k == 10 ? json("x") : json(k));
+    ints.push_back(k == 5 ? json(nullptr) : json(k * k - 300));
+  }
+  const json d = {{"time_s", ints}, {"a", irrational}, {"b", jumps}, {"c", mixed}, {"d", {{"e", ints}}}};
+  const json packed = PackReportData(d);
+  EXPECT_EQ(packed["a"], irrational);
+  EXPECT_EQ(packed["b"], jumps);
+  EXPECT_EQ(packed["c"], mixed);
+  EXPECT_TRUE(packed["d"]["e"].contains("$packed"));
+  EXPECT_EQ(UnpackAll(packed), d);
+}
+
+}  // namespace
+}  // namespace kinefit
+
+namespace kinefit {
+namespace {
+
+TEST(ReportData, NormalBandIsResampledOverTheCycle) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {}, "walk");
+  const fs::path normal = r.root / "normal.csv";
+  {
+    std::ofstream f(normal);
+    f << "# a made-up band: knee mean = 2 * percent, sd = 5\npercent,knee_angle_mean,knee_angle_sd\n";
+    for (int p = 0; p <= 100; p += 5) f << p << "," << 2 * p << ",5\n";
+  }
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  in.normal = normal;
+  const json d = BuildReportData(in);
+  ASSERT_TRUE(d.contains("normal"));
+  const json& knee = d["normal"]["curves"]["knee_angle"];
+  ASSERT_EQ(knee["mean"].size(), 101);
+  for (int p = 0; p <= 100; ++p) {
+    EXPECT_NEAR(knee["mean"][static_cast<std::size_t>(p)].get<double>(), 2.0 * p, 1e-9) << p << " % (between the file's rows too)";
+    EXPECT_NEAR(knee["sd"][static_cast<std::size_t>(p)].get<double>(), 5.0, 1e-9);
+  }
+  // Bad files: a percent out of order, a mean without its SD.
+  {
+    std::ofstream f(normal);
+    f << "percent,knee_angle_mean,knee_angle_sd\n0,1,1\n50,1,1\n40,1,1\n";
+  }
+  try {
+    BuildReportData(in);
+    FAIL() << "a decreasing percent was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(":4"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream f(normal);
+    f << "percent,knee_angle_mean\n0,1\n100,1\n";
+  }
+  EXPECT_THROW(BuildReportData(in), InputError);
 }
 
 }  // namespace

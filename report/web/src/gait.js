@@ -4,22 +4,22 @@
 // the mean foot off marked. Its x axis is the cycle, not the trial's time: these plots
 // stand apart from the timeline's PlotSet.
 import uPlot from 'uplot';
+import { angleQuantities } from './angles.js';
+import { exportTools, pngOf } from './plots.js';
 import { el } from './tables.js';
 
+const NORMAL_STYLE = { line: 'rgba(120, 120, 130, 0.6)', band: 'rgba(120, 120, 130, 0.22)' };
 const SIDE_STYLE = {
   left: { color: '#d6336c', band: 'rgba(214, 51, 108, 0.15)' },
   right: { color: '#2f9e44', band: 'rgba(47, 158, 68, 0.15)' },
 };
 
-// The side a coordinate belongs to (LHip_1, RKnee_1, hip_flexion_r, knee_angle_l), or
-// null (the pelvis): a side's joint is drawn over that side's cycles only.
-function sideOfLabel(label) {
-  if (/^L[A-Z]/.test(label)) return 'left';
-  if (/^R[A-Z]/.test(label)) return 'right';
-  const tokens = label.toLowerCase().split('_');
-  if (tokens.some((t) => t === 'l' || t === 'left')) return 'left';
-  if (tokens.some((t) => t === 'r' || t === 'right')) return 'right';
-  return null;
+// The cycle plot's curves, one row per percent.
+function cycleCsv(plot, percent) {
+  const rows = [['percent', ...plot.labels].join(',')];
+  const cols = plot.u ? plot.u.data.slice(1) : [];
+  percent.forEach((p, i) => rows.push([p, ...cols.map((c) => (c[i] === null ? '' : c[i]))].join(',')));
+  return rows.join('\n') + '\n';
 }
 
 const fmt = (v, digits) => (v === null || v === undefined ? '-' : v.toFixed(digits));
@@ -81,31 +81,43 @@ export function gaitSection(parent, data) {
   parent.append(sec);
   const total = gait.sides.reduce((n, s) => n + s.cycles.length, 0);
   sec.append(
-    el('p', { class: 'note' }, `${total} cycles (foot strike to foot strike of the same foot) from ${gait.method}. Cadence ${fmt(gait.cadence_steps_per_min, 1)} steps/min. Plots: each angle over its side\u2019s cycles (the pelvis over both), mean \u00B1 SD (left red, right green); dashed: mean foot off (stance | swing).`),
+    el('p', { class: 'note' }, `${total} cycles (foot strike to foot strike of the same foot) from ${gait.method}. Cadence ${fmt(gait.cadence_steps_per_min, 1)} steps/min. Plots: each angle over its side\u2019s cycles (the pelvis over both), mean \u00B1 SD (left red, right green)${data.normal ? `; grey: the normative band (${data.normal.path})` : ""}; dashed: mean foot off (stance | swing).`),
   );
   sec.append(summaryTable(gait), cycleTable(gait));
   const grid = el('div', { class: 'plot-grid' });
   sec.append(grid);
   const percent = Array.from({ length: gait.percent_points }, (_, k) => (100 * k) / (gait.percent_points - 1));
+  // One plot per quantity: each side's angle over that side's cycles; an angle of no side
+  // (the pelvis) over both sides' cycles.
   const boxes = [];
-  data.angles.labels.forEach((label, k) => {
-    if (data.angles.units[k] !== 'deg') return;
+  for (const q of angleQuantities(data.angles)) {
+    if (q.unit !== 'deg') continue;
     const box = el('div', { class: 'cycle-plot' });
-    box.dataset.label = label;
+    box.dataset.quantity = q.quantity;
     grid.append(box);
-    boxes.push({ box, label, k });
-  });
+    const entry = { box, q, label: q.title, plot: { u: null, title: `${q.title} over the gait cycle`, labels: [] } };
+    box.append(exportTools(entry.plot, () => cycleCsv(entry.plot, percent), () => pngOf(entry.plot)));
+    boxes.push(entry);
+  }
   let plots = [];
   // Drawn on request (after the time plots): the section's text is on the page at once.
   const draw = () => {
     const width = Math.max(240, Math.floor(grid.clientWidth / 3) - 14);
-    plots = boxes.map(({ box, label, k }) => {
+    plots = boxes.map(({ box, q, label, plot }) => {
       const series = [{ label: '%', value: (u, v) => (v == null ? '-' : `${v.toFixed(0)} %`) }];
       const values = [percent];
       const bands = [];
-      const only = sideOfLabel(label);
+      const normal = data.normal && data.normal.curves[q.quantity];
+      if (normal) {
+        const at = (sign) => normal.mean.map((m, p) => (m === null || normal.sd[p] === null ? null : m + sign * normal.sd[p]));
+        series.push({ label: 'normal +SD', stroke: NORMAL_STYLE.line, width: 0.5, points: { show: false }, value: () => '' });
+        series.push({ label: 'normal -SD', stroke: NORMAL_STYLE.line, width: 0.5, points: { show: false }, value: () => '' });
+        values.push(at(1), at(-1));
+        bands.push({ series: [1, 2], fill: NORMAL_STYLE.band });
+      }
       for (const side of gait.sides) {
-        if (!side.cycles.length || (only && only !== side.side)) continue;
+        const k = q.sides[side.side] ?? q.sides.none;
+        if (!side.cycles.length || k === undefined) continue;
         const style = SIDE_STYLE[side.side];
         const mean = side.mean[k], sd = side.sd[k];
         const at = (sign) => mean.map((m, p) => (m === null || sd[p] === null ? null : m + sign * sd[p]));
@@ -128,8 +140,20 @@ export function gaitSection(parent, data) {
         cursor: { drag: { x: false, y: false } },
         plugins: [footOffPlugin(gait)],
       };
-      return new uPlot(opts, values, box);
+      plot.u = new uPlot(opts, values, box);
+      plot.labels = series.slice(1).map((x) => x.label);
+      return plot;
     });
   };
-  return { draw, probe: () => ({ cycles: Object.fromEntries(gait.sides.map((s) => [s.side, s.cycles.length])), plots: plots.length, boxes: boxes.length }) };
+  return {
+    draw,
+    probe: () => ({
+      cycles: Object.fromEntries(gait.sides.map((s) => [s.side, s.cycles.length])),
+      plots: plots.length,
+      boxes: boxes.length,
+      titles: plots.map((p) => p.title),
+      series: plots.map((p) => p.labels),
+      normal: !!data.normal,
+    }),
+  };
 }

@@ -4,9 +4,11 @@
 import 'uplot/dist/uPlot.min.css';
 import './style.css';
 import { BAND_STYLES, PALETTE, PlotSet, intervals } from './plots.js';
-import { angleErrorTable, calibrationSection, el, sensorTable, summaryTable } from './tables.js';
+import { angleSection } from './angles.js';
+import { calibrationSection, el, largestErrorTables, sensorTable, summaryTable } from './tables.js';
 import { gaitSection } from './gait.js';
 import { createView } from './view3d.js';
+import { unpackReportData } from './packed.js';
 
 class Timeline {
   constructor(time) {
@@ -39,9 +41,12 @@ class Timeline {
   }
 }
 
-function main() {
+async function main() {
   const t0 = performance.now();
-  const data = JSON.parse(document.getElementById('kinefit-data').textContent);
+  const raw = JSON.parse(document.getElementById('kinefit-data').textContent);
+  const tParsed = performance.now();
+  const data = await unpackReportData(raw);
+  const tUnpacked = performance.now();
   const nf = data.time_s.length;
   document.title = data.title;
   const timeline = new Timeline(data.time_s);
@@ -82,6 +87,7 @@ function main() {
     mainEl.append(sec);
   }
   player.update(timeline.frame);
+  const tBuilt = performance.now();
 
   // The text and tables are on the page now; after their first paint, the 3D view and
   // then the plots are drawn.
@@ -94,7 +100,12 @@ function main() {
           gait: gait ? gait.probe() : null,
           frames: nf,
           timeline,
-          plots: plots.plots.map((p) => ({ section: p.section, title: p.title, series: p.seriesCount, dropouts: p.dropouts })),
+          plots: plots.plots.map((p) => ({
+            section: p.section, title: p.title, series: p.seriesCount, dropouts: p.dropouts, labels: p.labels, colors: p.colors, dashed: p.dashed,
+          })),
+          // Each plot's shown time span (zoom).
+          spans: () => plots.plots.map((p) => [p.u.scales.x.min, p.u.scales.x.max]),
+          screenOfSensor: view.screenOfSensor,
           playheadLeft: (k) => parseFloat(plots.plots[k].playhead.style.left),
           // The time under each plot's playhead, read back through that plot's own scale.
           playheadTimes: () => plots.plots.map((p) => p.u.posToVal(parseFloat(p.playhead.style.left), 'x')),
@@ -102,6 +113,8 @@ function main() {
           viewAvailable: view.state.available,
           readyMs: performance.now(), // since navigation started
           scriptMs: performance.now() - t0,
+          // Where the time went (ms since navigation): data parsed, unpacked, page built.
+          stages: { parsed: tParsed, unpacked: tUnpacked, built: tBuilt },
         };
         document.body.dataset.ready = '1';
       }));
@@ -121,83 +134,12 @@ function showFatal(err) {
 function guarded(fn) {
   return (...args) => {
     try {
-      fn(...args);
+      const r = fn(...args);
+      if (r && typeof r.catch === 'function') r.catch(showFatal);
     } catch (err) {
       showFatal(err);
     }
   };
-}
-
-// Coordinates grouped as the files label them: "<name>_tx/_ty/_tz" and "<name>_1/_2/_3",
-// or the clinical angles "hip_flexion_r, hip_adduction_r, hip_rotation_r" (joint "hip_r").
-function groupName(label) {
-  const clinical = label.match(/^(pelvis|hip|knee|ankle)_[a-z]+(_[lr])?$/);
-  if (clinical) return clinical[1] + (clinical[2] || '');
-  const cut = label.lastIndexOf('_');
-  return cut > 0 ? label.slice(0, cut) : label;
-}
-
-function coordinateGroups(angles) {
-  const groups = [];
-  angles.labels.forEach((label, k) => {
-    const name = groupName(label);
-    const unit = angles.units[k];
-    const last = groups.at(-1);
-    if (last && last.name === name && last.unit === unit) last.indices.push(k);
-    else groups.push({ name, unit, indices: [k] });
-  });
-  for (const g of groups) {
-    if (g.unit === 'm') g.title = `${g.name} position`;
-    else if (g.name === groups[0].name || groups.filter((x) => x.name === g.name).length > 1) g.title = `${g.name} rotation`;
-    else g.title = g.name;
-  }
-  return groups;
-}
-
-function angleSection(parent, data, plots, bands) {
-  const a = data.angles;
-  const sec = el('section', { id: 'angles' }, el('h2', {}, 'Joint angles'));
-  parent.append(sec);
-  const groups = coordinateGroups(a);
-  if (a.reference) {
-    sec.append(
-      el('p', { class: 'note' }, `Solid: kinefit; dashed: reference (${data.reference_path}); thin, right axis: difference kinefit − reference. Shaded: sensor dropouts, re-initialised, poorly fitting and failed frames.`),
-    );
-    sec.append(angleErrorTable(data, groups));
-  } else {
-    sec.append(el('p', { class: 'note' }, 'No reference motion: pass one with kinefit report --reference FILE.mot (truth.mot beside the measurements is used when there is one).'));
-  }
-  const grid = el('div', { class: 'plot-grid' });
-  sec.append(grid);
-  for (const g of groups) {
-    grid.append(el('div', { class: 'row-label' }, g.title));
-    g.indices.forEach((k, axis) => {
-      const label = a.labels[k];
-      const unit = a.units[k];
-      const colour = PALETTE[axis % PALETTE.length];
-      const series = [{ label: 'kinefit', values: a.values[k], color: colour, width: 1.6 }];
-      const ref = a.reference && a.reference[k];
-      if (ref) {
-        series.push({ label: 'reference', values: ref, color: '#222', dash: [5, 4], width: 1.2 });
-        series.push({
-          label: 'difference',
-          values: a.values[k].map((v, f) => (ref[f] === null ? null : v - ref[f])),
-          color: '#a9adb5',
-          width: 0.9,
-          scale: 'y2',
-        });
-      }
-      plots.add({
-        container: grid,
-        section: 'angles',
-        title: label,
-        series,
-        axes: { y: unit, y2: ref ? `diff ${unit}` : undefined },
-        bands,
-        height: 150,
-      });
-    });
-  }
 }
 
 function sensorSection(parent, data, plots) {
@@ -207,6 +149,8 @@ function sensorSection(parent, data, plots) {
     el('p', { class: 'note' }, 'Distance between each measured sensor and its body sensor on the model (position, mm) and the angle between their orientations (deg), over the frames where the sensor had a sample. Shaded: that sensor\u2019s dropouts.'),
   );
   sec.append(sensorTable(data));
+  const worst = largestErrorTables(data);
+  if (worst) sec.append(worst);
   const grid = el('div', { class: 'plot-grid cols-4' });
   sec.append(grid);
   for (const e of data.sensor_errors) {

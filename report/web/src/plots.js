@@ -1,6 +1,8 @@
 // Time-series plots (uPlot): every plot shares the time axis, a hover cursor synced
 // across plots, shaded intervals (dropouts, flagged frames) and a playhead that follows
-// the report's current frame; clicking a plot moves the current frame there.
+// the report's current frame; clicking a plot moves the current frame there. Dragging
+// zooms every plot to the dragged time span, a double click shows the whole trial again;
+// each plot exports its shown curves as CSV and its picture as PNG.
 import uPlot from 'uplot';
 
 // Colours of the shaded intervals, by kind (the key in the diagnostics section uses them).
@@ -63,6 +65,7 @@ export class PlotSet {
     this.widths = new Map();
     this.pending = [];
     this.sync = uPlot.sync('kinefit');
+    this.zooming = false;
     timeline.onChange(() => {
       this.updatePlayheads();
       this.updateLegends();
@@ -84,9 +87,13 @@ export class PlotSet {
     el.style.minHeight = `${(spec.height ?? 170) + 60}px`;
     el.dataset.section = spec.section;
     el.dataset.series = String(spec.series.length);
-    spec.container.appendChild(el);
+    (spec.parent ?? spec.container).appendChild(el);
     const dropouts = (spec.bands ?? []).filter((b) => b.kind === 'dropout').reduce((n, b) => n + b.intervals.length, 0);
-    const plot = { u: null, el, playhead: null, title: spec.title, section: spec.section, seriesCount: spec.series.length, dropouts };
+    const plot = {
+      u: null, el, playhead: null, title: spec.title, section: spec.section, seriesCount: spec.series.length, dropouts,
+      labels: spec.series.map((x) => x.label), colors: spec.series.map((x) => x.color), dashed: spec.series.map((x) => !!x.dash),
+    };
+    el.append(exportTools(plot, () => this.csvOf(plot), () => pngOf(plot)));
     this.plots.push(plot);
     this.pending.push(() => this.draw(plot, spec));
     return plot;
@@ -139,23 +146,28 @@ export class PlotSet {
       series,
       axes,
       scales: {
-        x: { time: false, range: [time[0], time[time.length - 1]] },
+        // Auto: the data's span, so a drag can zoom and a double click goes back to it.
+        x: { time: false },
         // Counts start at 0 and a flat zero line stays near the bottom, not mid-plot.
         ...(spec.counts ? { y: { range: countRange } } : {}),
         ...(spec.counts && usesY2 ? { y2: { range: countRange } } : {}),
       },
-      cursor: { sync: { key: this.sync.key }, drag: { x: false, y: false }, points: { size: 5 } },
+      cursor: { sync: { key: this.sync.key }, drag: { x: true, y: false, setScale: true }, points: { size: 5 } },
       legend: { show: true, live: true },
       plugins: [bandsPlugin(spec.bands ?? [])],
       // The playhead is placed once uPlot knows its scales (after each draw and resize).
-      hooks: { draw: [() => this.placePlayhead(plot)] },
+      hooks: { draw: [() => this.placePlayhead(plot)], setScale: [(u, key) => key === 'x' && this.zoomAll(u)] },
     };
     const u = new uPlot(opts, [time, ...spec.series.map((s) => s.values)], el);
     el.style.minHeight = '';
     const playhead = document.createElement('div');
     playhead.className = 'playhead';
     u.over.appendChild(playhead);
+    // A click moves the current frame; the end of a drag (a zoom) does not.
+    let down = null;
+    u.over.addEventListener('mousedown', (e) => (down = [e.clientX, e.clientY]));
     u.over.addEventListener('click', (e) => {
+      if (down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 3) return;
       this.timeline.setTime(u.posToVal(e.offsetX, 'x'));
     });
     u.over.addEventListener('mouseenter', () => (plot.hovered = true));
@@ -168,6 +180,30 @@ export class PlotSet {
     plot.playhead = playhead;
     this.placePlayhead(plot);
     u.setLegend({ idx: this.timeline.frame });
+  }
+
+  // Every drawn plot shows the time span that one was zoomed (or reset) to.
+  zoomAll(from) {
+    if (this.zooming) return;
+    this.zooming = true;
+    const { min, max } = from.scales.x;
+    for (const p of this.plots) {
+      if (p.u && p.u !== from && (p.u.scales.x.min !== min || p.u.scales.x.max !== max)) p.u.setScale('x', { min, max });
+    }
+    this.zooming = false;
+  }
+
+  // The shown span of every curve of the plot, one row per frame.
+  csvOf(plot) {
+    const time = this.timeline.time;
+    const { min, max } = plot.u ? plot.u.scales.x : { min: time[0], max: time[time.length - 1] };
+    const cols = plot.u ? plot.u.data.slice(1) : [];
+    const rows = [['time_s', ...plot.labels].map(csvCell).join(',')];
+    for (let i = 0; i < time.length; i++) {
+      if (time[i] < min || time[i] > max) continue;
+      rows.push([time[i], ...cols.map((c) => c[i])].map((v) => (v === null || v === undefined ? '' : String(v))).join(','));
+    }
+    return rows.join('\n') + '\n';
   }
 
   // A plot's width: its grid's column width, measured once per grid (measuring every
@@ -208,6 +244,55 @@ export class PlotSet {
     }
     this.updatePlayheads();
   }
+}
+
+const csvCell = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);
+const fileName = (title, ext) => `${title.replace(/[^A-Za-z0-9._-]+/g, '_').replace(/^_+|_+$/g, '') || 'plot'}.${ext}`;
+
+// Lets the browser save `blob` as `name` (no request leaves the page).
+export function download(blob, name) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
+
+// The plot's picture on white with its title, as drawn now (zoom included).
+export function pngOf(plot) {
+  const src = plot.u.ctx.canvas;
+  const titleH = 24 * (src.width / plot.u.width);
+  const c = document.createElement('canvas');
+  c.width = src.width;
+  c.height = src.height + titleH;
+  const ctx = c.getContext('2d');
+  ctx.fillStyle = '#fff';
+  ctx.fillRect(0, 0, c.width, c.height);
+  ctx.fillStyle = '#1d2330';
+  ctx.font = `600 ${Math.round(titleH * 0.6)}px system-ui, sans-serif`;
+  ctx.fillText(plot.title, 8, titleH * 0.75);
+  ctx.drawImage(src, 0, titleH);
+  return new Promise((resolve) => c.toBlob(resolve, 'image/png'));
+}
+
+// The CSV and PNG buttons above a plot.
+export function exportTools(plot, csv, png) {
+  const bar = document.createElement('div');
+  bar.className = 'plot-tools';
+  const button = (text, title, fn) => {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = text;
+    b.title = title;
+    b.className = `export-${text.toLowerCase()}`;
+    b.addEventListener('click', fn);
+    bar.append(b);
+  };
+  button('CSV', 'the shown curves as CSV', () => download(new Blob([csv()], { type: 'text/csv' }), fileName(plot.title, 'csv')));
+  button('PNG', 'this plot as a PNG picture', async () => plot.u && download(await png(), fileName(plot.title, 'png')));
+  return bar;
 }
 
 function countRange(u, lo, hi) {

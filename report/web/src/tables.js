@@ -1,5 +1,5 @@
 // The report's tables: the run summary, per-sensor errors (as the thesis's table 9-1),
-// joint-angle errors against the reference, and calibration.json rendered generically
+// the largest marker errors by marker and by time, and calibration.json rendered generically
 // (its fields may change; whatever per-joint fields it has become columns).
 
 export function el(tag, attrs = {}, ...children) {
@@ -16,7 +16,7 @@ function fixed(v, digits) {
   return v === null || v === undefined || Number.isNaN(v) ? '-' : Number(v).toFixed(digits);
 }
 
-function table(head, rows, cls = '') {
+export function table(head, rows, cls = '') {
   const t = el('table', cls ? { class: cls } : {});
   if (head) t.append(el('thead', {}, el('tr', {}, ...head.map((h) => el('th', {}, h)))));
   const body = el('tbody');
@@ -91,34 +91,31 @@ export function sensorTable(data) {
   );
 }
 
-// RMS and max of the plotted differences, per joint and axis.
-export function angleErrorTable(data, groups) {
-  const a = data.angles;
-  if (!a.reference) return null;
-  const rows = [];
-  for (const g of groups) {
-    const stats = g.indices.map((k) => {
-      const ref = a.reference[k];
-      if (!ref) return null;
-      let sq = 0, max = 0, n = 0;
-      for (let f = 0; f < ref.length; f++) {
-        if (ref[f] === null) continue;
-        const d = Math.abs(a.values[k][f] - ref[f]);
-        sq += d * d;
-        max = Math.max(max, d);
-        n++;
+// The largest position errors: the markers with the largest maximum, and the frames with
+// the largest error of any marker (and which marker it was).
+export function largestErrorTables(data, count = 10) {
+  const withPos = data.sensor_errors.filter((e) => e.position_mm);
+  if (!withPos.length) return null;
+  const byMarker = [...withPos].sort((x, y) => (y.max_mm ?? -1) - (x.max_mm ?? -1)).slice(0, count);
+  const t = data.time_s;
+  const worst = [];
+  for (let f = 0; f < t.length; f++) {
+    let best = -1, who = null;
+    for (const e of withPos) {
+      const v = e.position_mm[f];
+      if (v !== null && v > best) {
+        best = v;
+        who = e.name;
       }
-      return n ? { rms: Math.sqrt(sq / n), max } : null;
-    });
-    if (stats.every((x) => !x)) continue;
-    const unit = g.unit === 'm' ? 1000 : 1;
-    rows.push([
-      `${g.name}${g.unit === 'm' ? ' (mm)' : ''}`,
-      ...stats.map((x) => fixed(x && x.rms * unit, 3)),
-      ...stats.map((x) => fixed(x && x.max * unit, 3)),
-    ]);
+    }
+    if (who) worst.push({ f, mm: best, who });
   }
-  return table(['joint (deg)', 'rms 1', 'rms 2', 'rms 3', 'max 1', 'max 2', 'max 3'], rows);
+  worst.sort((x, y) => y.mm - x.mm);
+  const byTime = worst.slice(0, count);
+  const a = table(['marker', 'max error mm', 'mean error mm', 'missing frames'],
+    byMarker.map((e) => [e.name, fixed(e.max_mm, 2), fixed(e.mean_mm, 2), e.missing_frames]), 'worst-markers');
+  const b = table(['time s', 'frame', 'max error mm', 'marker'], byTime.map((w) => [t[w.f].toFixed(3), w.f + 1, w.mm.toFixed(2), w.who]), 'worst-frames');
+  return el('div', { class: 'worst' }, el('div', {}, el('h3', {}, 'Largest errors by marker'), a), el('div', {}, el('h3', {}, 'Largest errors by time'), b));
 }
 
 // calibration.json: top-level scalars as a key-value table, arrays of objects (joints,

@@ -1,7 +1,9 @@
-// The animated 3D view (three.js): each segment's simple shape placed at its pose,
-// joint centres, body sensors (on the model) and measured sensors with the error
-// vectors between them; orientation sensors as axis triads. World z is up. Renders only
-// when something changed (a new frame, the camera, an option), not in a loop.
+// The animated 3D view (three.js): each segment's simple shape and axes placed at its
+// pose, joint centres and body sensors on their segments, measured sensors with the error
+// vectors between them; orientation sensors as axis triads. Left red, right green (as in
+// Vicon's reports). World z is up. The camera follows the subject and has preset
+// anatomical views; hovering a ball names it. Renders only when something changed (a new
+// frame, the camera, an option), not in a loop.
 import {
   AmbientLight,
   BufferAttribute,
@@ -18,8 +20,10 @@ import {
   MeshLambertMaterial,
   PerspectiveCamera,
   Quaternion,
+  Raycaster,
   Scene,
   SphereGeometry,
+  Vector2,
   Vector3,
   WebGLRenderer,
 } from 'three';
@@ -27,12 +31,13 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
 const COLORS = {
   background: 0xf3f5f8,
-  left: 0x4c7bd9,
-  right: 0xd9534f,
+  left: 0xd9534f,
+  right: 0x37a24b,
   other: 0x8a94a6,
   joint: 0xf2c94c,
-  body: 0x2f9e44,
+  body: 0x1c7ed6,
   measured: 0xf08c00,
+  calibrated: 0x7048e8,
   error: 0x111111,
 };
 const TRIAD_LENGTH = 0.07;
@@ -69,7 +74,10 @@ export function createView(container, data, timeline) {
   legend.className = 'legend';
   const hint = document.createElement('div');
   hint.className = 'hint';
-  hint.textContent = 'drag: orbit · right-drag: pan · wheel: zoom';
+  hint.textContent = 'drag: orbit · right-drag: pan · wheel: zoom · hover a ball for its name';
+  const tip = document.createElement('div');
+  tip.className = 'tip';
+  tip.hidden = true;
   if (!webglAvailable()) {
     const msg = document.createElement('div');
     msg.className = 'unavailable';
@@ -85,6 +93,7 @@ export function createView(container, data, timeline) {
   container.appendChild(renderer.domElement);
   container.appendChild(legend);
   container.appendChild(hint);
+  container.appendChild(tip);
 
   const scene = new Scene();
   scene.add(new HemisphereLight(0xffffff, 0x667080, 1.6));
@@ -106,13 +115,9 @@ export function createView(container, data, timeline) {
   scene.add(grid);
   scene.add(axesTriad(0.15, 1.0));
 
-  const camera = new PerspectiveCamera(35, 1, 0.01, 100);
+  const camera = new PerspectiveCamera(35, 1, 0.01, 200);
   camera.up.set(0, 0, 1);
-  // From the front-right and a little above, near enough that the body fills the view.
-  camera.position.set(centre.x + size * 0.85, centre.y - size * 1.45, centre.z + size * 0.35);
   const controls = new OrbitControls(camera, renderer.domElement);
-  controls.target.copy(centre);
-  controls.update();
 
   // Segments: one group per segment, moved to the segment's pose each frame.
   const segGroups = model.segments.map((seg) => {
@@ -142,8 +147,20 @@ export function createView(container, data, timeline) {
     m.scale.setScalar(radius);
     return m;
   };
-  const joints = model.joints.map(() => ball(jointMat, 0.02));
-  const bodies = model.sensors.map(() => ball(bodyMat, 0.009));
+  // Joint centres and body sensors ride on their segments (offsets from the model).
+  const onSegment = (seg, p, material, radius) => {
+    const m = new Mesh(sphere, material);
+    m.scale.setScalar(radius);
+    m.position.set(p[0], p[1], p[2]);
+    segGroups[seg].add(m);
+    return m;
+  };
+  const joints = model.joints.map((j) => onSegment(j.parent, j.centre_on_parent_m, jointMat, 0.02));
+  const bodies = model.sensors.map((s) => onSegment(s.segment, s.position_on_segment_m, bodyMat, 0.009));
+  const bodyWorld = model.sensors.map(() => new Vector3());
+  const calibrated = calibrationMarks(data, segGroups, onSegment);
+  model.joints.forEach((j, k) => (joints[k].userData.label = `joint ${j.name}`));
+  model.sensors.forEach((s, k) => (bodies[k].userData.label = `${s.name} (on the model)`));
   const measured = model.sensors.map((s, i) => (motion.measured_sensors[i] ? ball(measMat, 0.009) : null));
   const positionSensors = model.sensors.map((s, i) => i).filter((i) => motion.measured_sensors[i]);
   const errorLines = dynamicLines(positionSensors.length, COLORS.error);
@@ -151,29 +168,47 @@ export function createView(container, data, timeline) {
 
   // Orientation sensors: a triad for the body sensor (full colour) and for the measured
   // orientation (pale), both at the body sensor, so the angle between them shows.
-  const oriented = model.sensors.map((s, i) => i).filter((i) => motion.body_sensor_quats[i]);
-  const bodyTriads = oriented.map(() => addTo(scene, axesTriad(TRIAD_LENGTH, 1.0)));
+  const oriented = model.sensors.map((s, i) => i).filter((i) => model.sensors[i].orientation_on_segment);
+  const bodyTriads = oriented.map((i) => {
+    const t = axesTriad(TRIAD_LENGTH, 1.0);
+    const [w, x, y, z] = model.sensors[i].orientation_on_segment;
+    t.position.copy(bodies[i].position);
+    t.quaternion.set(x, y, z, w);
+    segGroups[model.sensors[i].segment].add(t);
+    return t;
+  });
   const measTriads = oriented.map((i) => (motion.measured_sensor_quats[i] ? addTo(scene, axesTriad(TRIAD_LENGTH * 1.3, 0.35)) : null));
 
+  const dot = (c) => `<span class="dot" style="background:#${new Color(c).getHexString()}"></span>`;
   legend.innerHTML =
+    `${dot(COLORS.left)}left ${dot(COLORS.right)}right ${dot(COLORS.other)}other segments (axes: red 1, green 2, blue 3)<br>` +
     `<span class="dot" style="background:#${new Color(COLORS.joint).getHexString()}"></span>joint centre` +
     `<span class="dot" style="background:#${new Color(COLORS.body).getHexString()}"></span>body sensor` +
     (positionSensors.length
       ? `<span class="dot" style="background:#${new Color(COLORS.measured).getHexString()}"></span>measured <span class="scale-note"></span>`
       : '') +
-    (oriented.length ? '<br>triads: body sensor (strong) / measured (pale) orientation' : '');
+    (oriented.length ? '<br>triads: body sensor (strong) / measured (pale) orientation' : '') +
+    (calibrated.length ? `<br>${dot(COLORS.calibrated)}calibrated joint centre and axis (calibration.json)` : '');
 
   const options = document.createElement('div');
   options.className = 'options';
-  if (positionSensors.length) {
-    options.innerHTML =
-      '<label>error vectors <select class="error-scale"><option value="1">×1</option><option value="10" selected>×10</option><option value="100">×100</option></select></label>';
-    container.appendChild(options);
-    options.querySelector('select').addEventListener('change', (e) => {
+  options.innerHTML =
+    'view <button type="button" data-view="sagittal">sagittal</button><button type="button" data-view="frontal">frontal</button>' +
+    '<button type="button" data-view="transverse">transverse</button><button type="button" data-view="oblique">3D</button>' +
+    ' <label><input type="checkbox" class="follow" checked> follow</label>' +
+    (positionSensors.length
+      ? ' <label>error vectors <select class="error-scale"><option value="1">×1</option><option value="10" selected>×10</option><option value="100">×100</option></select></label>'
+      : '');
+  container.appendChild(options);
+  const scaleSelect = options.querySelector('select.error-scale');
+  if (scaleSelect) {
+    scaleSelect.addEventListener('change', (e) => {
       state.errorScale = Number(e.target.value);
       update(timeline.frame);
     });
   }
+  for (const b of options.querySelectorAll('button[data-view]')) b.addEventListener('click', () => setView(b.dataset.view));
+  const follow = options.querySelector('input.follow');
   const scaleNote = legend.querySelector('.scale-note');
 
   const q = new Quaternion();
@@ -186,18 +221,13 @@ export function createView(container, data, timeline) {
       segGroups[s].position.set(p[k], p[k + 1], p[k + 2]);
       segGroups[s].quaternion.set(p[k + 4], p[k + 5], p[k + 6], p[k + 3]);
     }
-    for (let j = 0; j < joints.length; j++) {
-      const c = motion.joint_centres[j];
-      joints[j].position.set(c[f * 3], c[f * 3 + 1], c[f * 3 + 2]);
-    }
-    for (let s = 0; s < bodies.length; s++) {
-      const c = motion.body_sensors[s];
-      bodies[s].position.set(c[f * 3], c[f * 3 + 1], c[f * 3 + 2]);
-    }
+    scene.updateMatrixWorld();
+    for (let s = 0; s < bodies.length; s++) bodies[s].getWorldPosition(bodyWorld[s]);
+    followSubject(f);
     // Measured markers sit at body + scale × (measured − body): the error vector, magnified.
     positionSensors.forEach((s, n) => {
       const m = motion.measured_sensors[s];
-      const bp = bodies[s].position;
+      const bp = bodyWorld[s];
       const present = m[f * 3] !== null;
       measured[s].visible = present;
       if (present) {
@@ -210,10 +240,7 @@ export function createView(container, data, timeline) {
     });
     errorLines.commit();
     oriented.forEach((s, n) => {
-      const bq = motion.body_sensor_quats[s];
-      const pos = bodies[s].position;
-      bodyTriads[n].position.copy(pos);
-      bodyTriads[n].quaternion.set(bq[f * 4 + 1], bq[f * 4 + 2], bq[f * 4 + 3], bq[f * 4]);
+      const pos = bodyWorld[s];
       const mq = motion.measured_sensor_quats[s];
       if (measTriads[n]) {
         const present = mq[f * 4] !== null;
@@ -227,6 +254,97 @@ export function createView(container, data, timeline) {
     if (scaleNote) scaleNote.textContent = state.errorScale === 1 ? '' : `(error ×${state.errorScale})`;
     requestRender();
   }
+
+  // The subject: its root segment's origin now, and its size from its sensors and joints
+  // in the first frame (a walk's bounds would make the subject tiny).
+  const root = Math.max(0, model.segments.findIndex((sg) => sg.parent_joint < 0));
+  const rootAt = (f, out) => {
+    const p = motion.segment_poses[root];
+    return out.set(p[f * 7], p[f * 7 + 1], p[f * 7 + 2]);
+  };
+  const subjectSize = (() => {
+    const poses = motion.segment_poses;
+    for (let s = 0; s < segGroups.length; s++) {
+      const p = poses[s];
+      segGroups[s].position.set(p[0], p[1], p[2]);
+      segGroups[s].quaternion.set(p[4], p[5], p[6], p[3]);
+    }
+    scene.updateMatrixWorld();
+    const lo3 = new Vector3(Infinity, Infinity, Infinity), hi3 = new Vector3(-Infinity, -Infinity, -Infinity), w = new Vector3();
+    for (const m of [...joints, ...bodies]) {
+      m.getWorldPosition(w);
+      lo3.min(w);
+      hi3.max(w);
+    }
+    return Number.isFinite(lo3.x) ? Math.max(0.4, lo3.distanceTo(hi3)) : size;
+  })();
+  // The subject's forward (its root's 2-axis, as the model's feet point) and up (world z).
+  const up = new Vector3(0, 0, 1);
+  function forwardAt(f) {
+    const p = motion.segment_poses[root];
+    const fw = new Vector3(0, 1, 0).applyQuaternion(q.set(p[f * 7 + 4], p[f * 7 + 5], p[f * 7 + 6], p[f * 7 + 3]));
+    fw.z = 0;
+    return fw.lengthSq() > 1e-6 ? fw.normalize() : new Vector3(0, 1, 0);
+  }
+  const lastRoot = new Vector3();
+  rootAt(0, lastRoot);
+  const rootNow = new Vector3();
+  function followSubject(f) {
+    rootAt(f, rootNow);
+    if (follow.checked) {
+      const d = rootNow.clone().sub(lastRoot);
+      camera.position.add(d);
+      controls.target.add(d);
+      controls.update();
+    }
+    lastRoot.copy(rootNow);
+  }
+  function setView(name) {
+    const f = timeline.frame;
+    const fw = forwardAt(f);
+    const side = new Vector3().crossVectors(fw, up).normalize();  // the subject's right
+    const dist = subjectSize * 2.6;
+    const target = rootAt(f, new Vector3());
+    const dir = {
+      sagittal: side,
+      frontal: fw,
+      transverse: up.clone().addScaledVector(fw, -0.02).normalize(),
+      oblique: side.clone().multiplyScalar(0.5).addScaledVector(fw, 0.85).addScaledVector(up, 0.3).normalize(),
+    }[name];
+    controls.target.copy(target);
+    camera.position.copy(target).addScaledVector(dir, dist);
+    controls.update();
+    lastRoot.copy(target);
+    state.view = name;
+    requestRender();
+  }
+
+  // Hover: the name of the ball under the pointer.
+  const ray = new Raycaster();
+  const pointer = new Vector2();
+  const pickable = [...joints, ...bodies, ...measured.filter(Boolean), ...calibrated];
+  measured.forEach((m, k) => m && (m.userData.label = `${model.sensors[k].name} (measured)`));
+  let hoverQueued = false, hoverEvent = null;
+  renderer.domElement.addEventListener('pointermove', (e) => {
+    hoverEvent = e;
+    if (hoverQueued) return;
+    hoverQueued = true;
+    requestAnimationFrame(() => {
+      hoverQueued = false;
+      const r = renderer.domElement.getBoundingClientRect();
+      pointer.set(((hoverEvent.clientX - r.left) / r.width) * 2 - 1, -((hoverEvent.clientY - r.top) / r.height) * 2 + 1);
+      ray.setFromCamera(pointer, camera);
+      const hit = ray.intersectObjects(pickable, false).find((h) => h.object.visible);
+      tip.hidden = !hit;
+      if (hit) {
+        tip.textContent = hit.object.userData.label;
+        tip.style.left = `${hoverEvent.clientX - r.left + 12}px`;
+        tip.style.top = `${hoverEvent.clientY - r.top + 8}px`;
+      }
+      state.hovered = hit ? hit.object.userData.label : null;
+    });
+  });
+  renderer.domElement.addEventListener('pointerleave', () => (tip.hidden = true));
 
   let queued = false;
   function requestRender() {
@@ -253,16 +371,62 @@ export function createView(container, data, timeline) {
   controls.addEventListener('change', requestRender);
   timeline.onChange(update);
   resize();
+  setView('oblique');
   update(Math.min(timeline.frame, nf - 1));
   renderNow();
 
   // For tests and the curious: the last segment's world position as drawn now.
+  // `rootNdc`: where the subject's root is on the canvas (-1..1 both ways).
   function probe() {
     const g = segGroups[segGroups.length - 1];
     g.updateMatrixWorld();
-    return { frame: timeline.frame, renders: state.renders, position: g.getWorldPosition(new Vector3()).toArray() };
+    camera.updateMatrixWorld();
+    const ndc = rootAt(timeline.frame, new Vector3()).project(camera);
+    return {
+      frame: timeline.frame,
+      renders: state.renders,
+      position: g.getWorldPosition(new Vector3()).toArray(),
+      rootNdc: [ndc.x, ndc.y],
+      subjectSize,
+      view: state.view,
+      hovered: state.hovered ?? null,
+      calibratedJoints: calibrated.length,
+      cameraDirection: camera.position.clone().sub(controls.target).normalize().toArray(),
+      forward: forwardAt(timeline.frame).toArray(),
+    };
   }
-  return { state, probe, canvas: renderer.domElement, renderNow };
+  // For tests: the canvas position (CSS px) of sensor k's body ball now.
+  function screenOfSensor(k) {
+    const v = bodyWorld[k].clone().project(camera);
+    const r = renderer.domElement.getBoundingClientRect();
+    return [r.left + ((v.x + 1) / 2) * r.width, r.top + ((1 - v.y) / 2) * r.height];
+  }
+  return { state, probe, screenOfSensor, canvas: renderer.domElement, renderNow };
+}
+
+// The calibration's joint centres (a ring-like ball) and functional axes (a line through
+// the axis point), on their parent segments, from calibration.json's joints.
+function calibrationMarks(data, segGroups, onSegment) {
+  const joints = data.calibration && Array.isArray(data.calibration.joints) ? data.calibration.joints : [];
+  const segIndex = (v) => (typeof v === 'number' ? v : data.model.segments.findIndex((s) => s.name === v));
+  const material = new MeshLambertMaterial({ color: COLORS.calibrated, transparent: true, opacity: 0.7 });
+  const marks = [];
+  for (const j of joints) {
+    const parent = segIndex(j.parent);
+    const c = j.centre_parent_m;
+    if (parent < 0 || parent >= segGroups.length || !Array.isArray(c) || c.length !== 3 || !c.every(Number.isFinite)) continue;
+    const ball = onSegment(parent, c, material, 0.028);
+    ball.userData.label = `calibrated centre of ${j.name}`;
+    marks.push(ball);
+    const axis = j.axis;
+    if (axis && Array.isArray(axis.point_parent_m) && Array.isArray(axis.direction_parent)) {
+      const p = new Vector3(...axis.point_parent_m), d = new Vector3(...axis.direction_parent).normalize().multiplyScalar(0.12);
+      const geo = new BufferGeometry();
+      geo.setAttribute('position', new BufferAttribute(new Float32Array([...p.clone().sub(d).toArray(), ...p.clone().add(d).toArray()]), 3));
+      segGroups[parent].add(new LineSegments(geo, new LineBasicMaterial({ color: COLORS.calibrated })));
+    }
+  }
+  return marks;
 }
 
 // Three axis lines (red 1-axis, green 2-axis, blue 3-axis); `strength` < 1 pales them.

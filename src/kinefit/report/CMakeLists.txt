@@ -43,6 +43,8 @@ add_custom_command(
   COMMENT "Embedding the report page"
   VERBATIM)
 
+# zlib: the page's numeric arrays are stored gzip-compressed (report_html.cc).
+find_package(ZLIB REQUIRED)
 kinefit_module(report SOURCES report_data.cc report_html.cc ${template_cc}
-               DEPS kinefit_ik kinefit_io kinefit_motion kinefit_kinematics kinefit_model kinefit_common
+               DEPS ZLIB::ZLIB kinefit_ik kinefit_io kinefit_motion kinefit_kinematics kinefit_model kinefit_common
                     nlohmann_json::nlohmann_json fmt::fmt)

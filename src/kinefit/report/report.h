@@ -33,6 +33,7 @@ struct ReportInput {
   // `data` is then only named in the report. Must outlive the call.
   const Measurements* measurements = nullptr;
   std::filesystem::path reference;  // reference .mot; empty: truth.mot beside the data, if any
+  std::filesystem::path normal;     // normative band over the gait cycle (CSV, docs/report.md); empty: none
   std::filesystem::path out;        // empty: dir/report.html
 };
 
@@ -52,7 +53,11 @@ Model ResolveReportModel(const std::filesystem::path& dir, const std::string& mo
 // (measurements, reference, calibration) that cannot be read become entries of "notes".
 nlohmann::json BuildReportData(const ReportInput& input);
 
-// The page: the embedded template with `data` inlined.
+// `data` with every long numeric array replaced by {"$packed": [first, count, stride,
+// exponent]} into one compressed stream, "$packed_stream" (docs/report.md); lossless.
+nlohmann::json PackReportData(nlohmann::json data);
+
+// The page: the embedded template with `data` packed and inlined.
 std::string RenderReportHtml(const nlohmann::json& data);
 
 // BuildReportData + RenderReportHtml, written atomically.

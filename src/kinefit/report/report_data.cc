@@ -30,16 +30,18 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Numbers are rounded to what a reader can see (0.01 mm, 1e-4 degree): the page stays
-// small and the JSON shortest-form printer then writes few digits.
+// Numbers are rounded to well below what a reader can see (positions 0.01 mm, angles
+// 0.001°, errors and diagnostics 0.01 mm / 0.01° / 0.01 µs): every digit more costs
+// about 3 bits per value in the packed page (report_html.cc).
 double Round(double v, double per_unit) { return std::round(v * per_unit) / per_unit; }
-constexpr double kMetre = 1e5, kQuat = 1e5, kAngle = 1e4, kMm = 1e4;
+constexpr double kMetre = 1e5, kQuat = 1e5, kAngle = 1e3, kMm = 1e2;
 
 // A comma-separated file with a header line, as the run's writers produce it.
 struct Csv {
   std::string file;
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> rows;
+  std::vector<int64_t> line_of_row;  // 1-based line numbers (comments and blank lines skipped)
   int Column(std::string_view name) const {
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
@@ -55,7 +57,7 @@ struct Csv {
   }
 };
 
-Csv ReadCsv(const fs::path& path) {
+Csv ReadCsv(const fs::path& path, std::string_view first_column = "time") {
   Csv csv;
   csv.file = path.string();
   const std::string text = ReadFile(path);
@@ -63,7 +65,7 @@ Csv ReadCsv(const fs::path& path) {
   for (std::string_view line : SplitEach(text, '\n')) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (Trim(line).empty()) continue;
+    if (Trim(line).empty() || line.front() == '#') continue;
     std::vector<std::string> cells;
     for (auto c : SplitEach(line, ',')) cells.emplace_back(c);
     if (csv.header.empty()) {
@@ -75,8 +77,11 @@ Csv ReadCsv(const fs::path& path) {
                                fmt::format("{} cells, the header has {}", cells.size(), csv.header.size()));
     }
     csv.rows.push_back(std::move(cells));
+    csv.line_of_row.push_back(static_cast<int64_t>(line_no));
   }
-  if (csv.header.empty() || csv.header[0] != "time") throw InputError::InFile(csv.file, "expected a header line starting with 'time'");
+  if (csv.header.empty() || Trim(csv.header[0]) != first_column) {
+    throw InputError::InFile(csv.file, fmt::format("expected a header line starting with '{}'", first_column));
+  }
   return csv;
 }
 
@@ -144,7 +149,8 @@ json ModelJson(const Model& model) {
   m["segments"] = segments;
   json joints = json::array();
   for (const Joint& j : model.joints()) {
-    joints.push_back({{"name", j.name}, {"type", std::string(ToString(j.type))}, {"parent", j.parent}, {"child", j.child}});
+    joints.push_back({{"name", j.name}, {"type", std::string(ToString(j.type))}, {"parent", j.parent}, {"child", j.child},
+                      {"centre_on_parent_m", Vec3Json(j.X_parent_jointP.p, kMetre)}});
   }
   m["joints"] = joints;
   json sensors = json::array();
@@ -155,6 +161,11 @@ json ModelJson(const Model& model) {
                        {"position", MeasuresPosition(s.kind)},
                        {"orientation", MeasuresOrientation(s.kind)},
                        {"position_on_segment_m", Vec3Json(s.X_segment_sensor.p, kMetre)}});
+    if (MeasuresOrientation(s.kind)) {
+      json q = json::array();
+      AppendQuat(q, s.X_segment_sensor.R);
+      sensors.back()["orientation_on_segment"] = std::move(q);
+    }
   }
   m["sensors"] = sensors;
   return m;
@@ -193,6 +204,17 @@ std::optional<double> Interpolate(const io::NumericTable& ref, int col, double t
   return (1.0 - u) * v0 + u * ref.values(static_cast<Eigen::Index>(i + 1), col);
 }
 
+// The reference's column for a label: the same name, else OpenSim's name for it (an
+// OpenSim .mot has pelvis_list where kinefit's clinical columns say pelvis_obliquity).
+int ReferenceColumn(const io::NumericTable& ref, const std::string& label) {
+  static constexpr std::pair<std::string_view, std::string_view> kOpenSimNames[] = {{"pelvis_obliquity", "pelvis_list"}};
+  if (const int c = ref.Column(label); c >= 0) return c;
+  for (const auto& [ours, theirs] : kOpenSimNames) {
+    if (label == ours) return ref.Column(std::string(theirs));
+  }
+  return -1;
+}
+
 // --- Gait cycles (docs/report.md) ------------------------------------------------------
 
 constexpr int kCyclePoints = 101;  // 0, 1, ..., 100 % of the cycle
@@ -205,6 +227,44 @@ double At(const std::vector<double>& time, const std::vector<double>& series, do
   if (i + 1 >= time.size()) return series[i];
   const double u = (t - time[i]) / (time[i + 1] - time[i]);
   return (1.0 - u) * series[i] + u * series[i + 1];
+}
+
+// A normative band (docs/report.md, "Normative band"): `percent,<quantity>_mean,
+// <quantity>_sd,...` rows over the cycle, resampled to the report's 0..100 %.
+json NormalJson(const fs::path& path, int points) {
+  const Csv csv = ReadCsv(path, "percent");
+  if (csv.rows.size() < 2) throw InputError::InFile(csv.file, "needs at least two rows (percent of the gait cycle, 0 to 100)");
+  std::vector<double> pct;
+  for (std::size_t r = 0; r < csv.rows.size(); ++r) {
+    const auto p = csv.Number(r, 0);
+    if (!p || *p < 0.0 || *p > 100.0 || (!pct.empty() && *p <= pct.back())) {
+      throw InputError::AtLine(csv.file, csv.line_of_row[r], "expected a percent of the cycle in 0..100, increasing from row to row");
+    }
+    pct.push_back(*p);
+  }
+  json curves = json::object();
+  for (std::size_t c = 1; c < csv.header.size(); ++c) {
+    const std::string name(Trim(csv.header[c]));
+    if (!name.ends_with("_mean")) continue;
+    const std::string quantity = name.substr(0, name.size() - 5);
+    const int sd_col = csv.Column(quantity + "_sd");
+    if (sd_col < 0) throw InputError::InFile(csv.file, "has '" + name + "' but no '" + quantity + "_sd' column");
+    std::vector<double> mean(csv.rows.size()), sd(csv.rows.size());
+    for (std::size_t r = 0; r < csv.rows.size(); ++r) {
+      const auto m = csv.Number(r, static_cast<int>(c)), d = csv.Number(r, sd_col);
+      mean[r] = m ? *m : NAN;
+      sd[r] = d ? *d : NAN;
+    }
+    json jm = json::array(), jd = json::array();
+    for (int p = 0; p < points; ++p) {
+      const double at = 100.0 * p / (points - 1), m = At(pct, mean, at), d = At(pct, sd, at);
+      jm.push_back(std::isfinite(m) ? json(Round(m, kAngle)) : json(nullptr));
+      jd.push_back(std::isfinite(d) ? json(Round(d, kAngle)) : json(nullptr));
+    }
+    curves[quantity] = {{"mean", std::move(jm)}, {"sd", std::move(jd)}};
+  }
+  if (curves.empty()) throw InputError::InFile(csv.file, "has no '<quantity>_mean' and '<quantity>_sd' columns (e.g. knee_angle_mean,knee_angle_sd)");
+  return {{"path", path.string()}, {"curves", std::move(curves)}};
 }
 
 json MeanSd(const std::vector<double>& v, double per_unit) {
@@ -438,10 +498,10 @@ json BuildReportData(const ReportInput& in) {
     notes.push_back("summary.json names no measurements: measured sensors are not shown (give --data)");
   }
 
-  // The 3D view's motion: world positions computed here, so the page does no kinematics
-  // beyond placing each segment's shape at its pose.
-  json seg_poses = json::array(), centres = json::array(), body = json::array(), body_q = json::array(),
-       measured = json::array(), measured_q = json::array();
+  // The 3D view's motion: segment poses and the measured sensors. The page places joint
+  // centres and body sensors on their segments itself (model offsets), which halves the
+  // page; the bounds cover all of them.
+  json seg_poses = json::array(), measured = json::array(), measured_q = json::array();
   Vec3 lo = Vec3::Constant(1e9), hi = Vec3::Constant(-1e9);
   auto grow = [&](const Vec3& p) {
     lo = lo.cwiseMin(p);
@@ -456,23 +516,14 @@ json BuildReportData(const ReportInput& in) {
     }
     seg_poses.push_back(std::move(flat));
   }
-  for (const Joint& j : model.joints()) {
-    json flat = json::array();
-    for (std::size_t f = 0; f < nf; ++f) {
-      const Vec3 c = X[f][static_cast<std::size_t>(j.parent)] * j.X_parent_jointP.p;
-      AppendPoint(flat, c);
-      grow(c);
-    }
-    centres.push_back(std::move(flat));
+  for (std::size_t f = 0; f < nf; ++f) {
+    for (const Joint& j : model.joints()) grow(X[f][static_cast<std::size_t>(j.parent)] * j.X_parent_jointP.p);
   }
   for (std::size_t s = 0; s < nsen; ++s) {
     const Sensor& sensor = model.sensors()[s];
-    json bp = json::array(), bq = json::array(), mp = json::array(), mq = json::array();
+    json mp = json::array(), mq = json::array();
     for (std::size_t f = 0; f < nf; ++f) {
-      const Pose P = X[f][static_cast<std::size_t>(sensor.segment)] * sensor.X_segment_sensor;
-      AppendPoint(bp, P.p);
-      grow(P.p);
-      if (MeasuresOrientation(sensor.kind)) AppendQuat(bq, P.R);
+      grow(X[f][static_cast<std::size_t>(sensor.segment)] * sensor.X_segment_sensor.p);
       const Sample* sample = nullptr;
       if (data && data_column[s] >= 0 && data_frame[f] >= 0) {
         const Sample& x = data->at(static_cast<std::size_t>(data_frame[f]), static_cast<std::size_t>(data_column[s]));
@@ -496,15 +547,10 @@ json BuildReportData(const ReportInput& in) {
         else AppendNulls(mq, 4);
       }
     }
-    body.push_back(std::move(bp));
-    body_q.push_back(bq.empty() ? json(nullptr) : std::move(bq));
     measured.push_back(mp.empty() ? json(nullptr) : std::move(mp));
     measured_q.push_back(mq.empty() ? json(nullptr) : std::move(mq));
   }
   out["motion"] = {{"segment_poses", seg_poses},
-                   {"joint_centres", centres},
-                   {"body_sensors", body},
-                   {"body_sensor_quats", body_q},
                    {"measured_sensors", measured},
                    {"measured_sensor_quats", measured_q},
                    {"bounds_m", json::array({Round(lo.x(), kMetre), Round(lo.y(), kMetre), Round(lo.z(), kMetre), Round(hi.x(), kMetre),
@@ -551,7 +597,7 @@ json BuildReportData(const ReportInput& in) {
     }
     angle_values.push_back(std::move(values));
     angle_series.push_back(mine);
-    const int rc = ref ? ref->Column(label) : -1;
+    const int rc = ref ? ReferenceColumn(*ref, label) : -1;
     if (rc < 0) {
       ref_values.push_back(nullptr);
       continue;
@@ -574,6 +620,10 @@ json BuildReportData(const ReportInput& in) {
   }
 
   if (json gait = GaitJson(model, time, X, data, angle_series, notes); !gait.is_null()) out["gait"] = std::move(gait);
+  if (!in.normal.empty()) {
+    out["normal"] = NormalJson(in.normal, kCyclePoints);  // asked for: its errors are the caller's
+    if (!out.contains("gait")) notes.push_back("the normative band is not shown: the trial has no whole gait cycle");
+  }
 
   // Per-sensor errors: sensor_errors.csv's empty cells are frames without a sample.
   const Csv errors = ReadCsv(dir / "sensor_errors.csv");

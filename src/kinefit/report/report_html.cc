@@ -1,6 +1,11 @@
 // The page: the embedded template (report/web/, built and embedded at build time) with
-// the report's JSON inlined, and writing it.
+// the report's JSON inlined, its numeric arrays packed, and writing it.
 #include "kinefit/report/report.h"
+
+#include <zlib.h>
+
+#include <cmath>
+#include <cstdint>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
@@ -10,14 +15,170 @@ namespace kinefit {
 namespace {
 // The template holds this once, inside <script type="application/json">; build.mjs checks.
 constexpr std::string_view kDataPlaceholder = "@@KINEFIT_REPORT_DATA@@";
+
+// --- Packed numeric arrays (docs/report.md, "The embedded data") ----------------------
+// Long arrays of numbers are the bulk of a report (~200 values per frame). Each becomes
+// {"$packed": [first, count, stride, exponent, order]}: its values times 10^exponent are
+// integers (the smallest exponent that gives every value back exactly), stored column by
+// column (`stride` interleaved columns: x y z per frame) as differences of the given
+// order (1: from the previous value; 2: from the previous difference, for smooth
+// curves), zigzag-coded plus one (0 is null; nulls leave the state as it was). All
+// arrays share one stream of uint32 whose four byte planes are gzip-compressed and
+// base64-coded: smooth motion makes small differences, whose high bytes are zeros that
+// compress to almost nothing.
+constexpr std::size_t kPackMinValues = 32;
+constexpr int kMaxExponent = 9;
+constexpr double kPow10[kMaxExponent + 1] = {1, 10, 100, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
+
+struct PackStream {
+  std::size_t frames = 0;       // length of time_s: arrays of frames*k values have stride k
+  std::vector<uint32_t> codes;  // the shared stream
+};
+
+// The smallest exponent that represents every value of `a` exactly, or -1.
+int ExactExponent(const nlohmann::json& a) {
+  for (int k = 0; k <= kMaxExponent; ++k) {
+    bool exact = true;
+    for (const auto& v : a) {
+      if (v.is_null()) continue;
+      const double x = v.get<double>();
+      const double q = std::round(x * kPow10[k]);
+      if (std::abs(q) > 9e15 || q / kPow10[k] != x) {
+        exact = false;
+        break;
+      }
+    }
+    if (exact) return k;
+  }
+  return -1;
+}
+
+bool PackableArray(const nlohmann::json& a) {
+  if (!a.is_array() || a.size() < kPackMinValues) return false;
+  bool any = false;
+  for (const auto& v : a) {
+    if (v.is_number()) any = true;
+    else if (!v.is_null()) return false;
+  }
+  return any;
+}
+
+// The differences of `order` of `a` (as integers times 10^exponent), column by column;
+// NaN marks a null. Their bits (log2) estimate what they cost compressed.
+std::vector<double> Differences(const nlohmann::json& a, std::size_t stride, int exponent, int order, double* bits) {
+  const std::size_t n = a.size();
+  std::vector<double> out;
+  out.reserve(n);
+  *bits = 0.0;
+  for (std::size_t c = 0; c < stride; ++c) {
+    double prev = 0.0, prev_delta = 0.0;
+    for (std::size_t i = c; i < n; i += stride) {
+      if (a[i].is_null()) {
+        out.push_back(NAN);
+        continue;
+      }
+      const double q = std::round(a[i].get<double>() * kPow10[exponent]);
+      const double delta = q - prev;
+      const double d = order == 1 ? delta : delta - prev_delta;
+      out.push_back(d);
+      *bits += std::log2(1.0 + std::abs(d));
+      prev = q;
+      prev_delta = delta;
+    }
+  }
+  return out;
+}
+
+// Appends `a` to the stream with the cheaper order; -1 (stream unchanged) when a
+// difference is too large for 32 bits.
+int AppendPacked(const nlohmann::json& a, std::size_t stride, int exponent, PackStream& s) {
+  double bits1 = 0.0, bits2 = 0.0;
+  std::vector<double> d1 = Differences(a, stride, exponent, 1, &bits1);
+  std::vector<double> d2 = Differences(a, stride, exponent, 2, &bits2);
+  const int order = bits2 < 0.9 * bits1 ? 2 : 1;
+  const std::vector<double>& d = order == 1 ? d1 : d2;
+  for (double x : d) {
+    if (std::isfinite(x) && std::abs(x) >= 2147483647.0) return -1;
+  }
+  for (double x : d) {
+    if (!std::isfinite(x)) {
+      s.codes.push_back(0);
+      continue;
+    }
+    const auto di = static_cast<int64_t>(x);
+    const auto zigzag = static_cast<uint64_t>(di < 0 ? -2 * di - 1 : 2 * di);
+    s.codes.push_back(static_cast<uint32_t>(zigzag + 1));
+  }
+  return order;
+}
+
+void PackArrays(nlohmann::json& j, PackStream& s) {
+  if (PackableArray(j)) {
+    const std::size_t stride = s.frames > 0 && j.size() % s.frames == 0 ? j.size() / s.frames : 1;
+    const int exponent = ExactExponent(j);
+    const std::size_t first = s.codes.size();
+    const int order = exponent >= 0 ? AppendPacked(j, stride, exponent, s) : -1;
+    if (order > 0) j = nlohmann::json{{"$packed", {first, j.size(), stride, exponent, order}}};
+    return;
+  }
+  if (j.is_array() || j.is_object()) {
+    for (auto& v : j) PackArrays(v, s);
+  }
+}
+
+std::string Gzip(const std::string& bytes) {
+  z_stream z{};
+  // 15 + 16: a gzip header, which the browser's DecompressionStream("gzip") reads.
+  if (deflateInit2(&z, 9, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) throw Error("zlib: deflateInit2 failed");
+  std::string out(deflateBound(&z, bytes.size()), '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
+  z.avail_in = static_cast<uInt>(bytes.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = static_cast<uInt>(out.size());
+  const int rc = deflate(&z, Z_FINISH);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  if (rc != Z_STREAM_END) throw Error("zlib: deflate did not finish");
+  return out;
+}
+
+std::string Base64(const std::string& bytes) {
+  static constexpr char kDigits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t v = static_cast<uint8_t>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<uint8_t>(bytes[i + 1]) << 8;
+    if (i + 2 < bytes.size()) v |= static_cast<uint8_t>(bytes[i + 2]);
+    out.push_back(kDigits[(v >> 18) & 63]);
+    out.push_back(kDigits[(v >> 12) & 63]);
+    out.push_back(i + 1 < bytes.size() ? kDigits[(v >> 6) & 63] : '=');
+    out.push_back(i + 2 < bytes.size() ? kDigits[v & 63] : '=');
+  }
+  return out;
+}
 }  // namespace
+
+nlohmann::json PackReportData(nlohmann::json data) {
+  PackStream s;
+  if (data.contains("time_s") && data["time_s"].is_array()) s.frames = data["time_s"].size();
+  PackArrays(data, s);
+  if (s.codes.empty()) return data;
+  const std::size_t n = s.codes.size();
+  std::string planes(4 * n, '\0');
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t b = 0; b < 4; ++b) planes[b * n + i] = static_cast<char>((s.codes[i] >> (8 * b)) & 0xff);
+  }
+  data["$packed_stream"] = {{"values", n}, {"gzip_base64", Base64(Gzip(planes))}};
+  return data;
+}
 
 std::string RenderReportHtml(const nlohmann::json& data) {
   const std::string_view page = ReportTemplate();
   const std::size_t at = page.find(kDataPlaceholder);
   if (at == std::string_view::npos) throw Error("the embedded report template has no data placeholder (a broken build)");
   // Invalid UTF-8 in a file name must not make the report fail; it becomes U+FFFD.
-  const std::string text = data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  const std::string text = PackReportData(data).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   std::string html;
   html.reserve(page.size() + text.size() + text.size() / 64);
   html.append(page.substr(0, at));
