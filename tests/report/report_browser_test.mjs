@@ -426,6 +426,30 @@ try {
   await walkPage.locator('#gait').screenshot({ path: join(shots, 'report-gait.png') });
   await walkPage.close();
 
+  // --- The gait2354 walk (real markers, ../shared): its one right cycle ----------------
+  const gait2354 = new URL('../../../shared/data/gait/opensim-gait2354/subject01_walk1.trc', import.meta.url).pathname;
+  if (existsSync(gait2354)) {
+    // Exit 4: a frame of this real trial fits poorly (flagged); the report is written.
+    try {
+      run(kinefit, ['ik', '--data', gait2354, '--map', 'gait2354', '-o', 'gait2354-ik']);
+    } catch (e) {
+      if (e.status !== 4) throw e;
+    }
+    const realFile = join(work, 'gait2354-ik', 'report.html');
+    const real = await embeddedData(readFileSync(realFile, 'utf8'));
+    const realPage = await checkCommon('gait2354 walk', realFile, real);
+    const rg = await realPage.evaluate(() => window.kinefitReport.gait);
+    // As RealGaitCycles finds them: right strikes at 0.6 and 1.83 s, the left one's next
+    // strike too close to the end.
+    check(rg && rg.cycles.right === 1 && rg.cycles.left === 0, 'the gait2354 walk has its one right cycle and no left one', JSON.stringify(rg && rg.cycles));
+    const realTitles = (await realPage.evaluate(() => window.kinefitReport.plots)).filter((p) => p.section === 'angles').map((p) => p.title);
+    check(realTitles.includes('Knee flexion (+) / extension'), 'the gait2354 walk\'s plots have clinical names', realTitles.slice(0, 8).join(' | '));
+    await realPage.screenshot({ path: join(shots, 'report-gait2354.png'), fullPage: false });
+    await realPage.close();
+  } else {
+    console.log(`     (no ${gait2354}: the gait2354 walk's report is not checked)`);
+  }
+
   // --- A 10-minute walk at 50 Hz: size, opening time, its cycles ---------------------
   const stride = walk.gait.sides.find((x) => x.side === 'left').cycles[1];
   const long = repeatStride(readFileSync(join(work, 'walk-data', 'truth.mot'), 'utf8'), stride.start_s, stride.end_s, 600, 50);

@@ -81,13 +81,23 @@ Vec3 Point(const json& flat, std::size_t f) {
 
 Vec3 Vec(const json& a) { return {a[0].get<double>(), a[1].get<double>(), a[2].get<double>()}; }
 
-// A point given on segment `seg` in world coordinates at frame f, as the page places it:
-// the segment's pose from the data (x y z qw qx qy qz per frame) applied to the offset.
-Vec3 OnSegment(const json& d, std::size_t seg, const Vec3& p_segment, std::size_t f) {
+// The segment's pose at frame f as the page computes it: x y z qw qx qy qz per frame, or
+// for a segment on its parent joint qw qx qy qz, its origin from the parent's pose.
+Pose SegmentPose(const json& d, std::size_t seg, std::size_t f) {
   const json& pose = d["motion"]["segment_poses"][seg];
+  if (d["motion"]["segment_on_parent_joint"][seg].get<bool>()) {
+    const json& joint = d["model"]["joints"][d["model"]["segments"][seg]["parent_joint"].get<std::size_t>()];
+    const Quat q(pose[4 * f].get<double>(), pose[4 * f + 1].get<double>(), pose[4 * f + 2].get<double>(), pose[4 * f + 3].get<double>());
+    const Pose parent = SegmentPose(d, joint["parent"].get<std::size_t>(), f);
+    const Mat3 R = q.normalized().toRotationMatrix();
+    return Pose{R, parent * Vec(joint["centre_on_parent_m"]) - R * Vec(joint["centre_on_child_m"])};
+  }
   const Quat q(pose[7 * f + 3].get<double>(), pose[7 * f + 4].get<double>(), pose[7 * f + 5].get<double>(), pose[7 * f + 6].get<double>());
-  return Vec3(pose[7 * f].get<double>(), pose[7 * f + 1].get<double>(), pose[7 * f + 2].get<double>()) + q.normalized() * p_segment;
+  return Pose{q.normalized().toRotationMatrix(), Vec3(pose[7 * f].get<double>(), pose[7 * f + 1].get<double>(), pose[7 * f + 2].get<double>())};
 }
+
+// A point given on segment `seg` in world coordinates at frame f, as the page places it.
+Vec3 OnSegment(const json& d, std::size_t seg, const Vec3& p_segment, std::size_t f) { return SegmentPose(d, seg, f) * p_segment; }
 
 TEST(ReportData, EverySeriesHasOneValuePerFrame) {
   const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
@@ -113,7 +123,14 @@ TEST(ReportData, EverySeriesHasOneValuePerFrame) {
 
   const json& m = d["motion"];
   ASSERT_EQ(m["segment_poses"].size(), nseg);
-  for (const auto& s : m["segment_poses"]) EXPECT_EQ(s.size(), 7 * nf);
+  ASSERT_EQ(m["segment_on_parent_joint"].size(), nseg);
+  int on_joint = 0;
+  for (std::size_t s = 0; s < nseg; ++s) {
+    const bool follows = m["segment_on_parent_joint"][s].get<bool>();
+    on_joint += follows;
+    EXPECT_EQ(m["segment_poses"][s].size(), (follows ? 4 : 7) * nf);
+  }
+  EXPECT_EQ(on_joint, static_cast<int>(nseg) - 1) << "rigid joints: every segment but the root follows its parent";
   EXPECT_FALSE(m.contains("joint_centres")) << "the page places joint centres on their segments";
   for (const auto& j : d["model"]["joints"]) EXPECT_EQ(j["centre_on_parent_m"].size(), 3);
   ASSERT_EQ(m["measured_sensors"].size(), ns);
@@ -174,7 +191,7 @@ TEST(ReportData, JointCentresAndSensorsAreWhereTheyShouldBe) {
       // The measured point is the data's sample; its distance from the body sensor is the
       // error the run wrote.
       const Vec3 measured = Point(m["measured_sensors"][s], f);
-      EXPECT_NEAR((measured - r.synth.measurements.at(f, s).p_world).norm(), 0.0, 1e-5);
+      EXPECT_NEAR((measured - r.synth.measurements.at(f, s).p_world).norm(), 0.0, 0.9e-4) << "rounded to 0.1 mm";
       const json& sensor = d["model"]["sensors"][s];
       const Vec3 body = OnSegment(d, sensor["segment"].get<std::size_t>(), Vec(sensor["position_on_segment_m"]), f);
       const double gap_mm = (measured - body).norm() * 1e3;
@@ -182,7 +199,7 @@ TEST(ReportData, JointCentresAndSensorsAreWhereTheyShouldBe) {
     }
   }
   EXPECT_LT(worst_centre, 0.01) << "tracked joint centres within 1 cm of the truth (1 mm noise)";
-  EXPECT_LT(worst_error, 0.05) << "mm; only rounding separates the drawn error vectors from sensor_errors.csv";
+  EXPECT_LT(worst_error, 0.4) << "mm; only rounding (0.1 mm, quaternions 1e-4, down the chain of segments) separates the drawn error vectors from sensor_errors.csv";
 }
 
 TEST(ReportData, ReferenceOverlaysTheTrackedAngles) {
@@ -490,11 +507,13 @@ TEST(ReportHtml, PackingGivesBackEveryValueExactly) {
   const json packed = PackReportData(d);
   ASSERT_TRUE(packed.contains("$packed_stream"));
   EXPECT_TRUE(packed["motion"]["segment_poses"][0].contains("$packed")) << "the long arrays are packed";
-  EXPECT_EQ(packed["motion"]["segment_poses"][0]["$packed"][4], 2) << "smooth poses: second differences";
+  int second_order = 0;
+  for (const auto& a : packed["angles"]["reference"]) second_order += a["$packed"][4] == 2;
+  EXPECT_GT(second_order, 0) << "smooth curves (the exact reference): second differences";
   EXPECT_EQ(packed["frames"]["failed"]["$packed"][4], 1) << "flags: first differences";
   EXPECT_EQ(packed["motion"]["bounds_m"], d["motion"]["bounds_m"]) << "short arrays stay as they are";
   EXPECT_EQ(UnpackAll(packed), d) << "lossless: the same numbers, nulls where they were";
-  EXPECT_LT(packed.dump().size() * 4, d.dump().size()) << "and at least 4 times smaller";
+  EXPECT_LT(packed.dump().size() * 3, d.dump().size()) << "and at least 3 times smaller (a short trial; 10 minutes: ~8 times)";
 }
 
 TEST(ReportHtml, PackingKeepsWhatItCannotRepresent) {

@@ -79,7 +79,6 @@ export function angleSection(parent, data, plots, bands) {
   sec.append(
     el('p', { class: 'note' }, `Left red, right green, one plot per quantity.${refNote} Shaded: sensor dropouts, re-initialised, poorly fitting and failed frames. Drag across a plot to zoom all of them, double-click to see the whole trial.`),
   );
-  sec.append(romTable(data, quantities));
   const grid = el('div', { class: 'plot-grid' });
   sec.append(grid);
   for (const q of quantities) {
@@ -94,7 +93,7 @@ export function angleSection(parent, data, plots, bands) {
       series.push({ label: `${name ? `${name} ` : ''}reference`, values: ref, color: REF_COLORS[side], dash: [5, 4], width: 1.2 });
       diffs.push({
         label: `${name ? `${name} ` : ''}difference`,
-        values: a.values[k].map((v, f) => (ref[f] === null ? null : v - ref[f])),
+        values: difference(a.values[k], ref),
         color: SIDE_COLORS[side],
         width: 1.0,
       });
@@ -105,6 +104,13 @@ export function angleSection(parent, data, plots, bands) {
       plots.add({ container: grid, parent: cell, section: 'angle-differences', title: `${q.title}: kinefit − reference`, series: diffs, axes: { y: q.unit }, bands, height: 80 });
     }
   }
+  sec.append(el('h3', {}, 'Range of motion per angle and side' + (a.reference ? ', and the differences from the reference' : '')), romTable(data, quantities));
+}
+
+// v − ref per frame; null where the reference has none.
+function difference(v, ref) {
+  if (ref instanceof Float64Array) return v.map((x, f) => x - ref[f]);
+  return Array.from(v, (x, f) => (ref[f] === null ? null : x - ref[f]));
 }
 
 // Range of motion per angle and side, and the differences from the reference.

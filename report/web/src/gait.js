@@ -109,7 +109,7 @@ export function gaitSection(parent, data) {
       const bands = [];
       const normal = data.normal && data.normal.curves[q.quantity];
       if (normal) {
-        const at = (sign) => normal.mean.map((m, p) => (m === null || normal.sd[p] === null ? null : m + sign * normal.sd[p]));
+        const at = (sign) => Array.from(normal.mean, (m, p) => (m === null || normal.sd[p] === null ? null : m + sign * normal.sd[p]));
         series.push({ label: 'normal +SD', stroke: NORMAL_STYLE.line, width: 0.5, points: { show: false }, value: () => '' });
         series.push({ label: 'normal -SD', stroke: NORMAL_STYLE.line, width: 0.5, points: { show: false }, value: () => '' });
         values.push(at(1), at(-1));
@@ -120,7 +120,7 @@ export function gaitSection(parent, data) {
         if (!side.cycles.length || k === undefined) continue;
         const style = SIDE_STYLE[side.side];
         const mean = side.mean[k], sd = side.sd[k];
-        const at = (sign) => mean.map((m, p) => (m === null || sd[p] === null ? null : m + sign * sd[p]));
+        const at = (sign) => Array.from(mean, (m, p) => (m === null || sd[p] === null ? null : m + sign * sd[p]));
         const first = series.length;
         series.push({ label: `${side.side} mean`, stroke: style.color, width: 1.6, points: { show: false } });
         series.push({ label: `${side.side} +SD`, stroke: style.band, width: 0.5, points: { show: false }, value: () => '' });

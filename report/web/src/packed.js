@@ -12,23 +12,31 @@ async function gunzip(base64) {
   return new Uint8Array(await new Response(stream).arrayBuffer());
 }
 
-// [first, count, stride, exponent, order]: see report_html.cc.
+// [first, count, stride, exponent, order]: see report_html.cc. An array without nulls
+// stays a Float64Array (millions of values: making plain arrays of them would take
+// seconds); one with nulls becomes a plain array with nulls where they were.
 function decodeArray([first, count, stride, exponent, order], codes) {
-  const out = new Array(count).fill(null);
+  const values = new Float64Array(count);
   const scale = POW10[exponent];
   let at = first;
   for (let c = 0; c < stride; c++) {
     let prev = 0, delta = 0;
     for (let i = c; i < count; i += stride) {
       const u = codes[at++];
-      if (u === 0) continue;
+      if (u === 0) {
+        values[i] = NaN;
+        continue;
+      }
       const z = u - 1;
-      const d = z % 2 ? -(z + 1) / 2 : z / 2;
+      const d = z & 1 ? -(z + 1) / 2 : z / 2;
       delta = order === 2 ? delta + d : d;
       prev += delta;
-      out[i] = prev / scale;
+      values[i] = prev / scale;
     }
   }
+  if (!values.some(Number.isNaN)) return values;
+  const out = [];
+  for (let i = 0; i < count; i++) out.push(Number.isNaN(values[i]) ? null : values[i]);
   return out;
 }
 
@@ -39,7 +47,8 @@ function replacePacked(node, codes) {
   return node;
 }
 
-// The report's data as BuildReportData made it: every packed array back as numbers and nulls.
+// The report's data as BuildReportData made it: every packed array back as numbers and
+// nulls (a Float64Array when it has no null).
 export async function unpackReportData(data) {
   const stream = data.$packed_stream;
   if (!stream) return data;

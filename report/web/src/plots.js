@@ -2,7 +2,9 @@
 // across plots, shaded intervals (dropouts, flagged frames) and a playhead that follows
 // the report's current frame; clicking a plot moves the current frame there. Dragging
 // zooms every plot to the dragged time span, a double click shows the whole trial again;
-// each plot exports its shown curves as CSV and its picture as PNG.
+// each plot exports its shown curves as CSV and its picture as PNG. A long trial is drawn
+// from an overview (each series' minimum and maximum per pixel column); zoomed in far
+// enough, a plot draws every sample of its span.
 import uPlot from 'uplot';
 
 // Colours of the shaded intervals, by kind (the key in the diagnostics section uses them).
@@ -156,9 +158,18 @@ export class PlotSet {
       legend: { show: true, live: true },
       plugins: [bandsPlugin(spec.bands ?? [])],
       // The playhead is placed once uPlot knows its scales (after each draw and resize).
-      hooks: { draw: [() => this.placePlayhead(plot)], setScale: [(u, key) => key === 'x' && this.zoomAll(u)] },
+      hooks: {
+        draw: [() => this.placePlayhead(plot)],
+        setScale: [(u, key) => {
+          if (key !== 'x') return;
+          this.showSpan(plot);
+          this.zoomAll(u);
+        }],
+      },
     };
-    const u = new uPlot(opts, [time, ...spec.series.map((s) => s.values)], el);
+    plot.full = [time, ...spec.series.map((s) => s.values)];
+    plot.buckets = opts.width;
+    const u = new uPlot(opts, overview(plot.full, 0, time.length - 1, plot.buckets), el);
     el.style.minHeight = '';
     const playhead = document.createElement('div');
     playhead.className = 'playhead';
@@ -170,16 +181,38 @@ export class PlotSet {
       if (down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 3) return;
       this.timeline.setTime(u.posToVal(e.offsetX, 'x'));
     });
+    // A double click shows the whole trial (uPlot's own would fit the zoomed data).
+    u.over.addEventListener('dblclick', () => u.setScale('x', { min: time[0], max: time[time.length - 1] }));
     u.over.addEventListener('mouseenter', () => (plot.hovered = true));
     u.over.addEventListener('mouseleave', () => {
       plot.hovered = false;
       // uPlot blanks the legend as the mouse leaves; show the current frame again after it.
-      setTimeout(() => !plot.hovered && u.setLegend({ idx: this.timeline.frame }), 0);
+      setTimeout(() => !plot.hovered && this.legendAtFrame(plot), 0);
     });
     plot.u = u;
     plot.playhead = playhead;
     this.placePlayhead(plot);
-    u.setLegend({ idx: this.timeline.frame });
+    this.legendAtFrame(plot);
+  }
+
+  // The legend at the current frame: its index in the data the plot holds now.
+  legendAtFrame(plot) {
+    const t = this.timeline.time[this.timeline.frame];
+    plot.u.setLegend({ idx: plot.u.data[0].length === plot.full[0].length ? this.timeline.frame : plot.u.valToIdx(t) });
+  }
+
+  // After a zoom: the span's samples, all of them when they are few enough, else its overview.
+  showSpan(plot) {
+    const u = plot.u;
+    if (!u || plot.swapping) return;
+    const time = plot.full[0];
+    const { min, max } = u.scales.x;
+    const i0 = Math.max(0, lowerBound(time, min) - 1), i1 = Math.min(time.length - 1, lowerBound(time, max));
+    const data = overview(plot.full, i0, i1, plot.buckets);
+    if (data === u.data || (data[0].length === u.data[0].length && data[0][0] === u.data[0][0])) return;
+    plot.swapping = true;
+    u.setData(data, false);
+    plot.swapping = false;
   }
 
   // Every drawn plot shows the time span that one was zoomed (or reset) to.
@@ -197,7 +230,7 @@ export class PlotSet {
   csvOf(plot) {
     const time = this.timeline.time;
     const { min, max } = plot.u ? plot.u.scales.x : { min: time[0], max: time[time.length - 1] };
-    const cols = plot.u ? plot.u.data.slice(1) : [];
+    const cols = plot.full ? plot.full.slice(1) : [];
     const rows = [['time_s', ...plot.labels].map(csvCell).join(',')];
     for (let i = 0; i < time.length; i++) {
       if (time[i] < min || time[i] > max) continue;
@@ -228,7 +261,7 @@ export class PlotSet {
 
   // Away from the mouse, the legends show the values at the current frame.
   updateLegends() {
-    for (const p of this.plots) if (p.u && !p.hovered) p.u.setLegend({ idx: this.timeline.frame });
+    for (const p of this.plots) if (p.u && !p.hovered) this.legendAtFrame(p);
   }
 
   updatePlayheads() {
@@ -244,6 +277,46 @@ export class PlotSet {
     }
     this.updatePlayheads();
   }
+}
+
+// The first index with time[i] >= t.
+function lowerBound(time, t) {
+  let lo = 0, hi = time.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (time[mid] < t) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+// full = [time, ...series] over frames i0..i1: itself (or its slice) when it has at most
+// 4 samples per bucket, else per bucket two points carrying each series' minimum and
+// maximum in the order they occur (nulls only where a whole bucket has none).
+export function overview(full, i0, i1, buckets) {
+  const n = i1 - i0 + 1;
+  if (n <= 4 * buckets) return i0 === 0 && i1 === full[0].length - 1 ? full : full.map((a) => a.slice(i0, i1 + 1));
+  const per = n / buckets;
+  const out = full.map(() => new Array(2 * buckets));
+  const time = full[0];
+  for (let b = 0; b < buckets; b++) {
+    const a = i0 + Math.floor(b * per), z = Math.min(i1, i0 + Math.floor((b + 1) * per) - 1);
+    out[0][2 * b] = time[a];
+    out[0][2 * b + 1] = time[z];
+    for (let k = 1; k < full.length; k++) {
+      const v = full[k];
+      let lo = null, hi = null, loAt = 0, hiAt = 0;
+      for (let i = a; i <= z; i++) {
+        const x = v[i];
+        if (x === null || x === undefined) continue;
+        if (lo === null || x < lo) { lo = x; loAt = i; }
+        if (hi === null || x > hi) { hi = x; hiAt = i; }
+      }
+      out[k][2 * b] = loAt <= hiAt ? lo : hi;
+      out[k][2 * b + 1] = loAt <= hiAt ? hi : lo;
+    }
+  }
+  return out;
 }
 
 const csvCell = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);

@@ -213,14 +213,9 @@ export function createView(container, data, timeline) {
 
   const q = new Quaternion();
   const tmp = new Vector3();
+  const placeSegments = segmentPlacer(data, segGroups);
   function update(f) {
-    const poses = motion.segment_poses;
-    for (let s = 0; s < segGroups.length; s++) {
-      const p = poses[s];
-      const k = f * 7;
-      segGroups[s].position.set(p[k], p[k + 1], p[k + 2]);
-      segGroups[s].quaternion.set(p[k + 4], p[k + 5], p[k + 6], p[k + 3]);
-    }
+    placeSegments(f);
     scene.updateMatrixWorld();
     for (let s = 0; s < bodies.length; s++) bodies[s].getWorldPosition(bodyWorld[s]);
     followSubject(f);
@@ -263,12 +258,7 @@ export function createView(container, data, timeline) {
     return out.set(p[f * 7], p[f * 7 + 1], p[f * 7 + 2]);
   };
   const subjectSize = (() => {
-    const poses = motion.segment_poses;
-    for (let s = 0; s < segGroups.length; s++) {
-      const p = poses[s];
-      segGroups[s].position.set(p[0], p[1], p[2]);
-      segGroups[s].quaternion.set(p[4], p[5], p[6], p[3]);
-    }
+    placeSegments(0);
     scene.updateMatrixWorld();
     const lo3 = new Vector3(Infinity, Infinity, Infinity), hi3 = new Vector3(-Infinity, -Infinity, -Infinity), w = new Vector3();
     for (const m of [...joints, ...bodies]) {
@@ -402,6 +392,32 @@ export function createView(container, data, timeline) {
     return [r.left + ((v.x + 1) / 2) * r.width, r.top + ((1 - v.y) / 2) * r.height];
   }
   return { state, probe, screenOfSensor, canvas: renderer.domElement, renderNow };
+}
+
+// Places every segment group at frame f: x y z qw qx qy qz per frame, or for a segment on
+// its parent joint (motion.segment_on_parent_joint) qw qx qy qz, its origin where its
+// joint centre meets the parent's: parent pose · centre_on_parent − R · centre_on_child.
+function segmentPlacer(data, groups) {
+  const { segments, joints } = data.model;
+  const poses = data.motion.segment_poses;
+  const onJoint = data.motion.segment_on_parent_joint ?? segments.map(() => false);
+  const depth = (s) => (onJoint[s] ? 1 + depth(joints[segments[s].parent_joint].parent) : 0);
+  const order = segments.map((_, s) => s).sort((a, b) => depth(a) - depth(b));
+  const v = new Vector3();
+  return (f) => {
+    for (const s of order) {
+      const p = poses[s], g = groups[s];
+      if (!onJoint[s]) {
+        g.position.set(p[f * 7], p[f * 7 + 1], p[f * 7 + 2]);
+        g.quaternion.set(p[f * 7 + 4], p[f * 7 + 5], p[f * 7 + 6], p[f * 7 + 3]);
+        continue;
+      }
+      const j = joints[segments[s].parent_joint], parent = groups[j.parent];
+      g.quaternion.set(p[f * 4 + 1], p[f * 4 + 2], p[f * 4 + 3], p[f * 4]);
+      g.position.copy(parent.position).add(v.set(...j.centre_on_parent_m).applyQuaternion(parent.quaternion));
+      g.position.sub(v.set(...j.centre_on_child_m).applyQuaternion(g.quaternion));
+    }
+  };
 }
 
 // The calibration's joint centres (a ring-like ball) and functional axes (a line through

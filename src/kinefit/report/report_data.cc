@@ -30,11 +30,12 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Numbers are rounded to well below what a reader can see (positions 0.01 mm, angles
-// 0.001°, errors and diagnostics 0.01 mm / 0.01° / 0.01 µs): every digit more costs
-// about 3 bits per value in the packed page (report_html.cc).
+// Numbers are rounded to below what a reader can see: the model's geometry to 0.01 mm;
+// per frame, positions to 0.1 mm, quaternions to 1e-4 (0.01°), angles to 0.01°, sensor
+// errors to 0.1 mm / 0.01°, diagnostics to 0.01 mm / 0.01 µs. Every digit more costs about 3 bits per
+// value and frame in the packed page (report_html.cc, docs/report.md "Size and speed").
 double Round(double v, double per_unit) { return std::round(v * per_unit) / per_unit; }
-constexpr double kMetre = 1e5, kQuat = 1e5, kAngle = 1e3, kMm = 1e2;
+constexpr double kMetre = 1e5, kTrack = 1e4, kQuat = 1e4, kAngle = 1e2, kMm = 1e2;
 
 // A comma-separated file with a header line, as the run's writers produce it.
 struct Csv {
@@ -92,7 +93,7 @@ json Vec3Json(const Vec3& v, double per_unit) {
 }
 
 void AppendPoint(json& flat, const Vec3& v) {
-  for (int k = 0; k < 3; ++k) flat.push_back(Round(v(k), kMetre));
+  for (int k = 0; k < 3; ++k) flat.push_back(Round(v(k), kTrack));
 }
 void AppendQuat(json& flat, const Mat3& R) {
   const Quat q = QuatFromMatrix(R);
@@ -150,7 +151,8 @@ json ModelJson(const Model& model) {
   json joints = json::array();
   for (const Joint& j : model.joints()) {
     joints.push_back({{"name", j.name}, {"type", std::string(ToString(j.type))}, {"parent", j.parent}, {"child", j.child},
-                      {"centre_on_parent_m", Vec3Json(j.X_parent_jointP.p, kMetre)}});
+                      {"centre_on_parent_m", Vec3Json(j.X_parent_jointP.p, kMetre)},
+                      {"centre_on_child_m", Vec3Json(j.X_child_jointC.p, kMetre)}});
   }
   m["joints"] = joints;
   json sensors = json::array();
@@ -507,10 +509,21 @@ json BuildReportData(const ReportInput& in) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   };
+  // A segment whose origin follows from its parent's pose and its own orientation (its
+  // joint centre shared: no joint translation, no joint gap) stores only its orientation.
+  json on_joint = json::array();
   for (std::size_t s = 0; s < nseg; ++s) {
+    const int pj = model.segments()[s].parent_joint;
+    bool follows = pj >= 0 && model.joints()[static_cast<std::size_t>(pj)].parent >= 0;
+    for (std::size_t f = 0; f < nf && follows; ++f) {
+      const Joint& j = model.joints()[static_cast<std::size_t>(pj)];
+      const Vec3 p = X[f][static_cast<std::size_t>(j.parent)] * j.X_parent_jointP.p - X[f][s].R * j.X_child_jointC.p;
+      follows = (p - X[f][s].p).norm() < 1e-7;
+    }
+    on_joint.push_back(follows);
     json flat = json::array();
     for (std::size_t f = 0; f < nf; ++f) {
-      AppendPoint(flat, X[f][s].p);
+      if (!follows) AppendPoint(flat, X[f][s].p);
       AppendQuat(flat, X[f][s].R);
       grow(X[f][s].p);
     }
@@ -551,6 +564,7 @@ json BuildReportData(const ReportInput& in) {
     measured_q.push_back(mq.empty() ? json(nullptr) : std::move(mq));
   }
   out["motion"] = {{"segment_poses", seg_poses},
+                   {"segment_on_parent_joint", on_joint},
                    {"measured_sensors", measured},
                    {"measured_sensor_quats", measured_q},
                    {"bounds_m", json::array({Round(lo.x(), kMetre), Round(lo.y(), kMetre), Round(lo.z(), kMetre), Round(hi.x(), kMetre),
@@ -593,7 +607,7 @@ json BuildReportData(const ReportInput& in) {
     std::vector<double> mine(nf);
     for (std::size_t f = 0; f < nf; ++f) {
       mine[f] = mot.values(static_cast<Eigen::Index>(f), c) * scale;
-      values.push_back(Round(mine[f], angle ? kAngle : kMetre));
+      values.push_back(Round(mine[f], angle ? kAngle : kTrack));
     }
     angle_values.push_back(std::move(values));
     angle_series.push_back(mine);
@@ -608,7 +622,7 @@ json BuildReportData(const ReportInput& in) {
     for (std::size_t f = 0; f < nf; ++f) {
       std::optional<double> v = Interpolate(*ref, rc, time[f]);
       if (v && angle) *v = *v * rscale + 360.0 * std::round((mine[f] - *v * rscale) / 360.0);
-      r.push_back(NumberOrNull(v, angle ? kAngle : kMetre));
+      r.push_back(NumberOrNull(v, angle ? kAngle : kTrack));
     }
     ref_values.push_back(std::move(r));
   }
@@ -645,7 +659,8 @@ json BuildReportData(const ReportInput& in) {
       int n = 0;
       for (std::size_t f = 0; f < nf; ++f) {
         const auto v = errors.Number(f, col);
-        series.push_back(NumberOrNull(v ? std::optional<double>(*v * factor) : std::nullopt, kMm));
+        // Per frame 0.1 mm (a third of the page for markers at 0.01 mm) or 0.01°.
+        series.push_back(NumberOrNull(v ? std::optional<double>(*v * factor) : std::nullopt, factor > 1.0 ? 1e1 : kMm));
         if (!v) continue;
         sum += *v * factor;
         max = std::max(max, *v * factor);
