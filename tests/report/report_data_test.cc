@@ -444,20 +444,19 @@ std::string Gunzip(const std::string& gz) {
   return out;
 }
 
-std::string FromBase64(const std::string& s) {
-  const std::string digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  uint32_t acc = 0;
-  int bits = 0;
-  for (char c : s) {
-    if (c == '=') break;
-    acc = (acc << 6) | static_cast<uint32_t>(digits.find(c));
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<char>((acc >> bits) & 0xff));
-    }
+std::string FromBase85(const std::string& s, std::size_t bytes) {
+  std::string digits;
+  for (char c = '!'; digits.size() < 85; ++c) {
+    if (c != '"' && c != '\\' && c != '<') digits.push_back(c);
   }
+  std::string out;
+  for (std::size_t i = 0; i + 5 <= s.size(); i += 5) {
+    uint64_t v = 0;
+    for (std::size_t k = 0; k < 5; ++k) v = v * 85 + digits.find(s[i + k]);
+    for (int k = 3; k >= 0; --k) out.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+  }
+  EXPECT_GE(out.size(), bytes);
+  out.resize(bytes);
   return out;
 }
 
@@ -489,7 +488,7 @@ void Unpack(json& j, const std::vector<uint32_t>& codes) {
 
 json UnpackAll(json packed) {
   if (!packed.contains("$packed_stream")) return packed;
-  const std::string planes = Gunzip(FromBase64(packed["$packed_stream"]["gzip_base64"].get<std::string>()));
+  const std::string planes = Gunzip(FromBase85(packed["$packed_stream"]["gzip_base85"].get<std::string>(), packed["$packed_stream"]["gzip_bytes"].get<std::size_t>()));
   const std::size_t n = packed["$packed_stream"]["values"].get<std::size_t>();
   EXPECT_EQ(planes.size(), 4 * n);
   std::vector<uint32_t> codes(n);

@@ -45,16 +45,17 @@ async function main() {
   const t0 = performance.now();
   const raw = JSON.parse(document.getElementById('kinefit-data').textContent);
   const tParsed = performance.now();
+  // The title first: a long trial's data take a moment to unpack.
+  document.title = raw.title;
+  const app = document.getElementById('app');
+  const loading = el('p', { class: 'note loading' }, 'Unpacking the data\u2026');
+  app.append(el('header', { class: 'top' }, el('h1', {}, raw.title), el('div', { class: 'sub' }, `run directory: ${raw.dir}`)), loading);
+  await new Promise((resolve) => requestAnimationFrame(() => setTimeout(resolve, 0)));
   const data = await unpackReportData(raw);
   const tUnpacked = performance.now();
+  loading.remove();
   const nf = data.time_s.length;
-  document.title = data.title;
   const timeline = new Timeline(data.time_s);
-  const app = document.getElementById('app');
-
-  app.append(
-    el('header', { class: 'top' }, el('h1', {}, data.title), el('div', { class: 'sub' }, `run directory: ${data.dir}`)),
-  );
   const player = makePlayer(data, timeline);
   app.append(player.el);
   const mainEl = el('main');

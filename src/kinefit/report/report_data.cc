@@ -518,7 +518,8 @@ json BuildReportData(const ReportInput& in) {
     for (std::size_t f = 0; f < nf && follows; ++f) {
       const Joint& j = model.joints()[static_cast<std::size_t>(pj)];
       const Vec3 p = X[f][static_cast<std::size_t>(j.parent)] * j.X_parent_jointP.p - X[f][s].R * j.X_child_jointC.p;
-      follows = (p - X[f][s].p).norm() < 1e-7;
+      // Within what segment_poses.csv's 9 significant digits keep (a long walk goes far).
+      follows = (p - X[f][s].p).norm() < 1e-7 + 2e-8 * X[f][s].p.norm();
     }
     on_joint.push_back(follows);
     json flat = json::array();

@@ -24,7 +24,7 @@ constexpr std::string_view kDataPlaceholder = "@@KINEFIT_REPORT_DATA@@";
 // order (1: from the previous value; 2: from the previous difference, for smooth
 // curves), zigzag-coded plus one (0 is null; nulls leave the state as it was). All
 // arrays share one stream of uint32 whose four byte planes are gzip-compressed and
-// base64-coded: smooth motion makes small differences, whose high bytes are zeros that
+// base85-coded: smooth motion makes small differences, whose high bytes are zeros that
 // compress to almost nothing.
 constexpr std::size_t kPackMinValues = 32;
 constexpr int kMaxExponent = 9;
@@ -142,18 +142,25 @@ std::string Gzip(const std::string& bytes) {
   return out;
 }
 
-std::string Base64(const std::string& bytes) {
-  static constexpr char kDigits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+// Base 85 (5 characters per 4 bytes, big-endian; the last group zero-padded): 25 % over
+// the bytes where base 64 takes 33 %. The digits are the printable ASCII characters from
+// '!' on without '"', '\\' and '<' (which JSON or the page's inlining would escape).
+std::string Base85(const std::string& bytes) {
+  std::string digits;
+  for (char c = '!'; digits.size() < 85; ++c) {
+    if (c != '"' && c != '\\' && c != '<') digits.push_back(c);
+  }
   std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    uint32_t v = static_cast<uint8_t>(bytes[i]) << 16;
-    if (i + 1 < bytes.size()) v |= static_cast<uint8_t>(bytes[i + 1]) << 8;
-    if (i + 2 < bytes.size()) v |= static_cast<uint8_t>(bytes[i + 2]);
-    out.push_back(kDigits[(v >> 18) & 63]);
-    out.push_back(kDigits[(v >> 12) & 63]);
-    out.push_back(i + 1 < bytes.size() ? kDigits[(v >> 6) & 63] : '=');
-    out.push_back(i + 2 < bytes.size() ? kDigits[v & 63] : '=');
+  out.reserve((bytes.size() + 3) / 4 * 5);
+  for (std::size_t i = 0; i < bytes.size(); i += 4) {
+    uint32_t v = 0;
+    for (std::size_t k = 0; k < 4; ++k) v = (v << 8) | (i + k < bytes.size() ? static_cast<uint8_t>(bytes[i + k]) : 0u);
+    char group[5];
+    for (int k = 4; k >= 0; --k) {
+      group[k] = digits[v % 85];
+      v /= 85;
+    }
+    out.append(group, 5);
   }
   return out;
 }
@@ -169,7 +176,8 @@ nlohmann::json PackReportData(nlohmann::json data) {
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t b = 0; b < 4; ++b) planes[b * n + i] = static_cast<char>((s.codes[i] >> (8 * b)) & 0xff);
   }
-  data["$packed_stream"] = {{"values", n}, {"gzip_base64", Base64(Gzip(planes))}};
+  const std::string gz = Gzip(planes);
+  data["$packed_stream"] = {{"values", n}, {"gzip_bytes", gz.size()}, {"gzip_base85", Base85(gz)}};
   return data;
 }
 
