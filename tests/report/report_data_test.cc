@@ -484,6 +484,16 @@ void Unpack(json& j, const std::vector<uint32_t>& codes) {
     return;
   }
   if (j.is_array() || j.is_object()) for (auto& v : j) Unpack(v, codes);
+  if (j.is_object() && j.contains("$rows")) {
+    json rows = json::array();
+    for (const auto& [key, column] : j["$rows"].items()) {
+      for (std::size_t i = 0; i < column.size(); ++i) {
+        if (rows.size() <= i) rows.push_back(json::object());
+        rows[i][key] = column[i];
+      }
+    }
+    j = std::move(rows);
+  }
 }
 
 json UnpackAll(json packed) {
@@ -519,19 +529,21 @@ TEST(ReportHtml, PackingKeepsWhatItCannotRepresent) {
   // Values with more than 9 decimals, huge jumps, mixed with text: left as they are.
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  json irrational = json::array(), jumps = json::array(), mixed = json::array(), ints = json::array();
+  json irrational = json::array(), jumps = json::array(), mixed = json::array(), ints = json::array(), rows = json::array();
   for (int k = 0; k < 64; ++k) {
+    rows.push_back({{"start_s", 0.25 * k}, {"foot_off_s", k == 3 ? json(nullptr) : json(0.25 * k + 0.5)}});
     irrational.push_back(u(rng));
     jumps.push_back(k % 2 ? 4e9 : -4e9);
     mixed.push_back(k == 10 ? json("x") : json(k));
     ints.push_back(k == 5 ? json(nullptr) : json(k * k - 300));
   }
-  const json d = {{"time_s", ints}, {"a", irrational}, {"b", jumps}, {"c", mixed}, {"d", {{"e", ints}}}};
+  const json d = {{"time_s", ints}, {"a", irrational}, {"b", jumps}, {"c", mixed}, {"d", {{"e", ints}}}, {"rows", rows}};
   const json packed = PackReportData(d);
   EXPECT_EQ(packed["a"], irrational);
   EXPECT_EQ(packed["b"], jumps);
   EXPECT_EQ(packed["c"], mixed);
   EXPECT_TRUE(packed["d"]["e"].contains("$packed"));
+  EXPECT_TRUE(packed["rows"]["$rows"]["start_s"].contains("$packed")) << "rows of numbers: by columns, packed";
   EXPECT_EQ(UnpackAll(packed), d);
 }
 

@@ -63,6 +63,12 @@ function decodeArray([first, count, stride, exponent, order], planes, n) {
 function replacePacked(node, planes, n) {
   if (node === null || typeof node !== 'object') return node;
   if (!Array.isArray(node) && node.$packed) return decodeArray(node.$packed, planes, n);
+  if (!Array.isArray(node) && node.$rows) {
+    // Columns back into rows (objects).
+    const columns = replacePacked(node.$rows, planes, n);
+    const keys = Object.keys(columns);
+    return Array.from(columns[keys[0]], (_, i) => Object.fromEntries(keys.map((k) => [k, columns[k][i]])));
+  }
   for (const key of Object.keys(node)) node[key] = replacePacked(node[key], planes, n);
   return node;
 }

@@ -112,7 +112,29 @@ int AppendPacked(const nlohmann::json& a, std::size_t stride, int exponent, Pack
   return order;
 }
 
+// A long array of objects with the same keys and only numbers or nulls (a long walk's
+// gait cycles) is stored by columns, {"$rows": {key: column}}, and its columns packed.
+bool RowsOfNumbers(const nlohmann::json& a) {
+  if (!a.is_array() || a.size() < kPackMinValues || !a[0].is_object() || a[0].empty()) return false;
+  for (const auto& row : a) {
+    if (!row.is_object() || row.size() != a[0].size()) return false;
+    for (const auto& [key, v] : row.items()) {
+      if (!a[0].contains(key) || !(v.is_number() || v.is_null())) return false;
+    }
+  }
+  return true;
+}
+
 void PackArrays(nlohmann::json& j, PackStream& s) {
+  if (RowsOfNumbers(j)) {
+    nlohmann::json columns = nlohmann::json::object();
+    for (const auto& [key, v] : j[0].items()) {
+      nlohmann::json column = nlohmann::json::array();
+      for (const auto& row : j) column.push_back(row[key]);
+      columns[key] = std::move(column);
+    }
+    j = nlohmann::json{{"$rows", std::move(columns)}};
+  }
   if (PackableArray(j)) {
     const std::size_t stride = s.frames > 0 && j.size() % s.frames == 0 ? j.size() / s.frames : 1;
     const int exponent = ExactExponent(j);
