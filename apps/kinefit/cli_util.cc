@@ -77,10 +77,33 @@ const char* g_stage = "starting";
 
 int ExitStatus() { return g_exit_status; }
 
-void NoteTrackingQuality(const TrackingResult& result, bool strict) {
-  if (result.failed_frames + result.poor_frames > 0 || result.doubts > 0) g_exit_status = kExitPoorFrames;
+namespace {
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void OnStopSignal(int signal) { g_stop_signal = signal; }
+}  // namespace
+
+void NoteTrackingQuality(const TrackingSummary& result, bool strict) {
+  if (result.stats.failed + result.stats.poor > 0 || result.doubts > 0) g_exit_status = kExitPoorFrames;
   if (strict && !result.warnings.empty()) g_exit_status = kExitPoorFrames;
+  if (Interrupted()) g_exit_status = 128 + g_stop_signal;
 }
+
+StopOnSignals::StopOnSignals() {
+  struct sigaction action {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  ::sigaction(SIGINT, &action, &previous_int_);
+  ::sigaction(SIGTERM, &action, &previous_term_);
+}
+
+StopOnSignals::~StopOnSignals() {
+  ::sigaction(SIGINT, &previous_int_, nullptr);
+  ::sigaction(SIGTERM, &previous_term_, nullptr);
+}
+
+const volatile std::sig_atomic_t* StopOnSignals::flag() const { return &g_stop_signal; }
+
+bool Interrupted() { return g_stop_signal != 0; }
 
 const char* CurrentStage() { return g_stage; }
 Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) { g_stage = what; }

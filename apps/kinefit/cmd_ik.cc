@@ -9,6 +9,7 @@
 #include "kinefit/results/tracking_setup.h"
 #include "kinefit/math/units.h"
 #include "kinefit/results/outputs.h"
+#include "kinefit/results/sinks.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
@@ -74,29 +75,30 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
 
   std::filesystem::path reference;
   const std::optional<io::NumericTable> reference_table = ReadReference(a, model, &reference);
-  Stage solving("solving the frames");
-  IkRun run{model, Track(model, data, o), {}, std::nullopt};
-  run.info.run_id = set.run_id();
-  run.info.model_name = model.name();
-  run.info.provenance = TrackingProvenance(a, model);
+  RunInfo info;
+  info.run_id = set.run_id();
+  info.model_name = model.name();
+  info.provenance = TrackingProvenance(a, model);
   // Data staged in the same set (demo) are named where they will be.
   const std::filesystem::path data_abs = std::filesystem::absolute(a.data), data_final = set.FinalPath(data_abs);
-  run.info.data_path = data_final == data_abs ? a.data : data_final.string();
-  run.info.duration_s = run.result.time_s.empty() ? 0.0 : run.result.time_s.back() - run.result.time_s.front();
-  run.info.rate_hz = run.result.time_s.size() > 1 ? (run.result.time_s.size() - 1) / run.info.duration_s : 0.0;
-  run.info.angles = ParseAnglesOption(a.angles);
-  if (reference_table) run.truth = CompareAngles(model, run.result, *reference_table);
+  info.data_path = data_final == data_abs ? a.data : data_final.string();
+  info.angles = ParseAnglesOption(a.angles);
+  Stage solving("solving the frames and writing the outputs");
+  StreamedRun streamed = [&] {
+    const StopOnSignals stop;  // SIGINT, SIGTERM: stop at the frame, write the frames so far
+    return TrackToFiles(dir, model, data, o, info, reference_table ? &*reference_table : nullptr, stop.flag());
+  }();
+  IkRun run{model, std::move(streamed.summary), std::move(streamed.info), std::move(streamed.truth)};
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
-  Stage writing("writing the outputs");
-  WriteTrackingOutputs(dir, model, run.result, run.info, truth);
   if (!model_yaml.empty()) WriteFileAtomic(dir / "model.yaml", "# kinefit run " + set.run_id() + "\n" + model_yaml);
   if (print) fmt::print("{}", FormatTrackingSummary(model, run.result, run.info, truth));
-  if (!a.no_report && run.result.frames.size() > kMaxReportFrames) {
+  const std::size_t frames = run.result.stats.frames;
+  if (!a.no_report && frames > kMaxReportFrames) {
     if (print) {
       fmt::print("report: not written: {} frames, more than the {} a report draws (a browser cannot open a larger page); the "
-                 "other outputs are complete\n", run.result.frames.size(), kMaxReportFrames);
+                 "other outputs are complete\n", frames, kMaxReportFrames);
     }
-  } else if (!a.no_report) {
+  } else if (!a.no_report && !run.result.interrupted) {
     Stage report("writing the report");
     const ReportResult r = WriteRunReport(a, dir, model, data, reference);
     if (print) {

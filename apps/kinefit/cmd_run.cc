@@ -66,6 +66,7 @@ void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const fs::path& 
     if (trial_dirs[k] != out) WriteFileAtomic(trial_dirs[k] / "calibration.json", calibration_json);
     fmt::print("\n== tracking {} with the calibrated model\n", a.trials[k]);
     TrackInto(ik, set, trial_dirs[k], true);
+    if (Interrupted()) break;  // the interrupted trial is written; the others are not started
   }
 }
 

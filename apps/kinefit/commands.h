@@ -2,6 +2,10 @@
 // The CLI only parses arguments into options and calls one library function.
 #pragma once
 
+#include <signal.h>
+
+#include <csignal>
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -44,7 +48,7 @@ struct IkArgs : TrackingSettings {
 };
 struct IkRun {
   Model model;
-  TrackingResult result;
+  TrackingSummary result;  // the frames went to the output files as they came (results/sinks.h)
   RunInfo info;
   std::optional<AngleErrors> truth;
 };
@@ -88,7 +92,24 @@ constexpr int kExitResource = 5;      // out of memory, disk full, file-size lim
 // failed or poorly fitting frames or a warning that doubts the whole result (units, up
 // axis, solve quality), or with `strict` any warning at all; else 0.
 int ExitStatus();
-void NoteTrackingQuality(const TrackingResult& result, bool strict);
+void NoteTrackingQuality(const TrackingSummary& result, bool strict);
+
+// While alive, SIGINT and SIGTERM set flag() (to the signal's number) instead of ending the
+// process: the tracking loop stops at the frame and the run writes its partial result.
+// The destructor restores the previous handlers; after a signal the exit status is
+// 128 + its number (130, 143) and Interrupted() is true.
+class StopOnSignals {
+ public:
+  StopOnSignals();
+  ~StopOnSignals();
+  StopOnSignals(const StopOnSignals&) = delete;
+  StopOnSignals& operator=(const StopOnSignals&) = delete;
+  const volatile std::sig_atomic_t* flag() const;
+
+ private:
+  struct sigaction previous_int_{}, previous_term_{};
+};
+bool Interrupted();
 
 // "built-in models: lower-limb, ...", one line each for models, sensor sets, maps, motions.
 std::string BuiltinsText();

@@ -1,25 +1,15 @@
-// kinefit.Tracker: frame by frame over the library's per-frame path (the solver the CLI's
-// options name, warm-started from the previous frame; the first frame assembled as
-// Track() does). Named Initialize/Step-free on purpose: a C++ streaming tracker (issue
-// 18) can replace the body of step() without changing the Python API.
-#include <chrono>
+// kinefit.Tracker: frame by frame over the library's streaming tracker (ik/tracker.h), the
+// same per-frame path as track() and the CLI.
 #include <cmath>
 
 #include "bindings.h"
 #include "kinefit/common/error.h"
+#include "kinefit/ik/tracker.h"
 #include "kinefit/kinematics/state.h"
 
 namespace kinefit::python {
 
 namespace {
-
-bool Finite(const State& s) {
-  if (!s.q.allFinite() || !s.R_root.allFinite()) return false;
-  for (const Mat3& R : s.R_jointP_jointC) {
-    if (!R.allFinite()) return false;
-  }
-  return true;
-}
 
 class Tracker {
  public:
@@ -42,11 +32,8 @@ class Tracker {
     options_.Validate();
     PrepareMeasurements(model_, one, options_, nullptr, nullptr);  // unknown labels, kinds: the CLI's messages
     for (const auto& l : labels_) sensor_.push_back(model_.FindSensor(l));
-    solver_ = MakeSolver(model_, options_);
+    tracker_.Initialize(model_, options_);
     samples_.assign(model_.sensors().size(), Sample{0.0, Vec3::Zero(), Mat3::Identity()});
-    X_.resize(model_.segments().size());
-    X_retry_.resize(model_.segments().size());
-    state_ = previous_ = candidate_ = State::Reference(model_);
   }
 
   py::array Step(const py::array& frame_in, std::optional<double> time_s) {
@@ -70,28 +57,31 @@ class Tracker {
         s.quality = 1.0;
         s.p_world = x;
       }
-      Solve({t, samples_});
+      last_ = tracker_.Step({t, samples_, false});
     }
     time_s_ = t;
     ++frames_;
     py::array_t<double> row(static_cast<py::ssize_t>(model_.coordinates().size()));
-    Eigen::Map<Eigen::VectorXd>(row.mutable_data(), row.shape(0)) = CoordinateRow(model_, state_);
+    Eigen::Map<Eigen::VectorXd>(row.mutable_data(), row.shape(0)) = CoordinateRow(model_, tracker_.state());
     return row;
   }
 
-  void Reset() { frames_ = 0; }
+  void Reset() {
+    tracker_.Initialize(model_, options_);
+    frames_ = 0;
+  }
 
   py::dict LastFrame() const {
     py::dict d;
     d["time_s"] = time_s_;
-    d["iterations"] = last_.iterations;
-    d["termination"] = std::string(ToString(last_.termination));
-    d["cost"] = last_.cost;
-    d["residual_rms_m"] = last_.residual_rms_m;
-    d["max_position_error_m"] = last_.max_position_error_m;
-    d["solve_us"] = solve_us_;
-    d["reinitialised"] = reinitialised_;
-    d["failed"] = failed_;
+    d["iterations"] = last_.report.iterations;
+    d["termination"] = std::string(ToString(last_.report.termination));
+    d["cost"] = last_.report.cost;
+    d["residual_rms_m"] = last_.report.residual_rms_m;
+    d["max_position_error_m"] = last_.report.max_position_error_m;
+    d["solve_us"] = last_.solve_us;
+    d["reinitialised"] = last_.reinitialised;
+    d["failed"] = last_.failed;
     return d;
   }
 
@@ -100,48 +90,16 @@ class Tracker {
   int frames() const { return frames_; }
 
  private:
-  // As Track() per frame: warm start; a failed or far-off solve is retried from the
-  // sensors, and a frame that cannot be solved keeps the last good posture.
-  void Solve(const FrameTargets& targets) {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (frames_ == 0) {
-      state_ = AssembleInitialPosture(model_, options_, targets);
-      solver_->Reset(state_);
-    }
-    previous_ = state_;
-    reinitialised_ = failed_ = false;
-    last_ = solver_->Solve(targets, state_, X_);
-    const bool first_ok = last_.termination != Termination::kFailed && Finite(state_);
-    if (!first_ok || last_.max_position_error_m > options_.reinit_error_m) {
-      candidate_ = InitialPostureFromSensors(model_, targets.samples, previous_);
-      solver_->Reset(candidate_);
-      const FrameReport retry = solver_->Solve(targets, candidate_, X_retry_);
-      if (retry.termination != Termination::kFailed && Finite(candidate_) && (!first_ok || retry.cost < last_.cost)) {
-        state_ = candidate_;
-        last_ = retry;
-        reinitialised_ = true;
-      } else if (!first_ok) {
-        state_ = previous_;
-        failed_ = true;
-      }
-      solver_->Reset(state_);
-    }
-    solve_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-  }
-
   Model model_;
   std::vector<std::string> labels_;
   double rate_hz_;
   TrackingOptions options_;
-  std::unique_ptr<FrameSolver> solver_;
-  std::vector<int> sensor_;  // per label: the model sensor
+  kinefit::Tracker tracker_;  // on model_
+  std::vector<int> sensor_;   // per label: the model sensor
   std::vector<Sample> samples_;
-  std::vector<Pose> X_, X_retry_;
-  State state_, previous_, candidate_;
-  FrameReport last_;
-  double time_s_ = 0.0, solve_us_ = 0.0;
+  FrameResult last_;
+  double time_s_ = 0.0;
   int frames_ = 0;
-  bool reinitialised_ = false, failed_ = false;
 };
 
 }  // namespace

@@ -51,7 +51,7 @@ void RequireFileOrDirectory(const std::filesystem::path& path) {
   }
 }
 
-void WriteFileAtomic(const std::filesystem::path& path, std::string_view content) {
+AtomicFileWriter::AtomicFileWriter(const std::filesystem::path& path) : path_(path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (path.has_parent_path()) {
@@ -59,33 +59,58 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view content
     if (ec) ThrowWriteError(path, "cannot create directory " + path.parent_path().string(), ec.value());
   }
   std::random_device rd;
-  fs::path tmp = path;
-  tmp += ".tmp" + std::to_string(rd() % 1000000);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) ThrowWriteError(path, "cannot write", errno);
+  tmp_ = path;
+  tmp_ += ".tmp" + std::to_string(rd() % 1000000);
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd_ < 0) ThrowWriteError(path, "cannot write", errno);
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    ::unlink(tmp_.c_str());
+  }
+}
+
+void AtomicFileWriter::Fail(const std::string& what, int err) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  ::unlink(tmp_.c_str());
+  ThrowWriteError(path_, what, err);
+}
+
+void AtomicFileWriter::Write(std::string_view content) {
+  if (fd_ < 0) throw Error("internal error: " + path_.string() + " written after it was committed");
   std::size_t done = 0;
   while (done < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    const ssize_t n = ::write(fd_, content.data() + done, content.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int err = n < 0 ? errno : ENOSPC;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      ThrowWriteError(path, "write failed", err);
-    }
+    if (n <= 0) Fail("write failed", n < 0 ? errno : ENOSPC);
     done += static_cast<std::size_t>(n);
   }
+}
+
+void AtomicFileWriter::Commit() {
   // On disk before the rename: a crash then leaves the old file or the whole new one.
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+  if (::fsync(fd_) != 0) Fail("write failed", errno);
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) {
     const int err = errno;
-    ::unlink(tmp.c_str());
-    ThrowWriteError(path, "write failed", err);
+    ::unlink(tmp_.c_str());
+    ThrowWriteError(path_, "write failed", err);
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
     const int err = errno;
-    ::unlink(tmp.c_str());
-    ThrowWriteError(path, "cannot move the finished file into place", err);
+    ::unlink(tmp_.c_str());
+    ThrowWriteError(path_, "cannot move the finished file into place", err);
   }
+}
+
+void WriteFileAtomic(const std::filesystem::path& path, std::string_view content) {
+  AtomicFileWriter w(path);
+  w.Write(content);
+  w.Commit();
 }
 
 std::string ReadFile(const std::filesystem::path& path, std::size_t max_bytes) {

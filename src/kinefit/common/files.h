@@ -13,6 +13,25 @@ namespace kinefit {
 // be written (permissions), ResourceError when the disk or a file-size limit is full.
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view content);
 
+// WriteFileAtomic a piece at a time, for outputs written as they are computed: the pieces
+// go to a temporary file beside `path`, which Commit() syncs and renames into place; the
+// destructor removes it when Commit() was not reached. Throws as WriteFileAtomic does.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(const std::filesystem::path& path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  void Write(std::string_view piece);
+  void Commit();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  void Fail(const std::string& what, int err);
+  std::filesystem::path path_, tmp_;
+  int fd_ = -1;
+};
+
 // Reads a whole file. Throws InputError("FILE: cannot open ...") when it cannot, and
 // refuses files larger than `max_bytes` (bounded memory on absurd inputs) and anything
 // that is not a regular file (a FIFO or a device would block or never end).

@@ -157,33 +157,26 @@ std::string CheckUpAxis(const Model& model, const Measurements& m) {
          "} (docs/formats.md), or use a map that has it (gait2354 for OpenSim's y-up files)";
 }
 
-std::vector<std::string> CheckSolveQuality(const Model& model, const TrackingResult& r, const TrackingOptions& options,
+std::vector<std::string> CheckSolveQuality(const Model& model, const TrackingStats& st, const TrackingOptions& options,
                                            double sigma_factor) {
   std::vector<std::string> out;
-  const std::size_t nf = r.frames.size();
+  const std::size_t nf = st.frames;
   if (nf == 0) return out;
-  std::size_t capped = 0;
-  for (const FrameResult& f : r.frames) capped += f.report.termination == Termination::kMaxIterations;
+  const auto capped = static_cast<std::size_t>(st.capped);
   if (!options.realtime && 2 * capped > nf) {
     out.push_back(fmt::format("{} of {} frames stopped at the solver's iteration limit without settling: the data do not "
                               "fit the model (wrong units, up axis, labels or sensor set?); the angles are unreliable",
                               capped, nf));
   }
   std::vector<double> sigmas;
-  double sum = 0.0;
-  std::size_t n = 0;
   for (std::size_t s = 0; s < model.sensors().size(); ++s) {
     if (!MeasuresPosition(model.sensors()[s].kind)) continue;
     const auto& given = options.lm.position_sigma_m;
     sigmas.push_back(s < given.size() && given[s] > 0.0 ? given[s] : options.lm.default_position_sigma_m);
-    for (Eigen::Index f = 0; f < r.position_error_m.rows(); ++f) {
-      const double e = r.position_error_m(f, static_cast<Eigen::Index>(s));
-      if (e < 0.0) continue;
-      sum += e;
-      ++n;
-    }
   }
   const double sigma = Median(sigmas);
+  const std::size_t n = st.position_samples;
+  const double sum = st.position_error_sum_m;
   if (n > 0 && sigma > 0.0 && sum / static_cast<double>(n) > sigma_factor * sigma) {
     out.push_back(fmt::format("the mean marker error is {:.1f} mm, {:.0f} times the sensors' expected noise (σ = {:.1f} mm): "
                               "the model does not fit these data (calibrate the subject, check labels and sensor "
@@ -191,6 +184,11 @@ std::vector<std::string> CheckSolveQuality(const Model& model, const TrackingRes
                               sum / static_cast<double>(n) * 1e3, sum / static_cast<double>(n) / sigma, sigma * 1e3));
   }
   return out;
+}
+
+std::vector<std::string> CheckSolveQuality(const Model& model, const TrackingResult& r, const TrackingOptions& options,
+                                           double sigma_factor) {
+  return CheckSolveQuality(model, StatsOf(r), options, sigma_factor);
 }
 
 }  // namespace kinefit

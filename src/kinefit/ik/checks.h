@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "kinefit/ik/tracker.h"
 #include "kinefit/ik/tracking.h"
 #include "kinefit/model/model.h"
 #include "kinefit/motion/measurements.h"
@@ -39,6 +40,8 @@ std::string CheckUpAxis(const Model& model, const Measurements& model_data);
 // Warnings about the solve as a whole: most frames stopped at the iteration cap (not in
 // real-time mode, where the cap is the design), or the mean position error is far above
 // the sensors' σ (more than `sigma_factor` times the median σ).
+std::vector<std::string> CheckSolveQuality(const Model& model, const TrackingStats& stats, const TrackingOptions& options,
+                                           double sigma_factor = 10.0);
 std::vector<std::string> CheckSolveQuality(const Model& model, const TrackingResult& result, const TrackingOptions& options,
                                            double sigma_factor = 10.0);
 

@@ -2,13 +2,12 @@
 
 #include <fmt/format.h>
 
-#include <chrono>
 #include <cmath>
-#include <map>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/text.h"
 #include "kinefit/ik/checks.h"
+#include "kinefit/ik/tracker.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/resample.h"
@@ -91,27 +90,6 @@ Measurements Resample(const Measurements& in, const std::vector<ResampleStep>& s
     }
   }
   return out;
-}
-
-bool StateIsFinite(const State& s) {
-  if (!s.q.allFinite() || !s.R_root.allFinite()) return false;
-  for (const Mat3& R : s.R_jointP_jointC) {
-    if (!R.allFinite()) return false;
-  }
-  return true;
-}
-
-// The largest joint rotation between two postures: rotation matrices by their relative
-// angle, angular coordinates by their change.
-double MaxJointTurn_rad(const Model& model, const State& a, const State& b) {
-  double worst = LogSO3(a.R_root.transpose() * b.R_root).norm();
-  for (const Coordinate& c : model.coordinates()) {
-    if (!c.derived && c.unit == CoordinateUnit::kRadian) worst = std::max(worst, std::abs(a.q[c.q_index] - b.q[c.q_index]));
-  }
-  for (std::size_t j = 0; j < a.R_jointP_jointC.size(); ++j) {
-    worst = std::max(worst, LogSO3(a.R_jointP_jointC[j].transpose() * b.R_jointP_jointC[j]).norm());
-  }
-  return worst;
 }
 
 std::string NoDataWarning(const std::string& sensor) {
@@ -252,21 +230,13 @@ std::unique_ptr<FrameSolver> MakeSolver(const Model& model, const TrackingOption
   throw InputError("unknown solver");
 }
 
-TrackingResult Track(const Model& model, const Measurements& data, const TrackingOptions& options) {
-  options.Validate();
-  TrackingResult result;
-  std::vector<bool> gap_filled;
-  const Measurements m = PrepareMeasurements(model, data, options, &result.warnings, &gap_filled);
-  const std::size_t nf = m.num_frames(), ns = m.num_sensors();
+void CheckTrackable(const Model& model, const Measurements& m, const TrackingOptions& options, Tracker& tracker) {
   CheckUnits(model, m);
-  if (std::string up = CheckUpAxis(model, m); !up.empty()) {
-    result.warnings.push_back(std::move(up));
-    ++result.doubts;
-  }
-
+  if (std::string up = CheckUpAxis(model, m); !up.empty()) tracker.Warn(std::move(up), true);
   // Observability with every sensor the data ever provide.
+  const std::size_t ns = m.num_sensors();
   std::vector<bool> ever(ns, false);
-  for (std::size_t f = 0; f < nf; ++f) {
+  for (std::size_t f = 0; f < m.num_frames(); ++f) {
     for (std::size_t s = 0; s < ns; ++s) ever[s] = ever[s] || m.at(f, s).valid();
   }
   const ObservabilityReport obs = CheckObservability(model, ever, m.time_s.front());
@@ -277,32 +247,35 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
     if (!options.allow_underdetermined) {
       throw InputError(msg + "\nadd the locks named above, or accept it with --allow-underdetermined");
     }
-    result.warnings.push_back(msg);
+    tracker.Warn(std::move(msg), false);
   }
-  // Frames whose sensor pattern leaves a segment undetermined (dropouts), found before
-  // the loop so the loop does no analysis of its own. The answer depends on which sensors
-  // are present and which locks are on at that time, so both make the cache key.
-  std::vector<bool> underdetermined(nf, false);
-  {
-    std::map<std::vector<bool>, bool> cache;
-    std::vector<bool> key(ns + model.locks().size());
-    for (std::size_t f = 0; f < nf; ++f) {
-      const double t = m.time_s[f];
-      for (std::size_t s = 0; s < ns; ++s) key[s] = m.at(f, s).valid();
-      for (std::size_t l = 0; l < model.locks().size(); ++l) {
-        key[ns + l] = t >= model.locks()[l].t_begin_s && t <= model.locks()[l].t_end_s;
-      }
-      auto it = cache.find(key);
-      if (it == cache.end()) {
-        const std::vector<bool> present(key.begin(), key.begin() + static_cast<std::ptrdiff_t>(ns));
-        it = cache.emplace(key, !CheckObservability(model, present, t).AllObservable()).first;
-      }
-      underdetermined[f] = it->second;
-    }
-  }
+}
 
-  std::unique_ptr<FrameSolver> solver = MakeSolver(model, options);
-  result.solver = std::string(solver->name());
+namespace {
+void CopySummary(TrackingSummary summary, TrackingResult& result) {
+  result.solver = std::move(summary.solver);
+  result.warnings = std::move(summary.warnings);
+  result.doubts = summary.doubts;
+  result.compute_s = summary.compute_s;
+  result.failed_frames = summary.stats.failed;
+  result.reinitialised_frames = summary.stats.reinitialised;
+  result.underdetermined_frames = summary.stats.underdetermined;
+  result.poor_frames = summary.stats.poor;
+}
+}  // namespace
+
+TrackingResult Track(const Model& model, const Measurements& data, const TrackingOptions& options) {
+  options.Validate();
+  std::vector<std::string> warnings;
+  std::vector<bool> gap_filled;
+  const Measurements m = PrepareMeasurements(model, data, options, &warnings, &gap_filled);
+  const std::size_t nf = m.num_frames(), ns = m.num_sensors();
+  Tracker tracker;
+  tracker.Initialize(model, options);
+  for (std::string& w : warnings) tracker.Warn(std::move(w), false);
+  CheckTrackable(model, m, options, tracker);
+
+  TrackingResult result;
   result.time_s = m.time_s;
   result.states.assign(nf, State::Reference(model));
   result.X_world_segment.assign(nf, std::vector<Pose>(model.segments().size()));
@@ -310,109 +283,19 @@ TrackingResult Track(const Model& model, const Measurements& data, const Trackin
   result.position_error_m = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(ns), -1.0);
   result.orientation_error_rad = result.position_error_m;
   result.downweighted.assign(nf, std::vector<bool>(ns, false));
-
-  // Initial posture from the first frame's sensors, then assembled by the solver with
-  // the iteration cap lifted (a cold start, like Simbody's assemble before track).
-  std::vector<Sample> samples(ns), held(ns);
-  for (std::size_t s = 0; s < ns; ++s) samples[s] = m.at(0, s);
-  State state = AssembleInitialPosture(model, options, {m.time_s[0], samples});
-  solver->Reset(state);
-  for (std::size_t s = 0; s < ns; ++s) held[s] = m.at(0, s);
-
-  KinematicsData kd(model);
-  State previous = state, candidate = state;
-  std::vector<Pose> X_candidate(model.segments().size());
-  const double max_turn_per_frame = options.reinit_joint_speed_deg_s * kRadPerDeg;
-  const auto loop_start = std::chrono::steady_clock::now();
   for (std::size_t f = 0; f < nf; ++f) {
+    result.frames[f] = tracker.Step({m.time_s[f], std::span<const Sample>(&m.samples[f * ns], ns), gap_filled[f]});
+    result.states[f] = tracker.state();
+    std::copy(tracker.X_world_segment().begin(), tracker.X_world_segment().end(), result.X_world_segment[f].begin());
+    const auto fi = static_cast<Eigen::Index>(f);
     for (std::size_t s = 0; s < ns; ++s) {
-      const Sample& x = m.at(f, s);
-      if (x.valid()) {
-        samples[s] = x;
-        held[s] = x;
-      } else if (options.dropout_policy == DropoutPolicy::kHold && held[s].valid()) {
-        samples[s] = held[s];
-        samples[s].quality = options.hold_quality;
-      } else {
-        samples[s] = x;
-      }
+      const auto si = static_cast<Eigen::Index>(s);
+      result.position_error_m(fi, si) = tracker.position_error_m()[s];
+      result.orientation_error_rad(fi, si) = tracker.orientation_error_rad()[s];
+      result.downweighted[f][s] = tracker.downweighted()[s] != 0;
     }
-    const FrameTargets targets{m.time_s[f], samples};
-    FrameResult& fr = result.frames[f];
-    fr.time_s = m.time_s[f];
-    fr.underdetermined = underdetermined[f];
-    fr.gap_filled = gap_filled[f];
-    previous = state;
-    const auto t0 = std::chrono::steady_clock::now();
-    fr.report = solver->Solve(targets, state, result.X_world_segment[f]);
-    const double dt = f > 0 ? m.time_s[f] - m.time_s[f - 1] : 0.0;
-    const bool jumped = f > 0 && MaxJointTurn_rad(model, previous, state) > max_turn_per_frame * dt;
-    const bool bad = fr.report.termination == Termination::kFailed || !StateIsFinite(state) ||
-                     fr.report.max_position_error_m > options.reinit_error_m || jumped;
-    if (bad) {
-      // Re-initialise from the sensors (rare: allocation here is acceptable) and keep
-      // whichever solution fits better.
-      candidate = InitialPostureFromSensors(model, samples, StateIsFinite(state) ? previous : previous);
-      solver->Reset(candidate);
-      const FrameReport retry = solver->Solve(targets, candidate, X_candidate);
-      const bool retry_ok = retry.termination != Termination::kFailed && StateIsFinite(candidate);
-      const bool first_ok = fr.report.termination != Termination::kFailed && StateIsFinite(state);
-      if (retry_ok && (!first_ok || retry.cost < fr.report.cost || jumped)) {
-        state = candidate;
-        fr.report = retry;
-        std::copy(X_candidate.begin(), X_candidate.end(), result.X_world_segment[f].begin());
-        fr.reinitialised = true;
-      } else if (!first_ok) {
-        state = previous;
-        CalcForwardKinematics(model, state, kd);
-        std::copy(kd.X_world_segment.begin(), kd.X_world_segment.end(), result.X_world_segment[f].begin());
-        fr.failed = true;
-      }
-      solver->Reset(state);
-    }
-    // What re-initialisation could not repair is flagged, never passed off as a result.
-    fr.poor = !fr.failed && fr.report.max_position_error_m > options.reinit_error_m;
-    fr.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
-    fr.met_budget = !options.realtime || fr.solve_us <= options.realtime_budget_us;
-    result.states[f] = state;
-    // Errors of the pose the solver reports (its segment poses).
-    const auto& Xs = result.X_world_segment[f];
-    const auto weights = solver->SensorRobustWeights();
-    for (std::size_t s = 0; s < ns; ++s) {
-      const Sample& x = m.at(f, s);
-      if (!x.valid()) continue;
-      const Sensor& sensor = model.sensors()[s];
-      const Pose Xs_s = Xs[sensor.segment] * sensor.X_segment_sensor;
-      const auto fi = static_cast<Eigen::Index>(f), si = static_cast<Eigen::Index>(s);
-      if (MeasuresPosition(sensor.kind)) result.position_error_m(fi, si) = (Xs_s.p - x.p_world).norm();
-      if (MeasuresOrientation(sensor.kind)) result.orientation_error_rad(fi, si) = LogSO3(x.R_world.transpose() * Xs_s.R).norm();
-      if (!weights.empty() && weights[s] < 0.5) result.downweighted[f][s] = true;
-    }
-    result.failed_frames += fr.failed;
-    result.reinitialised_frames += fr.reinitialised;
-    result.poor_frames += fr.poor;
-    result.underdetermined_frames += fr.underdetermined;
   }
-  result.compute_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
-  if (result.failed_frames + result.poor_frames > 0) {
-    result.warnings.push_back(fmt::format("{} frames failed and {} fit their data poorly (a sensor error > {:g} mm even after "
-                                          "re-initialisation; flagged in frames.csv): check those sensors' data, labels and "
-                                          "placement",
-                                          result.failed_frames, result.poor_frames, options.reinit_error_m * 1e3));
-  }
-  for (std::string& w : CheckSolveQuality(model, result, options)) {
-    result.warnings.push_back(std::move(w));
-    ++result.doubts;
-  }
-  if (result.underdetermined_frames > 0) {
-    // The prior acts only where samples are missing; a DOF that no sensor of the set ever
-    // observes (e.g. the root position with orientation sensors alone) gets no
-    // information at all and stays where the initial posture put it.
-    result.warnings.push_back(fmt::format("{} frames had a segment without enough sensors (flagged in frames.csv): where "
-                                          "samples were missing a constant-velocity prior held it; DOF that no sensor "
-                                          "observes stay where the initial posture put them",
-                                          result.underdetermined_frames));
-  }
+  CopySummary(tracker.Finish(), result);
   return result;
 }
 

@@ -235,14 +235,8 @@ NumericTable ReadSto(const std::filesystem::path& path) {
   return ParseSto(ReadFile(path), path.string());
 }
 
-std::string FormatSto(const NumericTable& table) {
-  const std::size_t n_rows = table.time_s.size();
+std::string FormatStoHeader(const NumericTable& table, std::size_t n_rows) {
   const std::size_t n_cols = table.labels.size();
-  if (static_cast<std::size_t>(table.values.rows()) != n_rows ||
-      static_cast<std::size_t>(table.values.cols()) != n_cols) {
-    throw InputError(fmt::format("sto table '{}': values are {}x{}, expected {}x{} (time_s x labels)", table.name,
-                                 table.values.rows(), table.values.cols(), n_rows, n_cols));
-  }
   for (const auto& label : table.labels) internal::CheckWritableLabel(label, "sto table '" + table.name + "'");
   auto check_line = [&](std::string_view s) {
     if (s.find_first_of("\r\n") != std::string_view::npos || EqualsIgnoreCase(Trim(s), "endheader")) {
@@ -255,7 +249,6 @@ std::string FormatSto(const NumericTable& table) {
   }
 
   std::string out;
-  out.reserve(64 + n_rows * (n_cols + 1) * 14);
   if (!table.name.empty()) out += table.name + "\n";
   // OpenSim expects version first; keep the table's own version (OpenSense uses 3).
   const std::string* version = table.HeaderValue("version");
@@ -283,22 +276,40 @@ std::string FormatSto(const NumericTable& table) {
   out += "endheader\ntime";
   for (const auto& label : table.labels) out += "\t" + label;
   out += "\n";
+  return out;
+}
+
+void AppendStoRow(std::string& out, const NumericTable& table, std::size_t row, double t, double previous_t,
+                  const double* values, std::size_t stride) {
+  if (!std::isfinite(t) || (row > 0 && !(t > previous_t))) {
+    throw InputError(fmt::format("sto table '{}': time_s[{}] = {} is not finite and strictly increasing", table.name, row, t));
+  }
+  fmt::format_to(std::back_inserter(out), "{:.12g}", t);
+  for (std::size_t c = 0; c < table.labels.size(); ++c) {
+    const double v = values[c * stride];
+    if (!std::isfinite(v)) {
+      throw InputError(fmt::format("sto table '{}': value at row {} column '{}' is {}; .sto cannot hold it", table.name,
+                                   row, table.labels[c], v));
+    }
+    fmt::format_to(std::back_inserter(out), "\t{:.12g}", v);
+  }
+  out += "\n";
+}
+
+std::string FormatSto(const NumericTable& table) {
+  const std::size_t n_rows = table.time_s.size();
+  const std::size_t n_cols = table.labels.size();
+  if (static_cast<std::size_t>(table.values.rows()) != n_rows ||
+      static_cast<std::size_t>(table.values.cols()) != n_cols) {
+    throw InputError(fmt::format("sto table '{}': values are {}x{}, expected {}x{} (time_s x labels)", table.name,
+                                 table.values.rows(), table.values.cols(), n_rows, n_cols));
+  }
+  std::string out = FormatStoHeader(table, n_rows);
+  out.reserve(out.size() + n_rows * (n_cols + 1) * 14);
+  const auto stride = static_cast<std::size_t>(table.values.outerStride());  // column-major: a row's step
   for (std::size_t r = 0; r < n_rows; ++r) {
-    const double t = table.time_s[r];
-    if (!std::isfinite(t) || (r > 0 && !(t > table.time_s[r - 1]))) {
-      throw InputError(fmt::format("sto table '{}': time_s[{}] = {} is not finite and strictly increasing",
-                                   table.name, r, t));
-    }
-    fmt::format_to(std::back_inserter(out), "{:.12g}", t);
-    for (std::size_t c = 0; c < n_cols; ++c) {
-      const double v = table.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
-      if (!std::isfinite(v)) {
-        throw InputError(fmt::format("sto table '{}': value at row {} column '{}' is {}; .sto cannot hold it",
-                                     table.name, r, table.labels[c], v));
-      }
-      fmt::format_to(std::back_inserter(out), "\t{:.12g}", v);
-    }
-    out += "\n";
+    AppendStoRow(out, table, r, table.time_s[r], r > 0 ? table.time_s[r - 1] : 0.0,
+                 n_cols ? &table.values(static_cast<Eigen::Index>(r), 0) : nullptr, stride);
   }
   return out;
 }

@@ -54,5 +54,11 @@ NumericTable ParseSto(std::string_view text, const std::string& name_for_errors)
 void WriteSto(const std::filesystem::path& path, const NumericTable& table);
 // The text WriteSto writes.
 std::string FormatSto(const NumericTable& table);
+// The same in pieces, for writers that stream the rows: the header of `table` (its
+// values unused) for `n_rows` rows, and one row (`values`: one per label, `stride`
+// apart) after the row at `previous_t`. Throw InputError as FormatSto does.
+std::string FormatStoHeader(const NumericTable& table, std::size_t n_rows);
+void AppendStoRow(std::string& out, const NumericTable& table, std::size_t row, double t, double previous_t,
+                  const double* values, std::size_t stride);
 
 }  // namespace kinefit::io

@@ -8,42 +8,11 @@
 #include "kinefit/common/files.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/math/units.h"
+#include "kinefit/results/sinks.h"
 
 namespace kinefit {
 
 namespace {
-
-struct SensorStats {
-  double mean_m = 0, max_m = 0, mean_deg = 0, max_deg = 0;
-  int n_pos = 0, n_rot = 0;
-};
-
-std::vector<SensorStats> Stats(const TrackingResult& r) {
-  const auto ns = r.position_error_m.cols();
-  std::vector<SensorStats> out(static_cast<std::size_t>(ns));
-  for (Eigen::Index s = 0; s < ns; ++s) {
-    SensorStats& st = out[static_cast<std::size_t>(s)];
-    for (Eigen::Index f = 0; f < r.position_error_m.rows(); ++f) {
-      const double e = r.position_error_m(f, s);
-      if (e >= 0.0) {
-        st.mean_m += e;
-        st.max_m = std::max(st.max_m, e);
-        ++st.n_pos;
-      }
-      const double o = r.orientation_error_rad(f, s);
-      if (o >= 0.0) {
-        st.mean_deg += o * kDegPerRad;
-        st.max_deg = std::max(st.max_deg, o * kDegPerRad);
-        ++st.n_rot;
-      }
-    }
-    if (st.n_pos) st.mean_m /= st.n_pos;
-    if (st.n_rot) st.mean_deg /= st.n_rot;
-  }
-  return out;
-}
-
-std::string Cell(double v) { return v >= 0.0 ? fmt::format("{:.9g}", v) : std::string(); }
 
 // nlohmann writes NaN as null: the summary is checked before it is written.
 void RequireFiniteJson(const nlohmann::json& j, const std::string& where) {
@@ -98,40 +67,53 @@ std::optional<AngleConvention> ReferenceConvention(const Model& model, const io:
   return std::nullopt;
 }
 
-AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& ref) {
-  AngleErrors out;
-  const AngleConvention convention = ReferenceConvention(model, ref).value_or(AngleConvention::kBryant);
-  const AngleColumns cols = AngleColumnsFor(model, convention);
-  const io::NumericTable mine = AngleTable(model, result, convention);
-  const double scale = ref.in_degrees || !ref.HeaderValue("inDegrees") ? 1.0 : kDegPerRad;
-  for (std::size_t k = 0; k < cols.labels.size(); ++k) {  // joint angles only (not the root's, not translations)
-    if (cols.of_root[k] || !cols.is_angle[k]) continue;
-    const int col = ref.Column(cols.labels[k]);
-    if (col < 0) continue;
-    double max_e = 0.0, sq = 0.0;
-    int n = 0;
-    std::size_t i = 0;
-    for (std::size_t f = 0; f < result.time_s.size(); ++f) {
-      const double t = result.time_s[f];
-      if (t < ref.time_s.front() - 1e-9 || t > ref.time_s.back() + 1e-9) continue;
-      while (i + 1 < ref.time_s.size() && ref.time_s[i + 1] <= t) ++i;
-      double v = ref.values(static_cast<Eigen::Index>(i), col);
-      if (i + 1 < ref.time_s.size() && t > ref.time_s[i]) {
-        const double u = (t - ref.time_s[i]) / (ref.time_s[i + 1] - ref.time_s[i]);
-        v = (1.0 - u) * v + u * ref.values(static_cast<Eigen::Index>(i + 1), col);
-      }
-      const double e = std::abs(std::remainder(mine.values(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) - v * scale, 360.0));
-      max_e = std::max(max_e, e);
-      sq += e * e;
-      ++n;
-    }
-    if (n == 0) continue;
-    out.labels.push_back(cols.labels[k]);
-    out.max_deg.push_back(max_e);
-    out.rms_deg.push_back(std::sqrt(sq / n));
+AngleComparison::AngleComparison(const Model& model, const io::NumericTable& reference)
+    : model_(model),
+      ref_(reference),
+      columns_(AngleColumnsFor(model, ReferenceConvention(model, reference).value_or(AngleConvention::kBryant))),
+      scale_(reference.in_degrees || !reference.HeaderValue("inDegrees") ? 1.0 : kDegPerRad),
+      row_(static_cast<Eigen::Index>(columns_.labels.size())) {
+  for (std::size_t k = 0; k < columns_.labels.size(); ++k) {  // joint angles only (not the root's, not translations)
+    if (columns_.of_root[k] || !columns_.is_angle[k]) continue;
+    if (const int col = ref_.Column(columns_.labels[k]); col >= 0) compared_.push_back({k, col});
   }
-  if (out.labels.empty()) throw InputError("the reference motion has no joint-angle column of model '" + model.name() + "'");
+}
+
+void AngleComparison::Add(double t, const State& state, const std::vector<Pose>& X_world_segment) {
+  const io::NumericTable& ref = ref_;
+  if (ref.time_s.empty() || t < ref.time_s.front() - 1e-9 || t > ref.time_s.back() + 1e-9) return;
+  CalcAngleRow(model_, columns_, state, X_world_segment, row_);
+  while (i_ + 1 < ref.time_s.size() && ref.time_s[i_ + 1] <= t) ++i_;
+  for (Column& c : compared_) {
+    double v = ref.values(static_cast<Eigen::Index>(i_), c.reference);
+    if (i_ + 1 < ref.time_s.size() && t > ref.time_s[i_]) {
+      const double u = (t - ref.time_s[i_]) / (ref.time_s[i_ + 1] - ref.time_s[i_]);
+      v = (1.0 - u) * v + u * ref.values(static_cast<Eigen::Index>(i_ + 1), c.reference);
+    }
+    const double mine = row_[static_cast<Eigen::Index>(c.k)] * kDegPerRad;
+    const double e = std::abs(std::remainder(mine - v * scale_, 360.0));
+    c.max_deg = std::max(c.max_deg, e);
+    c.sq += e * e;
+    ++c.n;
+  }
+}
+
+AngleErrors AngleComparison::Result() const {
+  AngleErrors out;
+  for (const Column& c : compared_) {
+    if (c.n == 0) continue;
+    out.labels.push_back(columns_.labels[c.k]);
+    out.max_deg.push_back(c.max_deg);
+    out.rms_deg.push_back(std::sqrt(c.sq / c.n));
+  }
+  if (out.labels.empty()) throw InputError("the reference motion has no joint-angle column of model '" + model_.name() + "'");
   return out;
+}
+
+AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& ref) {
+  AngleComparison compare(model, ref);
+  for (std::size_t f = 0; f < result.time_s.size(); ++f) compare.Add(result.time_s[f], result.states[f], result.X_world_segment[f]);
+  return compare.Result();
 }
 
 void CheckOutputNames(const Model& model) {
@@ -140,9 +122,14 @@ void CheckOutputNames(const Model& model) {
   for (const Sensor& s : model.sensors()) CheckName(s.name, "sensor", true);
 }
 
-nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const RunInfo& info, const AngleErrors* truth) {
+TrackingSummary SummaryOf(const TrackingResult& r) {
+  return {r.solver, StatsOf(r), r.warnings, r.doubts, r.compute_s};
+}
+
+nlohmann::json SummaryJson(const Model& model, const TrackingSummary& r, const RunInfo& info, const AngleErrors* truth) {
   nlohmann::json j;
-  const std::size_t nf = r.frames.size();
+  const TrackingStats& st = r.stats;
+  const std::size_t nf = st.frames;
   j["run_id"] = info.run_id;
   j["model"] = info.model_name;
   j["data"] = info.data_path;
@@ -152,43 +139,30 @@ nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const Ru
   j["duration_s"] = info.duration_s;
   j["compute_s"] = r.compute_s;
   j["time_factor"] = info.duration_s > 0.0 ? r.compute_s / info.duration_s : 0.0;
-  double it_sum = 0.0, us_sum = 0.0;
-  int it_max = 0, budget_missed = 0;
-  std::vector<double> us;
-  for (const FrameResult& f : r.frames) {
-    it_sum += f.report.iterations;
-    it_max = std::max(it_max, f.report.iterations);
-    us_sum += f.solve_us;
-    us.push_back(f.solve_us);
-    budget_missed += !f.met_budget;
-  }
-  std::sort(us.begin(), us.end());
-  j["iterations_mean"] = nf ? it_sum / static_cast<double>(nf) : 0.0;
-  j["iterations_max"] = it_max;
-  j["solve_us_mean"] = nf ? us_sum / static_cast<double>(nf) : 0.0;
-  j["solve_us_median"] = nf ? us[nf / 2] : 0.0;
-  j["failed_frames"] = r.failed_frames;
-  j["poor_frames"] = r.poor_frames;
-  j["reinitialised_frames"] = r.reinitialised_frames;
-  j["underdetermined_frames"] = r.underdetermined_frames;
-  j["budget_missed_frames"] = budget_missed;
-  const auto stats = Stats(r);
+  j["iterations_mean"] = nf ? st.iterations_sum / static_cast<double>(nf) : 0.0;
+  j["iterations_max"] = st.iterations_max;
+  j["solve_us_mean"] = nf ? st.solve_us_sum / static_cast<double>(nf) : 0.0;
+  j["solve_us_median"] = st.solve_us.Median();  // within 0.5 % (ik/tracker.h)
+  j["failed_frames"] = st.failed;
+  j["poor_frames"] = st.poor;
+  j["reinitialised_frames"] = st.reinitialised;
+  j["underdetermined_frames"] = st.underdetermined;
+  j["budget_missed_frames"] = st.budget_missed;
   nlohmann::json sensors = nlohmann::json::object();
   for (std::size_t s = 0; s < model.sensors().size(); ++s) {
+    const SensorStats& ss = st.sensors[s];
     nlohmann::json x;
     x["type"] = std::string(ToString(model.sensors()[s].kind));
-    x["frames"] = std::max(stats[s].n_pos, stats[s].n_rot);
-    if (stats[s].n_pos) {
-      x["mean_error_m"] = stats[s].mean_m;
-      x["max_error_m"] = stats[s].max_m;
+    x["frames"] = std::max(ss.n_pos, ss.n_rot);
+    if (ss.n_pos) {
+      x["mean_error_m"] = ss.mean_m;
+      x["max_error_m"] = ss.max_m;
     }
-    if (stats[s].n_rot) {
-      x["mean_error_deg"] = stats[s].mean_deg;
-      x["max_error_deg"] = stats[s].max_deg;
+    if (ss.n_rot) {
+      x["mean_error_deg"] = ss.mean_deg;
+      x["max_error_deg"] = ss.max_deg;
     }
-    int down = 0;
-    for (std::size_t f = 0; f < nf; ++f) down += r.downweighted[f][s];
-    x["downweighted_frames"] = down;
+    x["downweighted_frames"] = ss.downweighted;
     sensors[model.sensors()[s].name] = x;
   }
   j["sensors"] = sensors;
@@ -202,111 +176,54 @@ nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const Ru
   j["warnings"] = r.warnings;
   j["doubts"] = r.doubts;
   j["provenance"] = info.provenance;
+  if (r.interrupted) j["interrupted"] = true;
   return j;
+}
+
+nlohmann::json SummaryJson(const Model& model, const TrackingResult& r, const RunInfo& info, const AngleErrors* truth) {
+  return SummaryJson(model, SummaryOf(r), info, truth);
+}
+
+void WriteSummaryJson(const std::filesystem::path& path, const nlohmann::json& summary) {
+  RequireFiniteJson(summary, "");
+  WriteFileAtomic(path, summary.dump(2) + "\n");
 }
 
 std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::path& dir, const Model& model,
                                                         const TrackingResult& r, const RunInfo& info,
                                                         const AngleErrors* truth) {
-  std::vector<std::filesystem::path> written;
-  const std::size_t nf = r.frames.size();
-
-  io::NumericTable mot = AngleTable(model, r, info.angles);
-  mot.name = "kinefit joint angles";
-  if (!info.run_id.empty()) mot.header.emplace_back("kinefit_run", info.run_id);
-  mot.header.emplace_back("kinefit_angles", std::string(ToString(AngleColumnsFor(model, info.angles).convention)));
-  const std::vector<std::string>& labels = mot.labels;
-  for (const auto& [key, value] : info.provenance.items()) {
-    mot.header.emplace_back("kinefit_" + key, value.is_string() ? value.get<std::string>() : value.dump());
-  }
-  io::WriteSto(dir / "joint_angles.mot", mot);
-  written.push_back(dir / "joint_angles.mot");
-
-  std::string csv = "time";
-  for (const auto& l : labels) csv += "," + l;
-  csv += "\n";
-  for (std::size_t f = 0; f < nf; ++f) {
-    csv += fmt::format("{:.10g}", r.time_s[f]);
-    for (Eigen::Index k = 0; k < mot.values.cols(); ++k) csv += fmt::format(",{:.10g}", mot.values(static_cast<Eigen::Index>(f), k));
-    csv += "\n";
-  }
-  WriteFileAtomic(dir / "joint_angles.csv", csv);
-  written.push_back(dir / "joint_angles.csv");
-
-  std::string poses = "time";
-  for (const Segment& s : model.segments()) poses += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_qw,{0}_qx,{0}_qy,{0}_qz", s.name);
-  poses += "\n";
-  for (std::size_t f = 0; f < nf; ++f) {
-    poses += fmt::format("{:.10g}", r.time_s[f]);
-    for (const Pose& X : r.X_world_segment[f]) {
-      const Quat q = QuatFromMatrix(X.R);
-      poses += fmt::format(",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", X.p.x(), X.p.y(), X.p.z(), q.w(), q.x(), q.y(), q.z());
-    }
-    poses += "\n";
-  }
-  WriteFileAtomic(dir / "segment_poses.csv", poses);
-  written.push_back(dir / "segment_poses.csv");
-
-  std::string errors = "time";
-  for (const Sensor& s : model.sensors()) {
-    if (MeasuresPosition(s.kind)) errors += "," + s.name + "_position_error_m";
-    if (MeasuresOrientation(s.kind)) errors += "," + s.name + "_orientation_error_deg";
-  }
-  errors += "\n";
-  for (std::size_t f = 0; f < nf; ++f) {
-    errors += fmt::format("{:.10g}", r.time_s[f]);
-    for (std::size_t s = 0; s < model.sensors().size(); ++s) {
+  TrackingSink sink(dir, model, info);
+  const auto ns = static_cast<std::size_t>(r.position_error_m.cols());
+  std::vector<double> pos(ns), rot(ns);
+  for (std::size_t f = 0; f < r.frames.size(); ++f) {
+    for (std::size_t s = 0; s < ns; ++s) {
       const auto fi = static_cast<Eigen::Index>(f), si = static_cast<Eigen::Index>(s);
-      if (MeasuresPosition(model.sensors()[s].kind)) errors += "," + Cell(r.position_error_m(fi, si));
-      if (MeasuresOrientation(model.sensors()[s].kind)) {
-        const double o = r.orientation_error_rad(fi, si);
-        errors += "," + Cell(o >= 0.0 ? o * kDegPerRad : -1.0);
-      }
+      pos[s] = r.position_error_m(fi, si);
+      rot[s] = r.orientation_error_rad(fi, si);
     }
-    errors += "\n";
+    sink.Add(r.frames[f], r.states[f], r.X_world_segment[f], pos, rot);
   }
-  WriteFileAtomic(dir / "sensor_errors.csv", errors);
-  written.push_back(dir / "sensor_errors.csv");
-
-  std::string frames =
-      "time,iterations,termination,cost,residual_rms_m,max_position_error_m,max_orientation_error_deg,max_joint_gap_m,"
-      "solve_us,met_budget,reinitialised,failed,poor,underdetermined,gap_filled,downweighted\n";
-  for (std::size_t f = 0; f < nf; ++f) {
-    const FrameResult& x = r.frames[f];
-    frames += fmt::format("{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},{:d},{:d},{:d},{:d},{:d},{:d},{}\n", x.time_s,
-                          x.report.iterations, ToString(x.report.termination), x.report.cost, x.report.residual_rms_m,
-                          x.report.max_position_error_m, x.report.max_orientation_error_rad * kDegPerRad,
-                          x.report.max_joint_gap_m, x.solve_us, x.met_budget, x.reinitialised, x.failed,
-                          x.poor, x.underdetermined, x.gap_filled, x.report.num_downweighted);
-  }
-  WriteFileAtomic(dir / "frames.csv", frames);
-  written.push_back(dir / "frames.csv");
-
-  const nlohmann::json summary = SummaryJson(model, r, info, truth);
-  RequireFiniteJson(summary, "");
-  WriteFileAtomic(dir / "summary.json", summary.dump(2) + "\n");
-  written.push_back(dir / "summary.json");
-  return written;
+  return sink.Finish(SummaryOf(r), info, truth);
 }
 
-std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, const RunInfo& info,
+std::string FormatTrackingSummary(const Model& model, const TrackingSummary& r, const RunInfo& info,
                                   const AngleErrors* truth) {
+  const TrackingStats& st = r.stats;
   const nlohmann::json j = SummaryJson(model, r, info, truth);
   std::string out = fmt::format(
       "IK ({} solver): {} frames, {:.2f} s of motion at {:g} Hz, computed in {:.4f} s: time factor {:.2e}\n"
       "iterations per frame: mean {:.2f}, max {}; solve time per frame: median {:.1f} us\n"
       "failed frames: {}, poorly fitting: {}, re-initialised: {}, under-determined: {}\n",
-      r.solver, r.frames.size(), info.duration_s, info.rate_hz, r.compute_s, j["time_factor"].get<double>(),
+      r.solver, st.frames, info.duration_s, info.rate_hz, r.compute_s, j["time_factor"].get<double>(),
       j["iterations_mean"].get<double>(), j["iterations_max"].get<int>(), j["solve_us_median"].get<double>(),
-      r.failed_frames, r.poor_frames, r.reinitialised_frames, r.underdetermined_frames);
+      st.failed, st.poor, st.reinitialised, st.underdetermined);
   out += fmt::format("\n{:<12} {:>14} {:>13} {:>14} {:>13}\n", "sensor", "mean error mm", "max error mm", "mean error deg",
                      "max error deg");
-  const auto stats = Stats(r);
   for (std::size_t s = 0; s < model.sensors().size(); ++s) {
-    const SensorStats& st = stats[s];
+    const SensorStats& ss = st.sensors[s];
     out += fmt::format("{:<12} {:>14} {:>13} {:>14} {:>13}\n", model.sensors()[s].name,
-                       st.n_pos ? fmt::format("{:.4f}", st.mean_m * 1e3) : "-", st.n_pos ? fmt::format("{:.4f}", st.max_m * 1e3) : "-",
-                       st.n_rot ? fmt::format("{:.4f}", st.mean_deg) : "-", st.n_rot ? fmt::format("{:.4f}", st.max_deg) : "-");
+                       ss.n_pos ? fmt::format("{:.4f}", ss.mean_m * 1e3) : "-", ss.n_pos ? fmt::format("{:.4f}", ss.max_m * 1e3) : "-",
+                       ss.n_rot ? fmt::format("{:.4f}", ss.mean_deg) : "-", ss.n_rot ? fmt::format("{:.4f}", ss.max_deg) : "-");
   }
   if (truth) {
     // Clinical columns: flexion, adduction, rotation; Bryant: the axes 1, 2, 3.
@@ -329,6 +246,11 @@ std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, c
   }
   for (const auto& w : r.warnings) out += "warning: " + w + "\n";
   return out;
+}
+
+std::string FormatTrackingSummary(const Model& model, const TrackingResult& r, const RunInfo& info,
+                                  const AngleErrors* truth) {
+  return FormatTrackingSummary(model, SummaryOf(r), info, truth);
 }
 
 }  // namespace kinefit

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "kinefit/ik/tracker.h"
 #include "kinefit/ik/tracking.h"
 #include "kinefit/kinematics/clinical_angles.h"
 #include "kinefit/io/sto.h"
@@ -24,6 +25,28 @@ struct AngleErrors {
 // convention of the reference's columns (ReferenceConvention). Columns of the reference
 // that the model lacks are ignored; throws InputError when none match.
 AngleErrors CompareAngles(const Model& model, const TrackingResult& result, const io::NumericTable& reference);
+// The same frame by frame (a streamed run). `model` and `reference` must outlive it.
+class AngleComparison {
+ public:
+  AngleComparison(const Model& model, const io::NumericTable& reference);
+  void Add(double time_s, const State& state, const std::vector<Pose>& X_world_segment);
+  AngleErrors Result() const;  // throws InputError when no column of the reference was compared
+
+ private:
+  struct Column {
+    std::size_t k;  // in columns_
+    int reference;  // column of the reference
+    double max_deg = 0.0, sq = 0.0;
+    int n = 0;
+  };
+  const Model& model_;
+  const io::NumericTable& ref_;
+  AngleColumns columns_;
+  double scale_;
+  Eigen::VectorXd row_;
+  std::vector<Column> compared_;
+  std::size_t i_ = 0;  // the reference row at or before the latest time
+};
 // The convention (clinical first) in which `reference` has a joint-angle column of the
 // model, or none.
 std::optional<AngleConvention> ReferenceConvention(const Model& model, const io::NumericTable& reference);
@@ -44,8 +67,15 @@ struct RunInfo {
   nlohmann::json provenance = nlohmann::json::object();
 };
 
+// summary.json from the run's statistics (a streamed run) or from a whole result.
+nlohmann::json SummaryJson(const Model& model, const TrackingSummary& summary, const RunInfo& info,
+                           const AngleErrors* truth);
 nlohmann::json SummaryJson(const Model& model, const TrackingResult& result, const RunInfo& info,
                            const AngleErrors* truth);
+TrackingSummary SummaryOf(const TrackingResult& result);
+
+// Writes summary.json; throws rather than write a non-finite number.
+void WriteSummaryJson(const std::filesystem::path& path, const nlohmann::json& summary);
 
 // Throws InputError, before any work, for a model whose names the outputs cannot hold:
 // commas, quotes or control characters (CSV columns), whitespace in joint names (.mot labels).
@@ -58,6 +88,8 @@ std::vector<std::filesystem::path> WriteTrackingOutputs(const std::filesystem::p
                                                         const AngleErrors* truth);
 
 // Per-sensor mean/max errors and the run's figures, as a text table.
+std::string FormatTrackingSummary(const Model& model, const TrackingSummary& summary, const RunInfo& info,
+                                  const AngleErrors* truth);
 std::string FormatTrackingSummary(const Model& model, const TrackingResult& result, const RunInfo& info,
                                   const AngleErrors* truth);
 
