@@ -12,11 +12,12 @@ std::string LastName(const std::filesystem::path& path) {
   return p.filename().string();
 }
 
-std::uint64_t Fnv1a64(std::string_view data) {
-  std::uint64_t h = 1469598103934665603ull;
+std::uint64_t Fnv1a64(std::string_view data, std::uint64_t h) {
   for (const unsigned char c : data) h = (h ^ c) * 1099511628211ull;
   return h;
 }
+
+std::uint64_t Fnv1a64(std::string_view data) { return Fnv1a64(data, 1469598103934665603ull); }
 
 std::string HashFile(const std::filesystem::path& path) {
   std::error_code ec;

@@ -8,6 +8,8 @@
 
 #include <fmt/format.h>
 
+#include <fstream>
+
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -109,26 +111,78 @@ std::string NewRunId() {
   return fmt::format("{}-{}-{:04x}", stamp, ::getpid(), rd() & 0xffffu);
 }
 
-void RequireFiniteText(std::string_view text, const std::string& file) {
-  std::size_t line = 1, i = 0;
-  auto is_token_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_'; };
+namespace {
+
+bool IsTokenChar(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  return (u >= '0' && u <= '9') || ((u | 0x20) >= 'a' && (u | 0x20) <= 'z') || c == '.' || c == '_';
+}
+
+bool EqualsLower(std::string_view token, std::string_view lower) {
+  if (token.size() != lower.size()) return false;
+  for (std::size_t k = 0; k < token.size(); ++k) {
+    if ((static_cast<unsigned char>(token[k]) | 0x20) != static_cast<unsigned char>(lower[k])) return false;
+  }
+  return true;
+}
+
+// Checks the whole tokens of `text` (a token may not continue past its end); counts lines.
+void RequireFiniteTokens(std::string_view text, const std::string& file, std::size_t& line) {
+  std::size_t i = 0;
   while (i < text.size()) {
     if (text[i] == '\n') ++line;
-    if (!is_token_char(text[i])) {
+    if (!IsTokenChar(text[i])) {
       ++i;
       continue;
     }
     std::size_t j = i;
-    while (j < text.size() && is_token_char(text[j])) ++j;
-    std::string token(text.substr(i, j - i));
-    for (char& c : token) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (token == "nan" || token == "inf" || token == "infinity") {
+    while (j < text.size() && IsTokenChar(text[j])) ++j;
+    const std::string_view token = text.substr(i, j - i);
+    if (EqualsLower(token, "nan") || EqualsLower(token, "inf") || EqualsLower(token, "infinity")) {
       throw Error(fmt::format("{}:{}: internal error: a non-finite number ('{}') was about to be written; nothing was "
                               "written and the previous outputs are unchanged (please report this as a bug)",
-                              file, line, token));
+                              file, line, std::string(token)));
     }
     i = j;
   }
+}
+
+struct StagedFile {
+  std::uint64_t bytes = 0, hash = 0;
+};
+
+// Size and hash of a staged file, read a block at a time (outputs of long trials are large),
+// with RequireFiniteText's check unless `check_finite` is false.
+StagedFile ScanStagedFile(const fs::path& path, const std::string& name, bool check_finite) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ResourceError(path.string() + ": cannot read back a staged output");
+  StagedFile out;
+  out.hash = Fnv1a64("");
+  std::string block(std::size_t(1) << 20, '\0'), carry;
+  std::size_t line = 1;
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    const std::string_view piece(block.data(), static_cast<std::size_t>(in.gcount()));
+    out.bytes += piece.size();
+    out.hash = Fnv1a64(piece, out.hash);
+    if (!check_finite) continue;
+    // Tokens split by the block's end continue in the next block.
+    carry += piece;
+    std::size_t end = carry.size();
+    while (end > 0 && IsTokenChar(carry[end - 1])) --end;
+    if (!in) end = carry.size();
+    RequireFiniteTokens(std::string_view(carry).substr(0, end), name, line);
+    carry.erase(0, end);
+  }
+  if (in.bad()) throw ResourceError(path.string() + ": cannot read back a staged output");
+  return out;
+}
+
+}  // namespace
+
+void RequireFiniteText(std::string_view text, const std::string& file) {
+  std::size_t line = 1;
+  RequireFiniteTokens(text, file, line);
 }
 
 OutputSet::OutputSet(const fs::path& dir, std::string_view command) : command_(command), run_id_(NewRunId()) {
@@ -230,9 +284,8 @@ void OutputSet::Commit() {
     if (!e.is_regular_file()) continue;
     const fs::path rel = e.path().lexically_relative(staging_);
     if (IsBookkeeping(rel)) continue;
-    const std::string text = ReadFile(e.path());
-    if (e.path().extension() != ".html") RequireFiniteText(text, FinalPath(e.path()).string());
-    files.push_back({{"path", rel.generic_string()}, {"bytes", text.size()}, {"fnv1a64", fmt::format("{:016x}", Fnv1a64(text))}});
+    const StagedFile f = ScanStagedFile(e.path(), FinalPath(e.path()).string(), e.path().extension() != ".html");
+    files.push_back({{"path", rel.generic_string()}, {"bytes", f.bytes}, {"fnv1a64", fmt::format("{:016x}", f.hash)}});
   }
   // Files a person put beside the outputs survive; the previous run's own files do not.
   const std::set<std::string> previous = TopNames(ManifestFiles(dir_));
