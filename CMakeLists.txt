@@ -54,6 +54,13 @@ find_package(CLI11 REQUIRED)
 # model is loaded by the same parser as a user's file and the binary runs from anywhere.
 set(KINEFIT_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+# Compiler flags (bench/RESULTS.md, "Compiler flags"): the build type's flags everywhere
+# (-O2 in the release preset), and for the modules of the per-frame solve, where the time
+# goes, KINEFIT_HOT_FLAGS on top — portable by default; the release-native preset builds
+# everything with -O3 -march=native for the machine it runs on. Not in Debug builds.
+set(KINEFIT_HOT_MODULES math kinematics ik)
+set(KINEFIT_HOT_FLAGS "-O3" CACHE STRING "Extra compile flags of the per-frame modules (math, kinematics, ik) in optimised builds")
+
 # kinefit_module(NAME SOURCES... DEPS ...): one folder of src/kinefit = one static library.
 function(kinefit_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
@@ -61,6 +68,10 @@ function(kinefit_module name)
   target_include_directories(kinefit_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(kinefit_${name} PUBLIC ${M_DEPS})
   target_compile_options(kinefit_${name} PRIVATE -Wall -Wextra -Wpedantic)
+  if(name IN_LIST KINEFIT_HOT_MODULES AND NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+    separate_arguments(hot_flags UNIX_COMMAND "${KINEFIT_HOT_FLAGS}")
+    target_compile_options(kinefit_${name} PRIVATE ${hot_flags})
+  endif()
   if(KINEFIT_PYTHON)  # the libraries go into the Python module (a shared object) too
     set_target_properties(kinefit_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()

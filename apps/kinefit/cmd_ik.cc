@@ -121,6 +121,24 @@ IkRun RunIk(const IkArgs& a, bool print) {
 
 namespace {
 
+// OpenSim's motion file goes into the run folder beside kinefit's own files: a setup whose
+// <output_motion_file> takes one of their names would have one silently replace the other,
+// so it is refused before any work (without a setup the name is <trial>_ik.mot).
+void RequireDistinctMotionFile(const std::string& setup_file) {
+  if (setup_file.empty()) return;
+  const opensim::IkSetup s = opensim::ReadIkSetup(setup_file);
+  const std::string name = s.output_motion_file.filename().string();
+  for (const char* own : {"joint_angles.mot", "joint_angles.csv", "segment_poses.csv", "sensor_errors.csv", "frames.csv",
+                          "summary.json", "model.yaml", "report.html", kManifestName}) {
+    if (name != own) continue;
+    const auto line = s.lines.find("output_motion_file");
+    throw InputError(setup_file + ":" + (line != s.lines.end() ? std::to_string(line->second) : "?") +
+                     ": <output_motion_file> '" + name +
+                     "' is the name of one of kinefit's own outputs in the same folder: give the motion file another "
+                     "name in the setup (OpenSim's convention: <trial>_ik.mot)");
+  }
+}
+
 bool IsOpenSimRun(const IkArgs& a) { return !a.setup.empty() || std::filesystem::path(a.model).extension() == ".osim"; }
 
 // `ik --setup` or `ik --model X.osim`: OpenSim's IK tool and OpenSim's files, plus kinefit's
@@ -137,6 +155,7 @@ void RunOpenSimIk(const IkArgs& a) {
     }
     o.time_range_s = std::array<double, 2>{a.time_range_s[0], a.time_range_s[1]};
   }
+  RequireDistinctMotionFile(a.setup);
   OutputSet set(a.out, "ik");
   const std::filesystem::path& dir = set.staging();
   const opensim::IkToolRun run = opensim::RunIkTool(a.setup, o, dir);

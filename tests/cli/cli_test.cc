@@ -270,6 +270,31 @@ TEST(Cli, IkRunsAnOpenSimSetup) {
   EXPECT_EQ(again.exit_code, 0) << again.output;
 }
 
+// A setup whose output_motion_file is one of kinefit's own file names is refused before
+// any work (exit 1, naming the setup's line), so neither file replaces the other.
+TEST(Cli, IkRefusesAMotionFileNamedLikeKinefitsOwnOutput) {
+  const auto& shared = kGait2354;
+  if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();
+  std::string xml = kinefit::ReadFile(shared / "subject01_Setup_IK.xml");
+  auto replace = [&xml](const std::string& from, const std::string& to) {
+    const auto at = xml.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    xml.replace(at, from.size(), to);
+  };
+  replace("subject01_simbody.osim</model_file>", (shared / "subject01_simbody.osim").string() + "</model_file>");
+  replace("subject01_walk1.trc</marker_file>", (shared / "subject01_walk1.trc").string() + "</marker_file>");
+  replace("subject01_walk1_ik.mot</output_motion_file>", "joint_angles.mot</output_motion_file>");
+  const auto dir = Temp("osim_ik_collision");
+  std::filesystem::create_directories(dir);
+  const auto setup = dir / "setup.xml";
+  kinefit::WriteFileAtomic(setup, xml);
+  const auto out = dir / "run";
+  const Result r = RunKinefit("ik --setup " + setup.string() + " -o " + out.string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("setup.xml:249: <output_motion_file> 'joint_angles.mot' is the name of one of kinefit's own outputs"));
+  EXPECT_FALSE(std::filesystem::exists(out / "joint_angles.mot"));
+}
+
 TEST(Cli, IkTimeRangeOverridesTheSetups) {
   const auto& shared = kGait2354;
   if (!std::filesystem::exists(shared)) GTEST_SKIP() << "../shared/data not found: " << shared.string();

@@ -8,10 +8,12 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/io/sto.h"
+#include "kinefit/io/trc.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/units.h"
 #include "kinefit/opensim/ik_outputs.h"
 #include "kinefit/opensim/ik_tool.h"
+#include "kinefit/opensim/osim_model.h"
 #include "test_util.h"
 
 namespace kinefit::opensim {
@@ -127,6 +129,51 @@ TEST(IkTool, MissingModelFileNamesTheSetupsElementAndLine) {
     EXPECT_NE(std::string(e.what()).find("subject01_Setup_IK.xml:5: <model_file>"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("no_such_model.osim"), std::string::npos) << e.what();
   }
+}
+
+// constraint_weight < ∞ is not modelled (couplers stay exact): on a model with couplers
+// the problem says so, naming the setup's line; without couplers (gait2354's setup gives
+// 20) or at Inf there is nothing to say.
+TEST(IkTool, FiniteConstraintWeightOnCoupledModelIsReported) {
+  const auto osim = SharedData("opensim/models/leg6dof9musc.osim");
+  KINEFIT_REQUIRE_SHARED(osim);
+  const OsimModel om = ReadOsim(osim.string());
+  const Model m = BuildModel(om.spec);
+  ASSERT_EQ(m.couplers().size(), 1u);
+  // Two frames of its markers at the default posture.
+  KinematicsData kd(m);
+  CalcForwardKinematics(m, State::Reference(m), kd);
+  io::MarkerTable trc;
+  trc.data_rate_hz = trc.camera_rate_hz = trc.orig_data_rate_hz = 100.0;
+  trc.units = "m";
+  trc.frame_numbers = {1, 2};
+  trc.time_s = {0.0, 0.01};
+  trc.xyz_m.resize(2, 3 * static_cast<Eigen::Index>(m.sensors().size()));
+  IkSetup setup;
+  for (std::size_t s = 0; s < m.sensors().size(); ++s) {
+    trc.marker_names.push_back(m.sensors()[s].name);
+    for (int f = 0; f < 2; ++f) trc.xyz_m.row(f).segment<3>(3 * static_cast<Eigen::Index>(s)) = SensorPose(m, kd, static_cast<int>(s)).p.transpose();
+    setup.marker_tasks.push_back({m.sensors()[s].name, true, 1.0, 0});
+  }
+  const auto dir = kinefit::testing::ScratchDir();
+  io::WriteTrc(dir / "still.trc", trc);
+  setup.file = (dir / "setup.xml").string();
+  setup.model_file = osim;
+  setup.marker_file = dir / "still.trc";
+  setup.constraint_weight = 20.0;
+  setup.lines["constraint_weight"] = 7;
+  auto has_note = [](const IkProblem& p) {
+    return std::any_of(p.warnings.begin(), p.warnings.end(), [](const std::string& w) {
+      return w.find("setup.xml:7: <constraint_weight> 20") != std::string::npos && w.find("coordinate couplers (1) exactly") != std::string::npos;
+    });
+  };
+  EXPECT_TRUE(has_note(BuildIkProblem(setup, {})));
+  setup.constraint_weight = INFINITY;
+  EXPECT_FALSE(has_note(BuildIkProblem(setup, {})));
+  const auto gait = SharedData("gait/opensim-gait2354/subject01_Setup_IK.xml");
+  KINEFIT_REQUIRE_SHARED(gait);
+  const IkProblem g = BuildIkProblem(ReadIkSetup(gait.string()), {});
+  for (const std::string& w : g.warnings) EXPECT_EQ(w.find("constraint_weight"), std::string::npos) << w;
 }
 
 }  // namespace

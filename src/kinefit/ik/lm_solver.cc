@@ -15,6 +15,13 @@ namespace {
 
 double WrapAngle(double a) { return std::remainder(a, 2.0 * kPi); }
 
+// A sensor's world position after forward kinematics (SensorPose without the rotation product).
+Vec3 SensorPosition(const Model& model, const KinematicsData& data, int s) {
+  const Sensor& sensor = model.sensors()[static_cast<std::size_t>(s)];
+  const Pose& X = data.X_world_segment[static_cast<std::size_t>(sensor.segment)];
+  return X.R * sensor.X_segment_sensor.p + X.p;
+}
+
 // d(Bryant angles)/dδ for R ← R exp(δ) (δ in the child joint frame): with
 // E = [e1, R1(a1) e2, R1(a1) R2(a2) e3] the parent-frame angular velocity is E ȧ and
 // also R δ, so ȧ = E⁻¹ R δ. E is singular only at gimbal lock (a2 = ±90°), where the
@@ -406,7 +413,7 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
   CalcForwardKinematics(model_, state, kd_);
   double cost = 0.0;
   if (jacobian) {
-    H.setZero();
+    H.triangularView<Eigen::Lower>().setZero();  // the upper triangle is mirrored at the end
     g.setZero();
     PrepareColumns(state);
   }
@@ -420,10 +427,12 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       continue;
     }
     const Sensor& sensor = model_.sensors()[s];
-    const Pose X = SensorPose(model_, kd_, s);
+    const bool pos = MeasuresPosition(sensor.kind), rot = MeasuresOrientation(sensor.kind);
+    Pose X;
+    if (rot) X = SensorPose(model_, kd_, s);
+    else X.p = SensorPosition(model_, kd_, s);
     const double sq = std::sqrt(sample.quality);
     int rows = 0;
-    const bool pos = MeasuresPosition(sensor.kind), rot = MeasuresOrientation(sensor.kind);
     Vec3 e_rot = Vec3::Zero();
     if (pos) {
       r.segment<3>(0) = (w_pos_[s] * sq) * (X.p - sample.p_world);
@@ -454,12 +463,18 @@ double LmSolver::Evaluate(const FrameTargets& targets, const State& state, bool 
       const double wp = w_pos_[s] * sq * root_w;
       const double w2 = wp * wp;
       const Vec3 p = X.p - p_ref_;
-      const Mat3 P = Hat(p);
       const Vec3 rp = root_w * wp * r.segment<3>(0);  // wp·A ᵀ applied to the weighted residual
-      Mseg.topLeftCorner<3, 3>().diagonal().array() += w2;
-      Mseg.topRightCorner<3, 3>() -= w2 * P;
-      Mseg.bottomLeftCorner<3, 3>() += w2 * P;
-      Mseg.bottomRightCorner<3, 3>() -= w2 * P * P;
+      // w²·AᵀA = w²·[I, −[p]×; [p]×, −[p]×²] with −[p]×² = |p|² I − p pᵀ, written out
+      // (Eigen leaves the 3×3 products as calls at -O2).
+      const Vec3 q = w2 * p;
+      const double qp = q.dot(p);
+      for (int i = 0; i < 3; ++i) {
+        Mseg(i, i) += w2;
+        Mseg(3 + i, 3 + i) += qp;
+        for (int j = 0; j < 3; ++j) Mseg(3 + i, 3 + j) -= q[i] * p[j];
+      }
+      Mseg(0, 4) += q.z(), Mseg(0, 5) -= q.y(), Mseg(1, 3) -= q.z(), Mseg(1, 5) += q.x(), Mseg(2, 3) += q.y(), Mseg(2, 4) -= q.x();
+      Mseg(4, 0) += q.z(), Mseg(5, 0) -= q.y(), Mseg(3, 1) -= q.z(), Mseg(5, 1) += q.x(), Mseg(3, 2) += q.y(), Mseg(4, 2) -= q.x();
       fseg.head<3>() += rp;
       fseg.tail<3>() += p.cross(rp);
     }
@@ -571,6 +586,7 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
   report.termination = Termination::kMaxIterations;
   report.smallest_damping = mu;
   bool gradient_stale = false;  // g_ is from before the accepted step
+  bool kinematics_at_state = true;  // kd_ holds the forward kinematics of `state`
   int it = 0;
   for (; it < options_.max_iterations; ++it) {
     if (!std::isfinite(cost)) {
@@ -616,7 +632,8 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
     // it is wasted only when the step is rejected.
     const double trial_cost = Evaluate(targets, trial_, !last, Ht_, gt_);
     const double actual = cost - trial_cost;
-    if (std::isfinite(trial_cost) && actual >= 0.0) {
+    kinematics_at_state = std::isfinite(trial_cost) && actual >= 0.0;
+    if (kinematics_at_state) {
       state = trial_;
       cost = trial_cost;
       if (!last) {
@@ -663,24 +680,23 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
   // the quadratic model at the solution instead, g + Hδ (exact for a quadratic cost).
   report.final_f_norm = gradient_stale ? (g_ + Hdelta_).norm() : g_.norm();
 
-  // Final kinematics and unweighted errors.
-  CalcForwardKinematics(model_, state, kd_);
+  // Final kinematics (unless the last evaluation was at `state`) and unweighted errors.
+  if (!kinematics_at_state) CalcForwardKinematics(model_, state, kd_);
   double sum_sq = 0.0;
   int n_pos = 0;
   for (std::size_t s = 0; s < model_.sensors().size(); ++s) {
     const Sample& sample = targets.samples[s];
     if (!sample.valid()) continue;
     const Sensor& sensor = model_.sensors()[s];
-    const Pose X = SensorPose(model_, kd_, static_cast<int>(s));
     if (MeasuresPosition(sensor.kind)) {
-      const double e = (X.p - sample.p_world).norm();
+      const double e = (SensorPosition(model_, kd_, static_cast<int>(s)) - sample.p_world).norm();
       sum_sq += e * e;
       ++n_pos;
       report.max_position_error_m = std::max(report.max_position_error_m, e);
     }
     if (MeasuresOrientation(sensor.kind)) {
       report.max_orientation_error_rad =
-          std::max(report.max_orientation_error_rad, LogSO3(sample.R_world.transpose() * X.R).norm());
+          std::max(report.max_orientation_error_rad, LogSO3(sample.R_world.transpose() * SensorPose(model_, kd_, static_cast<int>(s)).R).norm());
     }
     if (robust_weight_[s] < 0.5) ++report.num_downweighted;
   }

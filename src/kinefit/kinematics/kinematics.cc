@@ -1,4 +1,5 @@
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/jacobian.h"
@@ -22,6 +23,33 @@ double AxisValue(const Model& model, const State& state, const TransformAxis& t,
 
 Mat3 AxisAngle(const Vec3& axis, double angle) { return Eigen::AngleAxisd(angle, axis).toRotationMatrix(); }
 
+bool IsIdentity(const Mat3& R) {
+  return R(0, 0) == 1.0 && R(1, 1) == 1.0 && R(2, 2) == 1.0 && R(1, 0) == 0.0 && R(2, 0) == 0.0 && R(0, 1) == 0.0 &&
+         R(2, 1) == 0.0 && R(0, 2) == 0.0 && R(1, 2) == 0.0;
+}
+
+// A · B where B is a model's fixed joint frame: most of these (OpenSim's especially) do
+// not rotate, and skipping the 3×3 product is a large part of forward kinematics' cost.
+Pose ComposeFixed(const Pose& A, const Pose& B) {
+  if (IsIdentity(B.R)) return {A.R, A.R * B.p + A.p};
+  return A * B;
+}
+
+// R ← R · rotation(axis, angle). About ±x, ±y or ±z (the axes of most models' custom
+// joints) only two columns change; other axes take the general product.
+void RotateAbout(Mat3& R, const Vec3& axis, double angle) {
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    if (std::abs(axis[k]) != 1.0 || axis[i] != 0.0 || axis[j] != 0.0) continue;
+    const double c = std::cos(angle), s = axis[k] * std::sin(angle);
+    const Vec3 ci = R.col(i), cj = R.col(j);
+    R.col(i) = c * ci + s * cj;
+    R.col(j) = c * cj - s * ci;
+    return;
+  }
+  R = R * AxisAngle(axis, angle);
+}
+
 Vec3 FreeTranslation(const Model& model, const State& state, const Joint& joint) {
   Vec3 p;
   for (int k = 0; k < 3; ++k) p[k] = state.q[model.coordinates()[static_cast<std::size_t>(joint.coordinates[k])].q_index];
@@ -38,7 +66,7 @@ Pose SpatialTransform(const Model& model, const State& state, const Joint& joint
     if (axes && i < 3) axes->R_jointP_before[static_cast<std::size_t>(i)] = X.R;
     const double s = AxisValue(model, state, t, axes ? axes->dfdq[static_cast<std::size_t>(i)].data() : nullptr);
     if (s == 0.0) continue;
-    if (i < 3) X.R = X.R * AxisAngle(t.axis, s);
+    if (i < 3) RotateAbout(X.R, t.axis, s);
     else X.p += s * t.axis;
   }
   return X;
@@ -309,21 +337,24 @@ KinematicsData::KinematicsData(const Model& model)
 void CalcForwardKinematics(const Model& model, const State& state, KinematicsData& data) {
   const Joint& root = model.root_joint();
   data.X_world_rootJointC = root.X_parent_jointP * JointTransform(model, state, kRootJoint, &data.axes[0]);
-  data.X_world_segment[0] = data.X_world_rootJointC * root.X_jointC_child;
+  data.X_world_segment[0] = ComposeFixed(data.X_world_rootJointC, root.X_jointC_child);
   // Segments are stored parents first and joint j's child is segment j+1.
   for (std::size_t j = 0; j < model.joints().size(); ++j) {
     const Joint& joint = model.joints()[j];
-    const Pose X_world_jointP = data.X_world_segment[joint.parent] * joint.X_parent_jointP;
+    const Pose X_world_jointP = ComposeFixed(data.X_world_segment[joint.parent], joint.X_parent_jointP);
     const Pose X_world_jointC = X_world_jointP * JointTransform(model, state, static_cast<int>(j), &data.axes[j + 1]);
     data.X_world_jointC[j] = X_world_jointC;
-    data.X_world_segment[joint.child] = X_world_jointC * joint.X_jointC_child;
+    data.X_world_segment[joint.child] = ComposeFixed(X_world_jointC, joint.X_jointC_child);
   }
 }
 
 void CalcMotionSubspace(const Model& model, const State& /*state*/, KinematicsData& data) {
   ForEachJoint(model, [&](const Joint& joint, int j) {
-    const Mat3 R_world_jointP = j == kRootJoint ? joint.X_parent_jointP.R
-                                                : Mat3(data.X_world_segment[joint.parent].R * joint.X_parent_jointP.R);
+    Mat3 R_world_jointP = joint.X_parent_jointP.R;
+    if (j != kRootJoint) {
+      const Mat3& R_world_parent = data.X_world_segment[joint.parent].R;
+      R_world_jointP = IsIdentity(R_world_jointP) ? R_world_parent : Mat3(R_world_parent * R_world_jointP);
+    }
     const auto o = static_cast<std::size_t>(joint.velocity_offset);
     const TransformAxes& axes = data.axes[j == kRootJoint ? 0 : static_cast<std::size_t>(j) + 1];
     JointColumns(joint, axes, R_world_jointP, JointFrame(data, j).R, &data.col_w[o], &data.col_v[o]);

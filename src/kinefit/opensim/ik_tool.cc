@@ -3,6 +3,7 @@
 #include <chrono>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <nlohmann/json.hpp>
 
@@ -150,8 +151,23 @@ IkProblem BuildIkProblem(const IkSetup& setup, const IkToolOverrides& o) {
     RequireFile(coordinate_file, "coordinate file", &setup, "coordinate_file");
     coordinates = CoordinateFile{io::ReadSto(coordinate_file), coordinate_file.string()};
   }
-  return Assemble(ReadOsim(model_file.string()), io::ReadTrc(marker_file), markers, setup.coordinate_tasks,
-                  coordinates ? &*coordinates : nullptr, range[0], range[1], marker_file.string());
+  IkProblem p = Assemble(ReadOsim(model_file.string()), io::ReadTrc(marker_file), markers, setup.coordinate_tasks,
+                         coordinates ? &*coordinates : nullptr, range[0], range[1], marker_file.string());
+  // OpenSim weighs constraints as a penalty at a finite constraint_weight; kinefit holds
+  // couplers exactly, the infinite-weight limit. Without couplers the weight changes nothing.
+  if (std::isfinite(setup.constraint_weight) && !p.model.couplers().empty()) {
+    const auto line = setup.lines.find("constraint_weight");
+    char weight[32];
+    std::snprintf(weight, sizeof weight, "%g", setup.constraint_weight);
+    p.warnings.push_back(setup.file + ":" + (line != setup.lines.end() ? std::to_string(line->second) : "?") +
+                         ": <constraint_weight> " + weight +
+                         " is not modelled: kinefit holds the model's coordinate couplers (" +
+                         std::to_string(p.model.couplers().size()) +
+                         ") exactly (OpenSim's result at an infinite weight), where OpenSim "
+                         "weighs them as a penalty, so coupled coordinates can differ from OpenSim's; give Inf to "
+                         "compare like with like");
+  }
+  return p;
 }
 
 IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::filesystem::path& marker_file,
@@ -165,19 +181,30 @@ IkProblem BuildIkProblem(const std::filesystem::path& model_file, const std::fil
   return Assemble(std::move(om), io::ReadTrc(marker_file), markers, {}, nullptr, range[0], range[1], marker_file.string());
 }
 
-double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& state, KinematicsData& kd) {
-  CalcForwardKinematics(p.model, state, kd);
+namespace {
+
+// OpenSim's objective from the segment poses of `state` (the solver returns them, so the
+// frame loop needs no forward kinematics of its own).
+double ObjectiveAt(const IkProblem& p, std::size_t frame, const State& state, std::span<const Pose> X_world_segment) {
   double cost = 0.0;
   for (std::size_t s = 0; s < p.marker_weight.size(); ++s) {
     const Sample& sample = p.data.at(frame, s);
     if (!sample.valid()) continue;
-    cost += p.marker_weight[s] * (SensorPose(p.model, kd, static_cast<int>(s)).p - sample.p_world).squaredNorm();
+    const Sensor& sensor = p.model.sensors()[s];
+    cost += p.marker_weight[s] * (X_world_segment[sensor.segment] * sensor.X_segment_sensor.p - sample.p_world).squaredNorm();
   }
   for (const IkCoordinateTarget& t : p.coordinate_targets) {
     const double e = CoordinateValue(p.model, state, t.coordinate) - t.Target(frame);
     cost += t.weight * e * e;
   }
   return cost;
+}
+
+}  // namespace
+
+double OpenSimObjective(const IkProblem& p, std::size_t frame, const State& state, KinematicsData& kd) {
+  CalcForwardKinematics(p.model, state, kd);
+  return ObjectiveAt(p, frame, state, kd.X_world_segment);
 }
 
 IkToolResult SolveIkProblem(const IkProblem& p, const IkSolveOptions& options) {
@@ -192,7 +219,6 @@ IkToolResult SolveIkProblem(const IkProblem& p, const IkSolveOptions& options) {
   LmSolver solver(p.model, o);
   const std::size_t nf = p.data.num_frames(), ns = p.data.num_sensors();
   std::vector<Pose> X(p.model.segments().size());
-  KinematicsData kd(p.model);
   State state = InitialPostureFromSensors(p.model, std::span(p.data.samples).first(ns), State::Reference(p.model));
   solver.Reset(state);
   IkToolResult r{std::vector<State>(nf, state), std::vector<double>(nf), std::vector<double>(nf),
@@ -207,7 +233,7 @@ IkToolResult SolveIkProblem(const IkProblem& p, const IkSolveOptions& options) {
     if (rep.termination != Termination::kConverged) ++r.not_converged;
     r.reports[f] = rep;
     r.states[f] = state;
-    r.objective[f] = OpenSimObjective(p, f, state, kd);
+    r.objective[f] = ObjectiveAt(p, f, state, X);
   }
   return r;
 }
