@@ -54,12 +54,18 @@ find_package(CLI11 REQUIRED)
 # model is loaded by the same parser as a user's file and the binary runs from anywhere.
 set(KINEFIT_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
-# Compiler flags (bench/RESULTS.md, "Compiler flags"): the build type's flags everywhere
-# (-O2 in the release preset), and for the modules of the per-frame solve, where the time
-# goes, KINEFIT_HOT_FLAGS on top — portable by default; the release-native preset builds
-# everything with -O3 -march=native for the machine it runs on. Not in Debug builds.
+# Compiler flags (docs/benchmarks.md, bench/RESULTS.md "Compiler flags"): the build type's
+# flags everywhere (-O2 in the release preset) and, for the modules of the per-frame solve
+# where the time goes, KINEFIT_HOT_FLAGS on top: -O3, portable, 1.1–1.2× faster there.
+# Not in Debug builds. No -march here: Eigen's fixed-size types change alignment with the
+# instruction set, so modules built for different ones crash when linked together (seen:
+# "double free or corruption"); the release-native preset builds everything -march=native.
 set(KINEFIT_HOT_MODULES math kinematics ik)
 set(KINEFIT_HOT_FLAGS "-O3" CACHE STRING "Extra compile flags of the per-frame modules (math, kinematics, ik) in optimised builds")
+if(KINEFIT_HOT_FLAGS MATCHES "-march|-mavx|-msse")
+  message(FATAL_ERROR "KINEFIT_HOT_FLAGS='${KINEFIT_HOT_FLAGS}': no instruction-set flags for some modules only (Eigen's "
+                      "types would differ between modules); use the release-native preset to build everything for this CPU")
+endif()
 
 # kinefit_module(NAME SOURCES... DEPS ...): one folder of src/kinefit = one static library.
 function(kinefit_module name)
