@@ -642,7 +642,8 @@ FrameReport LmSolver::Solve(const FrameTargets& targets, State& state, std::span
       }
       gradient_stale = last;
       const double rho = predicted > 0.0 ? actual / predicted : 1.0;
-      mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      const double t = 2.0 * rho - 1.0;  // Nielsen's update; t³ written out (std::pow is a call)
+      mu *= std::max(1.0 / 3.0, 1.0 - t * t * t);
       nu = 2.0;
       if (last || actual <= options_.cost_tolerance * cost) {
         report.termination = Termination::kConverged;
