@@ -54,6 +54,19 @@ find_package(CLI11 REQUIRED)
 # model is loaded by the same parser as a user's file and the binary runs from anywhere.
 set(KINEFIT_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+# Compiler flags (docs/benchmarks.md, bench/RESULTS.md "Compiler flags"): the build type's
+# flags everywhere (-O2 in the release preset) and, for the modules of the per-frame solve
+# where the time goes, KINEFIT_HOT_FLAGS on top: -O3, portable, 1.1–1.2× faster there.
+# Not in Debug builds. No -march here: Eigen's fixed-size types change alignment with the
+# instruction set, so modules built for different ones crash when linked together (seen:
+# "double free or corruption"); the release-native preset builds everything -march=native.
+set(KINEFIT_HOT_MODULES math kinematics ik)
+set(KINEFIT_HOT_FLAGS "-O3" CACHE STRING "Extra compile flags of the per-frame modules (math, kinematics, ik) in optimised builds")
+if(KINEFIT_HOT_FLAGS MATCHES "-march|-mavx|-msse")
+  message(FATAL_ERROR "KINEFIT_HOT_FLAGS='${KINEFIT_HOT_FLAGS}': no instruction-set flags for some modules only (Eigen's "
+                      "types would differ between modules); use the release-native preset to build everything for this CPU")
+endif()
+
 # kinefit_module(NAME SOURCES... DEPS ...): one folder of src/kinefit = one static library.
 function(kinefit_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
@@ -61,6 +74,10 @@ function(kinefit_module name)
   target_include_directories(kinefit_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(kinefit_${name} PUBLIC ${M_DEPS})
   target_compile_options(kinefit_${name} PRIVATE -Wall -Wextra -Wpedantic)
+  if(name IN_LIST KINEFIT_HOT_MODULES AND NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+    separate_arguments(hot_flags UNIX_COMMAND "${KINEFIT_HOT_FLAGS}")
+    target_compile_options(kinefit_${name} PRIVATE ${hot_flags})
+  endif()
   if(KINEFIT_PYTHON)  # the libraries go into the Python module (a shared object) too
     set_target_properties(kinefit_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()
