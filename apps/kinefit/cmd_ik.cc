@@ -170,14 +170,12 @@ void RunOpenSimIk(const IkArgs& a) {
   info.data_path = run.problem.marker_file;
   info.duration_s = tracked.time_s.size() > 1 ? tracked.time_s.back() - tracked.time_s.front() : 0.0;
   info.rate_hz = info.duration_s > 0.0 ? static_cast<double>(tracked.time_s.size() - 1) / info.duration_s : 0.0;
+  info.sections["opensim"] = opensim::IkToolSummary(run.problem, run.result);
   Stage writing("writing the outputs");
   WriteTrackingOutputs(dir, model, tracked, info, nullptr);
-  nlohmann::json summary = SummaryJson(model, tracked, info, nullptr);
-  summary["opensim"] = opensim::IkToolSummary(run.problem, run.result);
-  WriteFileAtomic(dir / "summary.json", summary.dump(2) + "\n");
   WriteFileAtomic(dir / "model.yaml", "# kinefit run " + set.run_id() + ": the model built from " + run.problem.osim.file +
                                           "\n" + ModelToYaml(model, "the markers and coordinate tasks of the IK run"));
-  const nlohmann::json& s = summary["opensim"];
+  const nlohmann::json& s = info.sections["opensim"];
   fmt::print("{} frames, {} markers, {} coordinate tasks: mean objective {:.10g} m², {:.2f} iterations and {:.1f} µs per "
              "frame, {} not converged\n",
              tracked.time_s.size(), run.problem.data.num_sensors(), run.problem.coordinate_targets.size(),

@@ -176,6 +176,7 @@ nlohmann::json SummaryJson(const Model& model, const TrackingSummary& r, const R
   j["warnings"] = r.warnings;
   j["doubts"] = r.doubts;
   j["provenance"] = info.provenance;
+  for (const auto& [key, value] : info.sections.items()) j[key] = value;
   if (r.interrupted) j["interrupted"] = true;
   return j;
 }

@@ -65,6 +65,8 @@ struct RunInfo {
   // hashes (an object of strings and objects): summary.json's "provenance", and one
   // `kinefit_<key>=` line per entry in the .mot header.
   nlohmann::json provenance = nlohmann::json::object();
+  // Further top-level sections of summary.json (the OpenSim IK tool's "opensim").
+  nlohmann::json sections = nlohmann::json::object();
 };
 
 // summary.json from the run's statistics (a streamed run) or from a whole result.
