@@ -18,28 +18,16 @@
 #include "kinefit/batch/dataset.h"
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "run_kinefit.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using Result = kinefit::testing::RunResult;
 
-Result Kinefit(const std::string& args) {
-  const std::string cmd = std::string(KINEFIT_BINARY_DIR) + "/apps/kinefit/kinefit " + args + " 2>&1";
-  Result r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result Kinefit(const std::string& args) { return kinefit::testing::RunKinefit(args); }
 
 fs::path Temp(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("kinefit_batch_" + name);

@@ -12,27 +12,14 @@
 
 #include "kinefit/common/files.h"
 #include "kinefit/io/sto.h"
+#include "run_kinefit.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 
-struct Result {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-Result RunKinefit(const std::string& args) {
-  const std::string cmd = std::string(KINEFIT_BINARY_DIR) + "/apps/kinefit/kinefit " + args + " 2>&1";
-  Result r{-1, ""};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = kinefit::testing::RunResult;
+using kinefit::testing::RunKinefit;
 
 std::filesystem::path Temp(const std::string& name) {
   auto d = std::filesystem::temp_directory_path() / ("kinefit_cli_" + name);

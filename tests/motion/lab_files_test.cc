@@ -8,7 +8,8 @@
 
 #include "kinefit/common/files.h"
 #include "kinefit/math/so3.h"
-#include "lab_test_util.h"
+#include "run_kinefit.h"
+#include "test_util.h"
 
 namespace kinefit {
 namespace {

@@ -10,7 +10,8 @@
 #include "kinefit/io/force_plates.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/motion/lab_files.h"
-#include "lab_test_util.h"
+#include "run_kinefit.h"
+#include "test_util.h"
 
 namespace kinefit {
 namespace {

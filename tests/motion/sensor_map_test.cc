@@ -10,7 +10,8 @@
 #include "kinefit/math/so3.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/motion/lab_files.h"
-#include "lab_test_util.h"
+#include "run_kinefit.h"
+#include "test_util.h"
 
 namespace kinefit {
 namespace {

@@ -18,7 +18,8 @@
 #include "kinefit/model/model_file.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/sensor_map.h"
-#include "motion/lab_test_util.h"
+#include "run_kinefit.h"
+#include "test_util.h"
 
 namespace kinefit::testing {
 

@@ -1,29 +1,23 @@
-// Helpers for the lab-file and sensor-map tests: those of test_util.h, and running the
-// built kinefit binary.
+// Running the built kinefit binary from a test, as a user runs it: its exit status and
+// what it printed (stdout and stderr together). The fault tests' child runner
+// (faults/fault_util.h) adds time and memory limits on top of this for hostile inputs.
 #pragma once
 
-#include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
-#include <initializer_list>
 #include <string>
-#include <string_view>
-#include <sys/wait.h>
-
-#include "kinefit/common/error.h"
-#include "test_util.h"
 
 namespace kinefit::testing {
 
 struct RunResult {
-  int exit_code = -1;
+  int exit_code = -1;  // -1: not started, or ended by a signal
   std::string output;  // stdout and stderr
 };
 
-// Runs the built kinefit binary with `args` (already quoted as needed).
+// Runs the built kinefit binary with `args` (already quoted as needed: Quoted()).
 inline RunResult RunKinefit(const std::string& args) {
   const std::string cmd = std::string("'") + KINEFIT_BINARY_DIR + "/apps/kinefit/kinefit' " + args + " 2>&1";
   RunResult r;
