@@ -1,7 +1,12 @@
 // OpenSim tool setups: the shared Setup_IK.xml files with their tasks and weights, the
 // OpenSense setups, relative paths resolved against the setup's folder, and errors that
 // name the element and line.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <limits>
+#include <optional>
+#include <string>
 
 #include "kinefit/common/files.h"
 #include "kinefit/opensim/ik_setup.h"
@@ -218,6 +223,27 @@ TEST(IkSetup, ImuIkSetupWithOrientationWeights) {
                             "p.xml");
       },
       {"p.xml:3:", "base_heading_axis", "-z"}));
+}
+
+// Both tools (IK and OpenSense's IMU IK) say when a finite constraint_weight meets a
+// coupled model, with the setup's line; infinite weights and uncoupled models say nothing.
+TEST(IkSetup, FiniteConstraintWeightNoteNamesTheLineForBothTools) {
+  const ImuIkSetup s = ParseImuIkSetup(R"(<OpenSimDocument Version="40000">
+<IMUInverseKinematicsTool name="imu">
+<model_file>model.osim</model_file>
+<constraint_weight>20</constraint_weight>
+</IMUInverseKinematicsTool>
+</OpenSimDocument>
+)",
+                                       "/lab/imu/setup.xml");
+  const std::optional<std::string> note = ConstraintWeightNote(s, 2);
+  ASSERT_TRUE(note.has_value());
+  EXPECT_THAT(*note, ::testing::HasSubstr("/lab/imu/setup.xml:4: <constraint_weight> 20 is not modelled"));
+  EXPECT_THAT(*note, ::testing::HasSubstr("couplers (2) exactly"));
+  EXPECT_FALSE(ConstraintWeightNote(s, 0).has_value());
+  ImuIkSetup exact = s;
+  exact.constraint_weight = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(ConstraintWeightNote(exact, 2).has_value());
 }
 
 }  // namespace

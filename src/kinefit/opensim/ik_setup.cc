@@ -1,5 +1,7 @@
 #include "kinefit/opensim/ik_setup.h"
 
+#include <cmath>
+#include <cstdio>
 #include <functional>
 #include <map>
 
@@ -277,5 +279,16 @@ ImuPlacerSetup ParseImuPlacerSetup(std::string text, const std::string& path) {
 }
 
 ImuPlacerSetup ReadImuPlacerSetup(const std::string& path) { return ParseImuPlacerSetup(ReadFile(path), path); }
+
+std::optional<std::string> ConstraintWeightNote(const IkToolSetup& setup, std::size_t num_couplers) {
+  if (!std::isfinite(setup.constraint_weight) || num_couplers == 0) return std::nullopt;
+  const auto line = setup.lines.find("constraint_weight");
+  char weight[32];
+  std::snprintf(weight, sizeof weight, "%g", setup.constraint_weight);
+  return setup.file + ":" + (line != setup.lines.end() ? std::to_string(line->second) : "?") + ": <constraint_weight> " +
+         weight + " is not modelled: kinefit holds the model's coordinate couplers (" + std::to_string(num_couplers) +
+         ") exactly (OpenSim's result at an infinite weight), where OpenSim weighs them as a penalty, so coupled "
+         "coordinates can differ from OpenSim's; give Inf to compare like with like";
+}
 
 }  // namespace kinefit::opensim

@@ -98,4 +98,9 @@ ImuIkSetup ParseImuIkSetup(std::string text, const std::string& path);
 ImuPlacerSetup ReadImuPlacerSetup(const std::string& path);
 ImuPlacerSetup ParseImuPlacerSetup(std::string text, const std::string& path);
 
+// OpenSim weighs a model's coordinate couplers as a penalty at a finite constraint_weight;
+// kinefit holds them exactly (OpenSim's infinite-weight limit). The note saying so, with
+// the setup's line, for a finite weight on a model with `num_couplers` > 0; else empty.
+std::optional<std::string> ConstraintWeightNote(const IkToolSetup& setup, std::size_t num_couplers);
+
 }  // namespace kinefit::opensim

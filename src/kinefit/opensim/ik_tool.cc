@@ -3,7 +3,6 @@
 #include <chrono>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <numeric>
 #include <nlohmann/json.hpp>
 
@@ -153,20 +152,7 @@ IkProblem BuildIkProblem(const IkSetup& setup, const ToolOverrides& o) {
   }
   IkProblem p = Assemble(ReadOsim(model_file.string()), io::ReadTrc(marker_file), markers, setup.coordinate_tasks,
                          coordinates ? &*coordinates : nullptr, range[0], range[1], marker_file.string());
-  // OpenSim weighs constraints as a penalty at a finite constraint_weight; kinefit holds
-  // couplers exactly, the infinite-weight limit. Without couplers the weight changes nothing.
-  if (std::isfinite(setup.constraint_weight) && !p.model.couplers().empty()) {
-    const auto line = setup.lines.find("constraint_weight");
-    char weight[32];
-    std::snprintf(weight, sizeof weight, "%g", setup.constraint_weight);
-    p.warnings.push_back(setup.file + ":" + (line != setup.lines.end() ? std::to_string(line->second) : "?") +
-                         ": <constraint_weight> " + weight +
-                         " is not modelled: kinefit holds the model's coordinate couplers (" +
-                         std::to_string(p.model.couplers().size()) +
-                         ") exactly (OpenSim's result at an infinite weight), where OpenSim "
-                         "weighs them as a penalty, so coupled coordinates can differ from OpenSim's; give Inf to "
-                         "compare like with like");
-  }
+  if (auto note = ConstraintWeightNote(setup, p.model.couplers().size())) p.warnings.push_back(std::move(*note));
   return p;
 }
 

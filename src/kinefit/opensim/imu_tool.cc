@@ -397,6 +397,7 @@ ImuIkRun RunImuIkTool(const std::filesystem::path& setup_file, const ToolOverrid
   run.problem = BuildImuIkProblem(ReadOsim(model_file.string()), io::ReadOpenSenseQuaternions(data_file),
                                   SensorToOpenSimRotation(s.sensor_to_opensim_rotations), s.orientation_weights, range[0],
                                   range[1], data_file.string());
+  if (auto note = ConstraintWeightNote(s, run.problem.model.couplers().size())) run.problem.warnings.push_back(std::move(*note));
   run.result = SolveImuIk(run.problem);
   run.written = WriteImuIkOutputs(run.problem, run.result, outputs, out_dir);
   return run;
