@@ -3,6 +3,8 @@
 // problem (kinefit calibrate exits non-zero).
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "calib_test_util.h"
 
 namespace kinefit::test {
@@ -152,6 +154,27 @@ TEST(Checks, RefinementThatDidNotConvergeIsAProblem) {
   EXPECT_FALSE(r.refinement.converged);
   EXPECT_TRUE(HasProblemAbout(r, "did not converge")) << FormatCalibrationTable(r);
   EXPECT_NE(FormatCalibrationTable(r).find("NOT CONVERGED"), std::string::npos);
+  EXPECT_FALSE(nlohmann::json::parse(FormatCalibrationJson(r))["refinement"]["converged"].get<bool>());
+}
+
+TEST(Checks, RefinementReportsItsProgress) {
+  const Model truth = Subject("v3-clusters");
+  const VirtualSession v = Record(truth, ThreeExercises(), Noise());
+  CalibrationOptions o;
+  o.exercise_names = v.names;
+  o.refine_max_frames = 100;
+  o.refine_max_iterations = 4;
+  std::vector<std::pair<int, int>> calls;
+  o.refine_progress = [&](int iteration, int max_iterations) { calls.emplace_back(iteration, max_iterations); };
+  const CalibrationResult r = Calibrate(Generic("v3-clusters"), v.exercises, o);
+  // Once per accepted iteration (a rejected step is not one), counting up to the cap.
+  ASSERT_FALSE(calls.empty());
+  EXPECT_EQ(calls.back().first, r.refinement.iterations);
+  for (std::size_t k = 0; k < calls.size(); ++k) {
+    EXPECT_GT(calls[k].first, k == 0 ? 0 : calls[k - 1].first);
+    EXPECT_LE(calls[k].first, 4);
+    EXPECT_EQ(calls[k].second, 4);
+  }
 }
 
 }  // namespace

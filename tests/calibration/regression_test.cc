@@ -58,9 +58,9 @@ TEST(Regression, CentresComeFromThePelvicMarkersAndStayThroughTheRefinement) {
   CalibrationOptions o;
   o.exercise_names = v.names;
   o.refine_max_frames = 200;
-  for (const char* hip : {"LHip", "RHip"}) {
-    o.regression_centres.push_back({hip, HipRegression::kHarrington2007, "Pelvis1", "Pelvis2", {"Pelvis3"}, 0.0, 0.007});
-  }
+  // The method is chosen per joint, and the report names it per joint.
+  o.regression_centres.push_back({"LHip", HipRegression::kHarrington2007, "Pelvis1", "Pelvis2", {"Pelvis3"}, 0.0, 0.007});
+  o.regression_centres.push_back({"RHip", HipRegression::kBell1990, "Pelvis1", "Pelvis2", {"Pelvis3"}, 0.0, 0.007});
   const CalibrationResult r = Calibrate(Generic("v3-clusters"), v.exercises, o);
   SCOPED_TRACE(FormatCalibrationTable(r));
   // By hand: the reference posture's pelvis markers (exact data) and the equations.
@@ -72,8 +72,11 @@ TEST(Regression, CentresComeFromThePelvicMarkersAndStayThroughTheRefinement) {
   for (const auto& [hip, side] : {std::pair{"LHip", -1.0}, std::pair{"RHip", 1.0}}) {
     const JointCalibration& c = r.joints[r.model.FindJoint(hip)];
     EXPECT_EQ(c.verdict, JointVerdict::kFromRegression) << c.message;
-    EXPECT_NE(c.method.find("Harrington 2007"), std::string::npos) << c.method;
-    const Vec3 expected = X * Vec3(-0.24 * pd - 0.0099, -0.30 * pw - 0.0109, side * (0.33 * pw + 0.0073));
+    const bool left = side < 0.0;
+    EXPECT_NE(c.method.find(left ? "Harrington 2007" : "Bell 1990"), std::string::npos) << c.method;
+    EXPECT_NE(FormatCalibrationTable(r).find(left ? "Harrington 2007" : "Bell 1990"), std::string::npos);
+    const Vec3 expected = left ? X * Vec3(-0.24 * pd - 0.0099, -0.30 * pw - 0.0109, side * (0.33 * pw + 0.0073))
+                               : X * Vec3(-0.19 * pw, -0.30 * pw, 0.36 * pw);
     EXPECT_LT((c.c_world_reference - expected).norm(), 1e-9) << hip;
     EXPECT_LT(c.refinement_shift_m, 1e-4) << hip;
   }

@@ -77,6 +77,7 @@ std::string_view ToString(JointVerdict v) {
     case JointVerdict::kFromRegression: return "from regression";
     case JointVerdict::kFewFrames: return "too few informative frames";
     case JointVerdict::kUncertain: return "uncertain: small motion";
+    case JointVerdict::kNoiseBias: return "uncertain: marker noise";
     case JointVerdict::kLargeGap: return "large gap: check markers";
     case JointVerdict::kMarkersInconsistent: return "markers inconsistent";
     case JointVerdict::kImplausible: return "implausible";
@@ -121,6 +122,7 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   const std::vector<PoseSource> src = ChoosePoseSources(generic, reference.samples, &res.warnings);
   SourcePoses poses = CalcAllSourcePoses(src, ex, reference, o.reference_exercise);
   const std::vector<ClusterDeformation> deformed = DropDeformedClusterFrames(generic, src, ex, o.max_cluster_deformation_m, &poses);
+  const std::vector<SourceNoise> noise = EstimateSourceNoise(src, ex, poses);
   const Heading heading = HeadingFrame(generic, reference.samples, o, &res.warnings);
   const Mat3& R_heading = heading.R_world;
 
@@ -139,7 +141,7 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   const auto given = GivenCentres(generic, o, reference, res.reference);
   std::vector<JointWork> jw;
   for (std::size_t j = 0; j < nj; ++j) {
-    jw.push_back(FitFunctionalCentre(generic, static_cast<int>(j), src, poses, reference, o.reference_exercise, o, given[j]));
+    jw.push_back(FitFunctionalCentre(generic, static_cast<int>(j), src, poses, noise, reference, o.reference_exercise, o, given[j]));
   }
   RejectUnmovedJoints(generic, jw, rom_prov, o, &res.warnings);
   PlaceHingeCentres(generic, poses, &jw, &res.warnings);
@@ -158,7 +160,7 @@ CalibrationResult Calibrate(const Model& generic, const std::vector<Measurements
   for (std::size_t g = 0; g < nseg; ++g) {
     if (poses.X_reference[g] && src[g].HasOrientation()) R_seg_src[g] = sm.X_world_segment[g].R.transpose() * poses.X_reference[g]->R;
   }
-  ReportJoints(sm, jw, axis_world, RangeOfMotion(sm.model, R_seg_src, poses), x_before, o, &res);
+  ReportJoints(sm, jw, axis_world, RangeOfMotion(sm.model, R_seg_src, poses), x_before, &res);
   ReportSegmentsSensorsExercises(generic, sm, src, geo, reference, jw, ex, &res);
   CheckJoints(generic, sm, jw, deformed, heading.measured ? std::optional<Mat3>(R_heading) : std::nullopt, o, &res);
   CollectProblems(jw, o, &res);

@@ -220,6 +220,7 @@ enum class JointVerdict {
   // The centre was located, but a check failed (CalibrationOptions, "checks"):
   kFewFrames,          // "too few informative frames"
   kUncertain,          // "uncertain: small motion" (range of motion or predicted uncertainty)
+  kNoiseBias,          // "uncertain: marker noise" (the noise biases the per-joint centre more than it scatters it)
   kLargeGap,           // "large gap: check markers"
   kMarkersInconsistent,  // "markers inconsistent: labels swapped?" (a cluster not rigid)
   kImplausible,        // "implausible: ..." (left/right swapped, segment length out of bounds)
@@ -256,6 +257,12 @@ struct JointCalibration {
   int frames_valid = 0;                  // frames where both segments had a pose
   Vec3 range_of_motion_deg = Vec3::Zero();  // max − min of the Bryant angles, per joint axis
   double centre_uncertainty_m = 0.0;     // predicted standard uncertainty (ball joints located from motion)
+  // The marker noise of the two segments' clusters (σ per coordinate from their rigid-fit
+  // residuals, the larger one; 0: not measured, e.g. combined sensors), and the bias it
+  // predicts for the per-joint solution (noisy orientations taken as exact shrink the
+  // centre towards the sensors; ball joints located from motion).
+  double marker_noise_m = 0.0;
+  double centre_bias_m = 0.0;
   std::optional<JointAxis> axis;         // the principal rotation axis (hinge-like: its axis)
   double refinement_shift_m = 0.0;       // how far the refinement moved the centre
 };

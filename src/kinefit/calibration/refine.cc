@@ -132,7 +132,7 @@ void AddJointCentreJacobian(const Model& model, const Layout& L, const RefinePro
 
 // The hinge rule as a residual on the reference frame: the centre's offset along the
 // axis from the point of the neighbours' line nearest it (or from the one neighbour).
-void HingeResiduals(const Model& model, const Layout& L, const RefineProblem& p, const State& state,
+void HingeResiduals(const Model& model, const Layout& L, const RefineProblem& p,
                     KinematicsData& data, Eigen::MatrixXd* J, Eigen::VectorXd* r, int row) {
   Jacobian3 Jv(3, model.num_dof());
   for (const HingeConstraint& h : p.hinge_constraints) {
@@ -170,7 +170,7 @@ void HingeResiduals(const Model& model, const Layout& L, const RefineProblem& p,
 }
 
 // Given centres as residuals on the reference frame: (centre − x_world) / σ, 3 rows each.
-void PointResiduals(const Model& model, const Layout& L, const RefineProblem& p, const State& state, KinematicsData& data,
+void PointResiduals(const Model& model, const Layout& L, const RefineProblem& p, KinematicsData& data,
                     Eigen::MatrixXd* J, Eigen::VectorXd* r, int row) {
   const double k = 1.0 / p.point_sigma_m;
   Jacobian3 Jv(3, model.num_dof());
@@ -242,8 +242,8 @@ double FrameResiduals(const Model& model, const Layout& L, const RefineProblem& 
       row += 3;
     }
   }
-  if (hinge_rows > 0) HingeResiduals(model, L, p, state, data, J, r, row);
-  if (point_rows > 0) PointResiduals(model, L, p, state, data, J, r, row + hinge_rows);
+  if (hinge_rows > 0) HingeResiduals(model, L, p, data, J, r, row);
+  if (point_rows > 0) PointResiduals(model, L, p, data, J, r, row + hinge_rows);
   return 0.5 * r->squaredNorm();
 }
 

@@ -25,7 +25,7 @@ Pose PelvisFrameIsb(const Vec3& left_asis, const Vec3& right_asis, const Vec3& p
 
 Vec3 HipCentreInPelvisIsb(HipRegression method, double side, double pw_m, double pd_m, double leg_length_m, double marker_radius_m) {
   const double PW = pw_m * 1e3, PD = pd_m * 1e3, LL = leg_length_m * 1e3;  // the regressions are in mm
-  Vec3 c_mm;
+  Vec3 c_mm = Vec3::Zero();
   switch (method) {
     case HipRegression::kHarrington2007:
       c_mm.x() = -0.24 * PD - 9.9;

@@ -67,6 +67,8 @@ std::string FormatCalibrationJson(const CalibrationResult& r) {
     x["range_of_motion_deg"] = Array(c.range_of_motion_deg);
     x["refinement_shift_m"] = c.refinement_shift_m;
     x["centre_uncertainty_m"] = c.centre_uncertainty_m;
+    x["marker_noise_m"] = c.marker_noise_m;
+    x["centre_bias_m"] = c.centre_bias_m;
     x["trusted"] = IsTrusted(c.verdict);
     if (c.axis) {
       x["axis"] = {{"point_parent_m", Array(c.axis->point_parent)},
@@ -144,6 +146,10 @@ std::string FormatCalibrationTable(const CalibrationResult& r) {
   out += "\njoints:";
   for (const JointCalibration& c : r.joints) {
     out += fmt::format("\n  {:<8} {}", c.name, c.message);
+    if (c.marker_noise_m > 0.0) {
+      out += fmt::format("\n  {:<8} marker noise {:.1f} mm (the clusters' rigid-fit residuals){}", "", c.marker_noise_m * 1e3,
+                         c.centre_bias_m > 0.0 ? fmt::format("; it pulls the per-joint centre by ≈ {:.1f} mm", c.centre_bias_m * 1e3) : "");
+    }
     if (c.axis) {
       const Vec3& d = c.axis->direction_parent;
       out += fmt::format("\n  {:<8} {} axis in the {} frame ({:.3f}, {:.3f}, {:.3f})", "",

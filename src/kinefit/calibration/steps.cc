@@ -363,21 +363,34 @@ std::vector<Vec3> RangeOfMotion(const Model& model, const std::vector<std::optio
 
 namespace {
 
-// The frame-selection thresholds raised above the largest change between any two frames
-// of the still reference interval (×1.2), so that frames differing only by noise (≈ 1°
-// per axis for a 3-marker cluster with 1 mm noise, more about its long axis) never count
-// as information; pairs rather than an RMS, because such noise is far from isotropic.
+// The frame-selection thresholds raised above the noise, so that frames differing only by
+// noise never count as information: above the largest change between any two frames of
+// the still reference interval (×1.2; pairs rather than an RMS, because such noise is far
+// from isotropic). When the clusters' own noise (SourceNoise) would still pass them —
+// 3 mm on a 3-marker plate turns it by more than 2° between frames, and the reference
+// interval misses it when such noise fails its "still" test — the frames are compared
+// after a moving average of the relative rotation over 2 kSmoothHalfWidth + 1 frames,
+// whose noise is that many times smaller in variance, against kSelectionNoiseMultiple ×
+// its predicted RMS change. (Comparing the raw rotations against a raised threshold would
+// keep the frames whose noise happens to be large, and bias the fit by more than
+// PredictedCentreBias says.)
+constexpr double kSelectionNoiseMultiple = 1.5;
+constexpr std::size_t kSmoothHalfWidth = 5;
+
 struct SelectionThresholds {
   double rotation_rad = 0.0, distance_m = 0.0;
+  bool smooth = false;  // compare moving averages of the relative rotation
 };
-SelectionThresholds NoiseRaisedThresholds(int K, int L, const SourcePoses& poses, const ReferencePosture& reference,
-                                          int reference_exercise, const CalibrationOptions& o) {
+SelectionThresholds NoiseRaisedThresholds(int K, int L, const SourcePoses& poses, const std::vector<SourceNoise>& noise,
+                                          const ReferencePosture& reference, int reference_exercise, const CalibrationOptions& o) {
   double noise_rot = 0.0, noise_dist = 0.0;
   std::vector<Mat3> R_rels;
   std::vector<double> dists;
   const auto re = static_cast<std::size_t>(reference_exercise);
   const std::size_t stride = std::max<std::size_t>(1, reference.frames.size() / 60);  // ≤ 60 frames, ≤ 1770 pairs
-  for (std::size_t i = 0; i < reference.frames.size(); i += stride) {
+  for (std::size_t i = 0; reference.still && i < reference.frames.size(); i += stride) {
+    // (A moving "reference" shows the motion, not the noise: raising the thresholds by it
+    // would throw away the exercise; a hip trial without a still start kept 7 frames.)
     const std::size_t f = reference.frames[i];
     if (poses.quality(re, f, K) <= 0.0 || poses.quality(re, f, L) <= 0.0) continue;
     const Pose& A = poses.pose(re, f, K);
@@ -387,23 +400,129 @@ SelectionThresholds NoiseRaisedThresholds(int K, int L, const SourcePoses& poses
   }
   for (std::size_t a = 0; a < R_rels.size(); ++a) {
     for (std::size_t b = a + 1; b < R_rels.size(); ++b) {
-      noise_rot = std::max(noise_rot, LogSO3(R_rels[a].transpose() * R_rels[b]).norm());
-      noise_dist = std::max(noise_dist, std::abs(dists[a] - dists[b]));
+      noise_rot = std::max(noise_rot, 1.2 * LogSO3(R_rels[a].transpose() * R_rels[b]).norm());
+      noise_dist = std::max(noise_dist, 1.2 * std::abs(dists[a] - dists[b]));
     }
   }
-  if (!reference.still) {
-    // A moving "reference" shows the motion, not the noise: raising the thresholds by it
-    // would throw away the exercise (a hip trial without a still start kept 7 frames).
-    return {o.min_rotation_change_deg * kRadPerDeg, o.epsilon_k_m};
+  SelectionThresholds thr{std::max(o.min_rotation_change_deg * kRadPerDeg, noise_rot), std::max(o.epsilon_k_m, noise_dist), false};
+  const double rho = kSelectionNoiseMultiple * RelativeRotationNoise(noise[K], noise[L]);
+  if (o.frame_selection == FrameSelection::kRelativeRotation && rho > thr.rotation_rad) {
+    thr.smooth = true;
+    thr.rotation_rad = std::max(o.min_rotation_change_deg * kRadPerDeg, rho / std::sqrt(2.0 * static_cast<double>(kSmoothHalfWidth) + 1.0));
   }
-  return {std::max(o.min_rotation_change_deg * kRadPerDeg, 1.2 * noise_rot), std::max(o.epsilon_k_m, 1.2 * noise_dist)};
+  return thr;
+}
+
+// Per frame of exercise e with both poses: the mean relative rotation K→L over its
+// neighbours within kSmoothHalfWidth frames (chordal mean), or its own when !smooth.
+std::vector<Mat3> RelativeRotations(int K, int L, const SourcePoses& poses, std::size_t e, bool smooth) {
+  const std::size_t n = poses.frames(e);
+  std::vector<Mat3> R(n, Mat3::Identity());
+  std::vector<char> valid(n, 0);
+  for (std::size_t f = 0; f < n; ++f) {
+    valid[f] = poses.quality(e, f, K) > 0.0 && poses.quality(e, f, L) > 0.0;
+    if (valid[f]) R[f] = poses.pose(e, f, K).R.transpose() * poses.pose(e, f, L).R;
+  }
+  if (!smooth) return R;
+  std::vector<Mat3> mean(n, Mat3::Identity());
+  for (std::size_t f = 0; f < n; ++f) {
+    if (!valid[f]) continue;
+    Mat3 sum = Mat3::Zero();
+    const std::size_t lo = f >= kSmoothHalfWidth ? f - kSmoothHalfWidth : 0, hi = std::min(n - 1, f + kSmoothHalfWidth);
+    for (std::size_t k = lo; k <= hi; ++k) {
+      if (valid[k]) sum += R[k];
+    }
+    mean[f] = Orthonormalize(sum);
+  }
+  return mean;
+}
+
+// The two segments' source poses in the frames that carry information, with their weights.
+struct SelectedFrames {
+  std::vector<Pose> XK, XL;
+  std::vector<double> weights;
+};
+
+// Keeps a frame when the relative rotation (or the sensors' distance) changed by more than
+// the threshold since the last kept frame; fills w->kept, valid, largest_rotation_rad.
+SelectedFrames SelectInformativeFrames(int K, int L, const SourcePoses& poses, const SelectionThresholds& thr, FrameSelection selection,
+                                       JointWork* w) {
+  SelectedFrames s;
+  std::optional<Mat3> R_rel_first;
+  for (std::size_t e = 0; e < poses.X.size(); ++e) {
+    const std::vector<Mat3> R_compared = RelativeRotations(K, L, poses, e, thr.smooth);
+    std::optional<Mat3> R_rel_last;
+    double d_last = 0.0;
+    for (std::size_t f = 0; f < poses.frames(e); ++f) {
+      const double qK = poses.quality(e, f, K), qL = poses.quality(e, f, L);
+      if (qK <= 0.0 || qL <= 0.0) continue;
+      ++w->valid;
+      const Pose& A = poses.pose(e, f, K);
+      const Pose& B = poses.pose(e, f, L);
+      const Mat3 R_rel = A.R.transpose() * B.R;
+      const double d = (A.p - B.p).norm();
+      if (!R_rel_first) R_rel_first = R_rel;
+      w->largest_rotation_rad = std::max(w->largest_rotation_rad, LogSO3(R_rel_first->transpose() * R_rel).norm());
+      // Compared with the last kept frame, not the previous one: a slow motion sampled
+      // fast would otherwise never pass the threshold (6.14 compares neighbours).
+      bool keep = !R_rel_last;
+      if (!keep) {
+        switch (selection) {
+          case FrameSelection::kRelativeRotation: keep = LogSO3(R_rel_last->transpose() * R_compared[f]).norm() > thr.rotation_rad; break;
+          case FrameSelection::kSensorDistance: keep = std::abs(d - d_last) > thr.distance_m; break;
+          case FrameSelection::kAll: keep = true; break;
+        }
+      }
+      if (!keep) continue;
+      R_rel_last = R_compared[f];
+      d_last = d;
+      w->kept[e].push_back(f);
+      s.XK.push_back(A);
+      s.XL.push_back(B);
+      s.weights.push_back(std::min(qK, qL));
+    }
+  }
+  return s;
+}
+
+// The principal axis of the relative rotations from the first kept frame, in K's source
+// frame: the flexion axis for a knee.
+Vec3 PrincipalAxis(const SelectedFrames& s) {
+  Mat3 M = Mat3::Zero();
+  const Mat3 R_rel0 = s.XK.front().R.transpose() * s.XL.front().R;
+  for (std::size_t i = 0; i < s.XK.size(); ++i) {
+    const Vec3 a = LogSO3((s.XK[i].R.transpose() * s.XL[i].R) * R_rel0.transpose());
+    M += a * a.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(M);
+  return es.eigenvectors().col(2);
+}
+
+// A given centre replaces the functional one; its gap (6.12) over the same frames says how
+// well the two segments' motion agrees with it.
+void UseGivenCentre(const GivenCentre& given, const Pose& X_ref_K, const Pose& X_ref_L, const SelectedFrames& s, JointWork* w) {
+  const std::string functional = !w->located ? "too little rotation to locate it functionally"
+                                 : w->hinge  ? "the motion alone is hinge-like"
+                                             : fmt::format("the functional centre lies {} away", Mm((w->x_world_ref - given.x_world).norm()));
+  w->located = w->given = true;
+  w->regression = given.regression;
+  w->given_description = given.description;
+  w->hinge = false;
+  w->bias_m = 0.0;
+  w->x_world_ref = given.x_world;
+  w->fit.c_sensorK = X_ref_K.Inverse() * w->x_world_ref;
+  w->fit.c_sensorL = X_ref_L.Inverse() * w->x_world_ref;
+  const GapStats gap = CalcJointGap(s.XK, s.XL, w->fit.c_sensorK, w->fit.c_sensorL);
+  w->fit.delta_max_m = gap.delta_max_m;
+  w->fit.rms_m = gap.rms_m;
+  w->message = "centre from " + given.description + " in the reference posture; " + functional;
 }
 
 }  // namespace
 
 JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<PoseSource>& src, const SourcePoses& poses,
-                              const ReferencePosture& reference, int reference_exercise, const CalibrationOptions& o,
-                              const std::optional<GivenCentre>& given) {
+                              const std::vector<SourceNoise>& noise, const ReferencePosture& reference, int reference_exercise,
+                              const CalibrationOptions& o, const std::optional<GivenCentre>& given) {
   const Joint& joint = generic.joints()[j];
   const int K = joint.parent, L = joint.child;
   const auto& X_ref_src = poses.X_reference;
@@ -424,44 +543,11 @@ JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<Pos
     return w;
   }
   w.has_sources = true;
-  const SelectionThresholds thr = NoiseRaisedThresholds(K, L, poses, reference, reference_exercise, o);
+  if (noise[K].known && noise[L].known) w.marker_noise_m = std::max(noise[K].sigma_m, noise[L].sigma_m);
+  const SelectionThresholds thr = NoiseRaisedThresholds(K, L, poses, noise, reference, reference_exercise, o);
   w.selection_threshold = o.frame_selection == FrameSelection::kSensorDistance ? thr.distance_m : thr.rotation_rad;
-  std::vector<Pose> XK, XL;
-  std::vector<double> weights;
-  std::optional<Mat3> R_rel_first;
-  for (std::size_t e = 0; e < poses.X.size(); ++e) {
-    std::optional<Mat3> R_rel_last;
-    double d_last = 0.0;
-    for (std::size_t f = 0; f < poses.frames(e); ++f) {
-      const double qK = poses.quality(e, f, K), qL = poses.quality(e, f, L);
-      if (qK <= 0.0 || qL <= 0.0) continue;
-      ++w.valid;
-      const Pose& A = poses.pose(e, f, K);
-      const Pose& B = poses.pose(e, f, L);
-      const Mat3 R_rel = A.R.transpose() * B.R;
-      const double d = (A.p - B.p).norm();
-      if (!R_rel_first) R_rel_first = R_rel;
-      w.largest_rotation_rad = std::max(w.largest_rotation_rad, LogSO3(R_rel_first->transpose() * R_rel).norm());
-      // Compared with the last kept frame, not the previous one: a slow motion sampled
-      // fast would otherwise never pass the threshold (6.14 compares neighbours).
-      bool keep = !R_rel_last;
-      if (!keep) {
-        switch (o.frame_selection) {
-          case FrameSelection::kRelativeRotation: keep = LogSO3(R_rel_last->transpose() * R_rel).norm() > thr.rotation_rad; break;
-          case FrameSelection::kSensorDistance: keep = std::abs(d - d_last) > thr.distance_m; break;
-          case FrameSelection::kAll: keep = true; break;
-        }
-      }
-      if (!keep) continue;
-      R_rel_last = R_rel;
-      d_last = d;
-      w.kept[e].push_back(f);
-      XK.push_back(A);
-      XL.push_back(B);
-      weights.push_back(std::min(qK, qL));
-    }
-  }
-  w.fit = FitJointCentre(XK, XL, weights, o.singular_ratio_tolerance);
+  const SelectedFrames s = SelectInformativeFrames(K, L, poses, thr, o.frame_selection, &w);
+  w.fit = FitJointCentre(s.XK, s.XL, s.weights, o.singular_ratio_tolerance);
   w.located = w.fit.rank != JointCentreRank::kNone;
   w.hinge = w.fit.rank == JointCentreRank::kAxis;
   if (w.located) {
@@ -469,35 +555,10 @@ JointWork FitFunctionalCentre(const Model& generic, int j, const std::vector<Pos
     // it relative to the parent's sensors, not the midpoint with the child's prediction
     // in the reference posture (which moves it by half of that posture's gap).
     w.x_world_ref = *X_ref_src[K] * w.fit.c_sensorK;
-    // The principal axis of the relative rotations from the first kept frame, in K's
-    // source frame: the flexion axis for a knee (exactly the null vector for a hinge).
-    Mat3 M = Mat3::Zero();
-    const Mat3 R_rel0 = XK.front().R.transpose() * XL.front().R;
-    for (std::size_t i = 0; i < XK.size(); ++i) {
-      const Vec3 a = LogSO3((XK[i].R.transpose() * XL[i].R) * R_rel0.transpose());
-      M += a * a.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Mat3> es(M);
-    w.axis_sourceK = w.hinge ? Vec3(w.fit.axis_sensorK.normalized()) : Vec3(es.eigenvectors().col(2));
+    w.axis_sourceK = w.hinge ? Vec3(w.fit.axis_sensorK.normalized()) : PrincipalAxis(s);
+    if (!w.hinge) w.bias_m = PredictedCentreBias(s.XK, s.XL, s.weights, w.fit.c_sensorK, w.fit.c_sensorL, noise[K], noise[L]).norm();
   }
-  if (given) {
-    // The given centre replaces the functional one; its gap (6.12) over the same frames
-    // says how well the two segments' motion agrees with it.
-    const std::string functional = !w.located ? "too little rotation to locate it functionally"
-                                   : w.hinge  ? "the motion alone is hinge-like"
-                                              : fmt::format("the functional centre lies {} away", Mm((w.x_world_ref - given->x_world).norm()));
-    w.located = w.given = true;
-    w.regression = given->regression;
-    w.given_description = given->description;
-    w.hinge = false;
-    w.x_world_ref = given->x_world;
-    w.fit.c_sensorK = X_ref_src[K]->Inverse() * w.x_world_ref;
-    w.fit.c_sensorL = X_ref_src[L]->Inverse() * w.x_world_ref;
-    const GapStats gap = CalcJointGap(XK, XL, w.fit.c_sensorK, w.fit.c_sensorL);
-    w.fit.delta_max_m = gap.delta_max_m;
-    w.fit.rms_m = gap.rms_m;
-    w.message = "centre from " + given->description + " in the reference posture; " + functional;
-  }
+  if (given) UseGivenCentre(*given, *X_ref_src[K], *X_ref_src[L], s, &w);
   return w;
 }
 
@@ -749,10 +810,107 @@ std::vector<std::pair<std::size_t, std::size_t>> InformativeFrames(const std::ve
   return picks;
 }
 
+namespace {
+
+// The reference posture first, then the informative frames thinned evenly to the cap.
+std::vector<std::vector<Sample>> RefinementFrames(const std::vector<JointWork>& jw, const std::vector<ExerciseSamples>& ex,
+                                                  const ReferencePosture& reference, int max_frames) {
+  const std::vector<std::pair<std::size_t, std::size_t>> picks = InformativeFrames(jw, ex);
+  const std::size_t cap = static_cast<std::size_t>(max_frames - 1);
+  std::vector<std::vector<Sample>> frames{reference.samples};
+  for (std::size_t i = 0; i < picks.size() && cap > 0; ++i) {
+    // Bresenham-style thinning keeps the first and spreads the rest evenly.
+    if (picks.size() > cap && (i * cap) / picks.size() == ((i + 1) * cap) / picks.size()) continue;
+    const auto sp = ex[picks[i].first].frame(picks[i].second);
+    frames.emplace_back(sp.begin(), sp.end());
+  }
+  return frames;
+}
+
+// What the refinement may move: every located centre (held ones by a point constraint,
+// hinges by the hinge rule), and every sensor the frames see.
+void FreeParametersAndConstraints(const Model& generic, const std::vector<JointWork>& jw, const std::vector<Vec3>& axis_world,
+                                  const CalibrationOptions& o, RefineProblem* prob) {
+  const std::size_t nj = generic.joints().size(), ns = generic.sensors().size();
+  prob->joint_basis.resize(nj);
+  // (Fixing a hinge's position along the axis in the parent's working frame would not
+  // hold it: that frame can turn against the sensors.)
+  for (std::size_t j = 0; j < nj; ++j) {
+    if (!jw[j].located) continue;
+    prob->joint_basis[j] = Mat3::Identity();
+    // A held centre stays where the method put it relative to the reference posture's
+    // sensors. (Held fixed on its parent segment instead, it would slide with the
+    // segment's working frame while the sensor placements move.)
+    if (HeldInRefinement(jw[j], o)) prob->point_constraints.push_back({static_cast<int>(j), jw[j].x_world_ref});
+    if (!jw[j].hinge) continue;
+    HingeConstraint h;
+    h.joint = static_cast<int>(j);
+    h.axis_world = axis_world[j].normalized();
+    const int pj = generic.segments()[generic.joints()[j].parent].parent_joint;
+    if (pj >= 0 && jw[pj].located && !jw[pj].hinge) h.proximal = pj;
+    const auto& cj = generic.segments()[generic.joints()[j].child].child_joints;
+    if (cj.size() == 1 && jw[cj[0]].located && !jw[cj[0]].hinge) h.distal = cj[0];
+    if (h.proximal >= 0 || h.distal >= 0) prob->hinge_constraints.push_back(h);
+  }
+  prob->sensor_position_free.assign(ns, 0);
+  prob->sensor_rotation_free.assign(ns, 0);
+  for (std::size_t s = 0; s < ns; ++s) {
+    bool any = false;
+    for (const auto& fr : prob->frames) any = any || fr[s].valid();
+    prob->sensor_position_free[s] = any && MeasuresPosition(generic.sensors()[s].kind);
+    prob->sensor_rotation_free[s] = any && MeasuresOrientation(generic.sensors()[s].kind);
+  }
+}
+
+// Back to the frames of method.md §2, from the refined reference posture: the refined
+// centres (held ones where the method put them, hinges again on their axis by the rule)
+// and sensor poses.
+ReferenceGeometry GeometryAfterRefinement(const Model& generic, const std::vector<JointWork>& jw, const std::vector<Vec3>& axis_world,
+                                          const CalibrationOptions& o, const RefineProblem& prob, const RefineResult& rr,
+                                          const ReferenceGeometry& before) {
+  const std::size_t nj = generic.joints().size(), ns = generic.sensors().size();
+  KinematicsData d(rr.model);
+  CalcForwardKinematics(rr.model, rr.states[0], d);
+  ReferenceGeometry geo = before;
+  for (std::size_t j = 0; j < nj; ++j) {
+    if (jw[j].located) geo.x_joint_world[j] = HeldInRefinement(jw[j], o) ? jw[j].x_world_ref : JointCentre(d, static_cast<int>(j));
+  }
+  for (std::size_t s = 0; s < ns; ++s) {
+    const Pose X = SensorPose(rr.model, d, static_cast<int>(s));
+    if (prob.sensor_position_free[s]) geo.p_sensor_world[s] = X.p;
+    if (prob.sensor_rotation_free[s]) geo.R_sensor_world[s] = X.R;
+  }
+  if (before.p_root_fallback) geo.p_root_fallback = d.X_world_segment[0].p;
+  for (std::size_t j = 0; j < nj; ++j) {
+    if (!jw[j].hinge) continue;
+    std::string unused;
+    const Vec3 a = axis_world[j].normalized();
+    geo.x_joint_world[j] =
+        *geo.x_joint_world[j] + PlaceOnAxis(generic, jw, static_cast<int>(j), geo.x_joint_world, *geo.x_joint_world[j], a, &unused) * a;
+  }
+  return geo;
+}
+
+void Summarise(const RefineResult& rr, const ResidualStats& before, const ResidualStats& after, int frames, RefinementSummary* rs) {
+  rs->ran = true;
+  rs->iterations = rr.iterations;
+  rs->frames = frames;
+  rs->parameters = rr.parameters;
+  rs->cost_before = rr.cost_before;
+  rs->cost_after = rr.cost_after;
+  rs->rms_position_before_m = before.rms_position_m;
+  rs->rms_position_after_m = after.rms_position_m;
+  rs->rms_orientation_before_deg = before.rms_orientation_rad * kDegPerRad;
+  rs->rms_orientation_after_deg = after.rms_orientation_rad * kDegPerRad;
+  rs->note = rr.termination;
+  rs->converged = rr.converged;
+}
+
+}  // namespace
+
 void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>& ex, const ReferencePosture& reference,
                        const std::vector<JointWork>& jw, const std::vector<Vec3>& axis_world, const CalibrationOptions& o,
                        HipJoints hips, ReferenceGeometry* geo, SubjectModel* sm, CalibrationResult* res) {
-  const std::size_t nj = generic.joints().size(), ns = generic.sensors().size();
   bool any_located = false;
   for (const JointWork& w : jw) any_located = any_located || w.located;
   RefinementSummary& rs = res->refinement;
@@ -764,107 +922,35 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
     rs.note = "not run: no joint centre was located, so there is nothing to refine";
     return;
   }
-  const std::vector<std::pair<std::size_t, std::size_t>> picks = InformativeFrames(jw, ex);
-  const std::size_t cap = static_cast<std::size_t>(o.refine_max_frames - 1);
-  std::vector<std::vector<Sample>> frames{reference.samples};
-  for (std::size_t i = 0; i < picks.size() && cap > 0; ++i) {
-    // Bresenham-style thinning keeps the first and spreads the rest evenly.
-    if (picks.size() > cap && (i * cap) / picks.size() == ((i + 1) * cap) / picks.size()) continue;
-    const auto sp = ex[picks[i].first].frame(picks[i].second);
-    frames.emplace_back(sp.begin(), sp.end());
-  }
-  const double sigma_R = o.orientation_sigma_deg * kRadPerDeg;
-  std::vector<State> start;
-  for (const auto& fr : frames) start.push_back(EstimatePostureFromSamples(sm->model, fr));
-  start = FitPostures(sm->model, frames, std::move(start), o.position_sigma_m, sigma_R, o.refine_max_iterations);
-  const ResidualStats before = CalcResidualStats(sm->model, frames, start);
-
   RefineProblem prob;
-  prob.frames = frames;
-  prob.states = start;
+  prob.frames = RefinementFrames(jw, ex, reference, o.refine_max_frames);
   prob.sigma_position_m = o.position_sigma_m;
-  prob.sigma_orientation_rad = sigma_R;
+  prob.sigma_orientation_rad = o.orientation_sigma_deg * kRadPerDeg;
   prob.max_iterations = o.refine_max_iterations;
   if (o.refine_progress) prob.progress = [&](const RefineProgress& p) { o.refine_progress(p.iteration, p.max_iterations); };
-  prob.joint_basis.resize(nj);
-  // Every located centre is free; a hinge's is held on its axis by the hinge rule as a
-  // residual of the reference frame. (Fixing its position along the axis in the
-  // parent's working frame would not hold it: that frame can turn against the sensors.)
-  for (std::size_t j = 0; j < nj; ++j) {
-    if (!jw[j].located) continue;
-    prob.joint_basis[j] = Mat3::Identity();
-    // A held centre stays where the method put it relative to the reference posture's
-    // sensors. (Held fixed on its parent segment instead, it would slide with the
-    // segment's working frame while the sensor placements move.)
-    if (HeldInRefinement(jw[j], o)) prob.point_constraints.push_back({static_cast<int>(j), jw[j].x_world_ref});
-    if (!jw[j].hinge) continue;
-    HingeConstraint h;
-    h.joint = static_cast<int>(j);
-    h.axis_world = axis_world[j].normalized();
-    const int pj = generic.segments()[generic.joints()[j].parent].parent_joint;
-    if (pj >= 0 && jw[pj].located && !jw[pj].hinge) h.proximal = pj;
-    const auto& cj = generic.segments()[generic.joints()[j].child].child_joints;
-    if (cj.size() == 1 && jw[cj[0]].located && !jw[cj[0]].hinge) h.distal = cj[0];
-    if (h.proximal >= 0 || h.distal >= 0) prob.hinge_constraints.push_back(h);
-  }
-  prob.sensor_position_free.assign(ns, 0);
-  prob.sensor_rotation_free.assign(ns, 0);
-  for (std::size_t s = 0; s < ns; ++s) {
-    bool any = false;
-    for (const auto& fr : frames) any = any || fr[s].valid();
-    prob.sensor_position_free[s] = any && MeasuresPosition(generic.sensors()[s].kind);
-    prob.sensor_rotation_free[s] = any && MeasuresOrientation(generic.sensors()[s].kind);
-  }
+  for (const auto& fr : prob.frames) prob.states.push_back(EstimatePostureFromSamples(sm->model, fr));
+  prob.states = FitPostures(sm->model, prob.frames, std::move(prob.states), prob.sigma_position_m, prob.sigma_orientation_rad,
+                            o.refine_max_iterations);
+  const ResidualStats before = CalcResidualStats(sm->model, prob.frames, prob.states);
+  FreeParametersAndConstraints(generic, jw, axis_world, o, &prob);
   const RefineResult rr = Refine(sm->model, prob);
-  const ResidualStats after = CalcResidualStats(rr.model, frames, rr.states);
-  rs.ran = true;
-  rs.iterations = rr.iterations;
-  rs.frames = static_cast<int>(frames.size());
-  rs.parameters = rr.parameters;
-  rs.cost_before = rr.cost_before;
-  rs.cost_after = rr.cost_after;
-  rs.rms_position_before_m = before.rms_position_m;
-  rs.rms_position_after_m = after.rms_position_m;
-  rs.rms_orientation_before_deg = before.rms_orientation_rad * kDegPerRad;
-  rs.rms_orientation_after_deg = after.rms_orientation_rad * kDegPerRad;
-  rs.note = rr.termination;
-  rs.converged = rr.converged;
+  Summarise(rr, before, CalcResidualStats(rr.model, prob.frames, rr.states), static_cast<int>(prob.frames.size()), &rs);
   if (!rr.converged) {
     res->warnings.push_back(fmt::format(
         "the refinement did not converge within {} iterations (the last one still moved a parameter by {:.3f} mm or mrad); "
         "raise --refine-iterations, or use --no-refine for the per-joint solution",
         o.refine_max_iterations, rr.last_step * 1e3));
   }
-
-  // Back to the frames of method.md §2, now from the refined reference posture.
-  KinematicsData d(rr.model);
-  CalcForwardKinematics(rr.model, rr.states[0], d);
-  ReferenceGeometry geo2 = *geo;
-  for (std::size_t j = 0; j < nj; ++j) {
-    if (jw[j].located) geo2.x_joint_world[j] = HeldInRefinement(jw[j], o) ? jw[j].x_world_ref : JointCentre(d, static_cast<int>(j));
-  }
-  for (std::size_t s = 0; s < ns; ++s) {
-    const Pose X = SensorPose(rr.model, d, static_cast<int>(s));
-    if (prob.sensor_position_free[s]) geo2.p_sensor_world[s] = X.p;
-    if (prob.sensor_rotation_free[s]) geo2.R_sensor_world[s] = X.R;
-  }
-  if (geo->p_root_fallback) geo2.p_root_fallback = d.X_world_segment[0].p;
-  for (std::size_t j = 0; j < nj; ++j) {
-    if (!jw[j].hinge) continue;
-    std::string unused;
-    const Vec3 a = axis_world[j].normalized();
-    geo2.x_joint_world[j] =
-        *geo2.x_joint_world[j] + PlaceOnAxis(generic, jw, static_cast<int>(j), geo2.x_joint_world, *geo2.x_joint_world[j], a, &unused) * a;
-  }
+  const ReferenceGeometry geo2 = GeometryAfterRefinement(generic, jw, axis_world, o, prob, rr, *geo);
   *sm = BuildSubjectModel(generic, rr.model, geo2, o.up_world.normalized(), hips);
-  for (std::size_t s = 0; s < ns; ++s) {
+  for (std::size_t s = 0; s < generic.sensors().size(); ++s) {
     if (prob.sensor_position_free[s]) geo->p_sensor_world[s] = geo2.p_sensor_world[s];
     if (prob.sensor_rotation_free[s]) geo->R_sensor_world[s] = geo2.R_sensor_world[s];
   }
 }
 
 void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, const std::vector<Vec3>& axis_world,
-                  const std::vector<Vec3>& rom, const std::vector<Vec3>& x_before, const CalibrationOptions& o, CalibrationResult* res) {
+                  const std::vector<Vec3>& rom, const std::vector<Vec3>& x_before, CalibrationResult* res) {
   const Model& model = sm.model;
   for (std::size_t j = 0; j < jw.size(); ++j) {
     const Joint& joint = model.joints()[j];
@@ -885,6 +971,8 @@ void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, cons
     for (const auto& k : w.kept) jc.frames_used_per_exercise.push_back(static_cast<int>(k.size()));
     jc.frames_used = w.kept_total();
     jc.range_of_motion_deg = rom[j];
+    jc.marker_noise_m = w.marker_noise_m;
+    jc.centre_bias_m = w.bias_m;
     jc.refinement_shift_m = (sm.x_joint_world[j] - x_before[j]).norm();
     jc.method = w.given ? w.given_description : !w.located ? "generic" : w.hinge ? "functional (hinge axis)" : "functional";
     if (w.given) {

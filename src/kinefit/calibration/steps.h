@@ -7,6 +7,7 @@
 #pragma once
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,27 @@ struct SourcePoses {
 };
 SourcePoses CalcAllSourcePoses(const std::vector<PoseSource>& sources, const std::vector<ExerciseSamples>& exercises,
                                const ReferencePosture& reference, int reference_exercise);
+
+// 4b. The marker noise a cluster source shows: σ per coordinate from its rigid-fit
+//     residuals over every frame it has a pose in (soft tissue that moves the markers
+//     against each other counts too), and what σ does to the fitted pose. Only clusters:
+//     a combined or orientation sensor's own noise is not visible in one frame.
+struct SourceNoise {
+  bool known = false;
+  double sigma_m = 0.0;                // marker noise, per coordinate
+  Mat3 cov_rotation = Mat3::Zero();    // of the fitted rotation's small-angle error, rad², source frame
+  double var_position_m2 = 0.0;        // of the fitted origin (the centroid), per coordinate
+};
+std::vector<SourceNoise> EstimateSourceNoise(const std::vector<PoseSource>& sources, const std::vector<ExerciseSamples>& exercises,
+                                             const SourcePoses& poses);
+// RMS of the change of the relative rotation K→L between two frames from noise alone
+// (rad; 0 when either noise is unknown): sqrt(2 (tr Σ_K + tr Σ_L)).
+double RelativeRotationNoise(const SourceNoise& K, const SourceNoise& L);
+// The bias of the per-joint solution's c_sensorK (6.6, in K's source frame) that noisy
+// source rotations cause (errors in variables), to second order in the noise; zero when
+// a noise is unknown. Same frames and weights as the fit.
+Vec3 PredictedCentreBias(std::span<const Pose> XK, std::span<const Pose> XL, std::span<const double> weights, const Vec3& c_sensorK,
+                         const Vec3& c_sensorL, const SourceNoise& noiseK, const SourceNoise& noiseL);
 
 // 5. The heading-aligned upright frame (1-axis lateral, 3-axis up) from the base segment's
 //    sensors with their generic placements, as OpenSense's IMU placer does; the world
@@ -114,6 +136,8 @@ struct JointWork {
   int valid = 0;
   double largest_rotation_rad = 0.0;           // relative to the first valid frame
   double selection_threshold = 0.0;            // the frame-selection threshold used (rad or m)
+  double marker_noise_m = 0.0;                 // the larger SourceNoise::sigma_m of the two segments (0: unknown)
+  double bias_m = 0.0;                         // |PredictedCentreBias| of a functional point centre
   Vec3 x_world_ref = Vec3::Zero();
   Vec3 axis_sourceK = Vec3::Zero();            // unit: principal rotation axis, in K's source frame
   bool hinge = false, located = false;
@@ -131,8 +155,8 @@ struct JointWork {
 // 6. One joint's functional centre (6.6–6.12) over its informative frames (6.14 or the
 //    change of relative rotation); a given centre replaces it, with the motion's gap.
 JointWork FitFunctionalCentre(const Model& generic, int joint, const std::vector<PoseSource>& sources, const SourcePoses& poses,
-                              const ReferencePosture& reference, int reference_exercise, const CalibrationOptions& o,
-                              const std::optional<GivenCentre>& given);
+                              const std::vector<SourceNoise>& noise, const ReferencePosture& reference, int reference_exercise,
+                              const CalibrationOptions& o, const std::optional<GivenCentre>& given);
 
 // Per joint: how far each Bryant angle ranged (degrees) over all frames where both
 // segments have an orientation, given each source's rotation on its segment.
@@ -211,8 +235,7 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
 
 // 12. Feedback per joint, segment, sensor and exercise.
 void ReportJoints(const SubjectModel& subject, const std::vector<JointWork>& joints, const std::vector<Vec3>& axis_world,
-                  const std::vector<Vec3>& rom_deg, const std::vector<Vec3>& x_before, const CalibrationOptions& o,
-                  CalibrationResult* result);
+                  const std::vector<Vec3>& rom_deg, const std::vector<Vec3>& x_before, CalibrationResult* result);
 void ReportSegmentsSensorsExercises(const Model& generic, const SubjectModel& subject, const std::vector<PoseSource>& sources,
                                     const ReferenceGeometry& geo, const ReferencePosture& reference,
                                     const std::vector<JointWork>& joints, const std::vector<ExerciseSamples>& exercises,
@@ -240,6 +263,13 @@ std::vector<ClusterDeformation> DropDeformedClusterFrames(const Model& generic, 
 void CheckJoints(const Model& generic, const SubjectModel& subject, const std::vector<JointWork>& joints,
                  const std::vector<ClusterDeformation>& deformed, const std::optional<Mat3>& R_heading_measured,
                  const CalibrationOptions& o, CalibrationResult* result);
+// The predicted bias of the per-joint solution from the marker noise that is left in the
+// result (none when the refinement moved the centre, CalibrationOptions::refine_centres).
+double CentreBiasLeft(const JointCalibration& joint, const CalibrationOptions& o);
+// How far from the truth the check vouches a functional point centre to be: the predicted
+// bias + 2 × its standard uncertainty. A centre whose bias left exceeds its uncertainty
+// is "ok" only while this bound stays within max_centre_uncertainty_m.
+double VouchedCentreError(const JointCalibration& joint);
 // 14. result->problems: untrusted verdicts (generic centres unless accepted by
 //     UnmovedJointPolicy::kKeepGeneric), nothing located, a refinement that did not converge.
 void CollectProblems(const std::vector<JointWork>& joints, const CalibrationOptions& o, CalibrationResult* result);
