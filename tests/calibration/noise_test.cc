@@ -10,30 +10,19 @@
 
 #include "calib_test_util.h"
 #include "kinefit/calibration/internal.h"
-#include "kinefit/calibration/steps.h"
 
 namespace kinefit::test {
 namespace {
 
 constexpr double kHip_m = 3e-3, kKnee_m = 5e-3, kAnkle_m = 3e-3;
 
-// With `noise_bias_allowed` (the per-joint centres of the default options), a joint may
-// instead say "uncertain: marker noise" when its predicted bias exceeds its random error
-// and the bound the check vouches for exceeds the limit (a knee at 1 mm: ≈ 3.6 mm bias,
-// ±2.9 mm); its centre must then lie within that bound.
-void ExpectCentresWithinBounds(const CalibrationResult& r, const VirtualSession& v, bool noise_bias_allowed = false) {
+void ExpectCentresWithinBounds(const CalibrationResult& r, const VirtualSession& v) {
   const std::vector<double> e = CentreErrors(r, v);
   for (std::size_t j = 0; j < e.size(); ++j) {
-    const JointCalibration& jc = r.joints[j];
-    const std::string& name = jc.name;
+    const std::string& name = r.joints[j].name;
     const double bound = name.find("Hip") != std::string::npos ? kHip_m : name.find("Knee") != std::string::npos ? kKnee_m : kAnkle_m;
     EXPECT_LT(e[j], bound) << name;
-    if (noise_bias_allowed && jc.verdict == JointVerdict::kNoiseBias) {
-      EXPECT_GT(jc.centre_bias_m, jc.centre_uncertainty_m) << name;
-      EXPECT_LT(e[j], calib::VouchedCentreError(jc)) << name;
-      continue;
-    }
-    EXPECT_EQ(jc.verdict, JointVerdict::kOk) << name;
+    EXPECT_EQ(r.joints[j].verdict, JointVerdict::kOk) << name;
   }
 }
 
@@ -113,7 +102,7 @@ TEST(CalibrateNoise, MarkerClustersWithOneMillimetreNoise) {
   const Outcome out = CalibrateBoth("v3-clusters", 1e-3, 0.0);
   SCOPED_TRACE(FormatCalibrationTable(out.refined));
   ExpectCentresWithinBounds(out.refined, out.session);
-  ExpectCentresWithinBounds(out.defaults, out.session, true);
+  ExpectCentresWithinBounds(out.defaults, out.session);
   const Model truth = Subject("v3-clusters");
   const ModelErrors e = Compare(out.refined.model, truth);
   EXPECT_LT(e.length_m, 5e-3);

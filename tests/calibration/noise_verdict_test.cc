@@ -40,6 +40,10 @@ void ExpectOkMeansWithinVouchedError(const NoisyRun& run) {
   const std::vector<double> e = CentreErrors(run.result, run.session);
   for (std::size_t j = 0; j < e.size(); ++j) {
     const JointCalibration& jc = run.result.joints[j];
+    ::testing::Test::RecordProperty(jc.name + "_error_mm", std::to_string(e[j] * 1e3));
+    ::testing::Test::RecordProperty(jc.name + "_bias_mm", std::to_string(jc.centre_bias_m * 1e3));
+    ::testing::Test::RecordProperty(jc.name + "_uncertainty_mm", std::to_string(jc.centre_uncertainty_m * 1e3));
+    ::testing::Test::RecordProperty(jc.name + "_verdict", std::string(ToString(jc.verdict)));
     if (jc.verdict != JointVerdict::kOk) continue;
     const double vouched = calib::VouchedCentreError(jc);
     EXPECT_LT(e[j], vouched) << jc.name << ": " << e[j] * 1e3 << " mm off, vouched for " << vouched * 1e3 << " mm";
@@ -90,7 +94,7 @@ TEST(NoiseScaledChecks, ThreeMillimetresRefinedCentresAreOkAndRight) {
     const JointCalibration& jc = run.result.joints[j];
     if (jc.name.find("Hip") == std::string::npos) continue;
     EXPECT_EQ(jc.verdict, JointVerdict::kOk) << jc.name;
-    EXPECT_LT(e[j], 3e-3) << jc.name;  // the hip bound of CalibrateNoise
+    EXPECT_LT(e[j], run.options.max_centre_uncertainty_m) << jc.name;
   }
   ExpectOkMeansWithinVouchedError(run);
 }

@@ -137,7 +137,9 @@ struct CalibrationOptions {
   // motion put hips 6–11 cm off).
   int min_informative_frames = 30;
   // The centre's standard uncertainty predicted from the gap and the weakest singular
-  // value, (RMS gap / √3) / s6; above this the motion did not determine the centre.
+  // value, (RMS gap / √3) / s6; above this the motion did not determine the centre. Also
+  // the limit for the bound the check vouches for (predicted noise bias + 2 × that
+  // uncertainty) when the bias exceeds the uncertainty ("uncertain: marker noise").
   double max_centre_uncertainty_m = 0.005;
   // Gaps beyond what skin markers give (the thesis saw δmax ≈ 4 cm at the hip; RMS
   // 12 mm on the public functional hips): a slipped marker or a wrong label.

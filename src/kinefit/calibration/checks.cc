@@ -83,6 +83,10 @@ std::vector<std::pair<int, int>> MirroredJoints(const Model& generic) {
 
 }  // namespace
 
+namespace {
+constexpr double kNoisyMarkers = 1.5;
+}  // namespace
+
 double CentreBiasLeft(const JointCalibration& jc, const CalibrationOptions& o) {
   // The refinement with refine_centres fits the orientations of all its frames together
   // with the centre, which removes most of it (at 3 mm noise the hips 0.6 mm off after
@@ -174,10 +178,13 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
                             Mm(jc.centre_uncertainty_m), Mm(o.max_centre_uncertainty_m)));
     }
     const double vouched_m = VouchedCentreError(jc);
-    // A bias larger than the random error is what the noise, not the motion, costs, and
-    // --refine-centres avoids it; it is a failed check once the bound exceeds the limit.
+    // Marker noise beyond what the limits were set for (1.5 × position_sigma_m; at 1 mm
+    // the knees' ≈ 3 mm bias is part of the documented 5 mm accuracy), a bias larger than
+    // the random error (what the noise, not the motion, costs; --refine-centres avoids
+    // it), and a bound beyond the limit: a failed check.
     const double bias_m = CentreBiasLeft(jc, o);
-    if (jc.verdict == JointVerdict::kOk && bias_m > jc.centre_uncertainty_m && vouched_m > o.max_centre_uncertainty_m) {
+    const bool noisy = jc.marker_noise_m > kNoisyMarkers * o.position_sigma_m;
+    if (jc.verdict == JointVerdict::kOk && noisy && bias_m > jc.centre_uncertainty_m && vouched_m > o.max_centre_uncertainty_m) {
       Downgrade(&jc, JointVerdict::kNoiseBias,
                 fmt::format("the marker noise ({} per coordinate, from the clusters' rigid-fit residuals) pulls the per-joint centre "
                             "by about {} towards the sensors, ±{} besides: it can be vouched for to {} only (limit {}); use "

@@ -25,30 +25,39 @@ std::vector<SourceNoise> EstimateSourceNoise(const std::vector<PoseSource>& sour
   for (std::size_t g = 0; g < sources.size(); ++g) {
     const PoseSource& src = sources[g];
     if (src.kind != SourceKind::kCluster) continue;
-    // Σ |residual|² has expectation sigma² (3 n − 6) per frame of n markers (6 pose
-    // parameters fitted); frames left out (deformed clusters, quality 0) do not count.
+    const std::size_t n = src.markers.size();
+    // The residuals' change from one frame to the next, over pairs of consecutive frames
+    // that see every marker: independent noise gives E|Δr|² = 2 σ² (3 n − 6) (6 pose
+    // parameters fitted per frame), while soft tissue, which moves the markers against
+    // each other slowly, hardly changes between frames. That jitter is what turns the
+    // fitted rotation from frame to frame and biases the per-joint solution; the slow
+    // deformation does neither in this way. Frames left out (quality 0) do not count.
     double sum_sq = 0.0, dof = 0.0;
+    std::vector<Vec3> r(n), r_last(n);
     for (std::size_t e = 0; e < exercises.size(); ++e) {
+      bool last_complete = false;
       for (std::size_t f = 0; f < poses.frames(e); ++f) {
-        if (poses.quality(e, f, static_cast<int>(g)) <= 0.0) continue;
-        const Pose& X = poses.pose(e, f, static_cast<int>(g));
+        bool complete = poses.quality(e, f, static_cast<int>(g)) > 0.0;
         const auto frame = exercises[e].frame(f);
-        int valid = 0;
-        for (std::size_t k = 0; k < src.markers.size(); ++k) {
+        for (std::size_t k = 0; k < n && complete; ++k) {
           const Sample& s = frame[src.markers[k]];
-          if (!s.valid()) continue;
-          sum_sq += (X * src.p_cluster[k] - s.p_world).squaredNorm();
-          ++valid;
+          complete = s.valid();
+          if (complete) r[k] = poses.pose(e, f, static_cast<int>(g)) * src.p_cluster[k] - s.p_world;
         }
-        dof += 3.0 * valid - 6.0;
+        if (complete && last_complete) {
+          for (std::size_t k = 0; k < n; ++k) sum_sq += (r[k] - r_last[k]).squaredNorm();
+          dof += 2.0 * (3.0 * static_cast<double>(n) - 6.0);
+        }
+        last_complete = complete;
+        if (complete) std::swap(r, r_last);
       }
     }
     if (dof <= 0.0) continue;
-    SourceNoise& n = noise[g];
-    n.known = true;
-    n.sigma_m = std::sqrt(sum_sq / dof);
-    n.cov_rotation = RotationCovariance(src.p_cluster, n.sigma_m * n.sigma_m);
-    n.var_position_m2 = n.sigma_m * n.sigma_m / static_cast<double>(src.markers.size());
+    SourceNoise& out = noise[g];
+    out.known = true;
+    out.sigma_m = std::sqrt(sum_sq / dof);
+    out.cov_rotation = RotationCovariance(src.p_cluster, out.sigma_m * out.sigma_m);
+    out.var_position_m2 = out.sigma_m * out.sigma_m / static_cast<double>(n);
   }
   return noise;
 }

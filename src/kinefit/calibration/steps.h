@@ -55,10 +55,10 @@ struct SourcePoses {
 SourcePoses CalcAllSourcePoses(const std::vector<PoseSource>& sources, const std::vector<ExerciseSamples>& exercises,
                                const ReferencePosture& reference, int reference_exercise);
 
-// 4b. The marker noise a cluster source shows: σ per coordinate from its rigid-fit
-//     residuals over every frame it has a pose in (soft tissue that moves the markers
-//     against each other counts too), and what σ does to the fitted pose. Only clusters:
-//     a combined or orientation sensor's own noise is not visible in one frame.
+// 4b. The marker noise a cluster source shows: σ per coordinate from how its rigid-fit
+//     residuals change between consecutive frames (independent noise; soft tissue, which
+//     deforms the cluster slowly, hardly counts), and what σ does to the fitted pose.
+//     Only clusters: a combined or orientation sensor's own noise is not visible in one frame.
 struct SourceNoise {
   bool known = false;
   double sigma_m = 0.0;                // marker noise, per coordinate
@@ -267,8 +267,9 @@ void CheckJoints(const Model& generic, const SubjectModel& subject, const std::v
 // result (none when the refinement moved the centre, CalibrationOptions::refine_centres).
 double CentreBiasLeft(const JointCalibration& joint, const CalibrationOptions& o);
 // How far from the truth the check vouches a functional point centre to be: the predicted
-// bias + 2 × its standard uncertainty. A centre whose bias left exceeds its uncertainty
-// is "ok" only while this bound stays within max_centre_uncertainty_m.
+// bias + 2 × its standard uncertainty. A centre whose markers are noisier than 1.5 ×
+// position_sigma_m and whose bias left exceeds its uncertainty is "ok" only while this
+// bound stays within max_centre_uncertainty_m.
 double VouchedCentreError(const JointCalibration& joint);
 // 14. result->problems: untrusted verdicts (generic centres unless accepted by
 //     UnmovedJointPolicy::kKeepGeneric), nothing located, a refinement that did not converge.
