@@ -89,8 +89,8 @@ constexpr double kNoisyMarkers = 1.5;
 
 double CentreBiasLeft(const JointCalibration& jc, const CalibrationOptions& o) {
   // The refinement with refine_centres fits the orientations of all its frames together
-  // with the centre, which removes most of it (at 3 mm noise the hips 0.6 mm off after
-  // it, 4.6 mm before).
+  // with the centre, which removes most of it (at 3 mm noise the hips 2–3 mm off after
+  // it, 4–6 mm before).
   return o.refine && o.refine_centres ? 0.0 : jc.centre_bias_m;
 }
 
@@ -100,18 +100,19 @@ double VouchedCentreError(const JointCalibration& jc) {
   // standard deviation centre_uncertainty_m along the weakest direction: 2 of those cover
   // ≈ 95 % of it, so the error stays within |bias| + 2 u. The bias is kept in the bound
   // even after refine_centres: how much of it the refinement removes is not predicted
-  // (hips nearly all of it at 3 mm noise, knees not: 12 mm off against 14 mm before).
+  // (at 3 mm noise one knee stayed 6.9 mm off, against a predicted bias of 17 mm).
   return jc.centre_bias_m + 2.0 * jc.centre_uncertainty_m;
 }
 
-void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw,
-                 const std::vector<ClusterDeformation>& deformed, const std::optional<Mat3>& R_heading_measured,
-                 const CalibrationOptions& o, CalibrationResult* res) {
+namespace {
+
+// Rigid clusters: a marker whose distances to its cluster's others change is mislabelled.
+void CheckClusters(const Model& generic, const std::vector<JointWork>& jw, const std::vector<ClusterDeformation>& deformed,
+                   CalibrationResult* res) {
   std::vector<JointCalibration>& joints = res->joints;
   const auto touches = [&](std::size_t j, int segment) {
     return generic.joints()[j].parent == segment || generic.joints()[j].child == segment;
   };
-  // Rigid clusters: a marker whose distances to its cluster's others change is mislabelled.
   for (const ClusterDeformation& d : deformed) {
     const std::string what = fmt::format(
         "the markers of {} are not rigid in {} frame(s) of {} ({:.2f}–{:.2f} s; {} changed by up to {}): swapped or wrong labels? "
@@ -122,6 +123,11 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
       if (touches(j, d.segment) && jw[j].located) Downgrade(&joints[j], JointVerdict::kMarkersInconsistent, what);
     }
   }
+}
+
+void CheckSides(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw,
+                const std::optional<Mat3>& R_heading_measured, CalibrationResult* res) {
+  std::vector<JointCalibration>& joints = res->joints;
   // Left and right: measured against the heading of the base segment's own sensors, not
   // against the hip line (which a swapped leg turns with it).
   if (R_heading_measured) {
@@ -141,6 +147,11 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
       Downgrade(&joints[r], JointVerdict::kImplausible, why);
     }
   }
+}
+
+void CheckLengths(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw, const CalibrationOptions& o,
+                  CalibrationResult* res) {
+  std::vector<JointCalibration>& joints = res->joints;
   // Segment lengths against the generic model's.
   for (std::size_t g = 0; g < generic.segments().size(); ++g) {
     const Segment& seg = generic.segments()[g];
@@ -158,6 +169,11 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
       if (jw[j].located) Downgrade(&joints[j], JointVerdict::kImplausible, why);
     }
   }
+}
+
+// Informative frames, range of motion, predicted uncertainty and noise bias, gaps.
+void CheckFits(const std::vector<JointWork>& jw, const CalibrationOptions& o, CalibrationResult* res) {
+  std::vector<JointCalibration>& joints = res->joints;
   for (std::size_t j = 0; j < joints.size(); ++j) {
     JointCalibration& jc = joints[j];
     if (!jw[j].has_sources || !jw[j].located) continue;
@@ -199,6 +215,17 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
                             Mm(jc.rms_m), Mm(jc.delta_max_m), Mm(o.max_gap_rms_m), Mm(o.max_gap_m)));
     }
   }
+}
+
+}  // namespace
+
+void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw,
+                 const std::vector<ClusterDeformation>& deformed, const std::optional<Mat3>& R_heading_measured,
+                 const CalibrationOptions& o, CalibrationResult* res) {
+  CheckClusters(generic, jw, deformed, res);
+  CheckSides(generic, sm, jw, R_heading_measured, res);
+  CheckLengths(generic, sm, jw, o, res);
+  CheckFits(jw, o, res);
 }
 
 void CollectProblems(const std::vector<JointWork>& jw, const CalibrationOptions& o, CalibrationResult* res) {

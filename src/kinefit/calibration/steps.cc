@@ -949,6 +949,23 @@ void RefineCalibration(const Model& generic, const std::vector<ExerciseSamples>&
   }
 }
 
+namespace {
+
+// A joint's axis through its centre, pointing to the subject's right (the pelvis 1-axis).
+JointAxis AxisOf(const SubjectModel& sm, int j, const Vec3& axis_world) {
+  const Joint& joint = sm.model.joints()[j];
+  JointAxis axis;
+  Vec3 d_world = axis_world.normalized();
+  if (d_world.dot(sm.X_world_segment[0].R.col(0)) < 0.0) d_world = -d_world;
+  axis.direction_world = d_world;
+  axis.point_world = sm.x_joint_world[j];
+  axis.direction_parent = sm.X_world_segment[joint.parent].R.transpose() * d_world;
+  axis.point_parent = joint.X_parent_jointP.p;
+  return axis;
+}
+
+}  // namespace
+
 void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, const std::vector<Vec3>& axis_world,
                   const std::vector<Vec3>& rom, const std::vector<Vec3>& x_before, CalibrationResult* res) {
   const Model& model = sm.model;
@@ -988,15 +1005,7 @@ void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, cons
     } else if (w.hinge) {
       jc.verdict = JointVerdict::kHingeAxisUsed;
       jc.message = w.message;
-      JointAxis axis;
-      const Mat3& R_P = sm.X_world_segment[joint.parent].R;
-      Vec3 d_world = axis_world[j].normalized();
-      if (d_world.dot(sm.X_world_segment[0].R.col(0)) < 0.0) d_world = -d_world;
-      axis.direction_world = d_world;
-      axis.point_world = sm.x_joint_world[j];
-      axis.direction_parent = R_P.transpose() * d_world;
-      axis.point_parent = joint.X_parent_jointP.p;
-      jc.axis = axis;
+      jc.axis = AxisOf(sm, static_cast<int>(j), axis_world[j]);
     } else {
       jc.verdict = JointVerdict::kOk;
       jc.message = fmt::format("centre located from {} frames", jc.frames_used);
@@ -1006,17 +1015,8 @@ void ReportJoints(const SubjectModel& sm, const std::vector<JointWork>& jw, cons
       // deviation of the solution along its least determined direction.
       jc.centre_uncertainty_m = jc.rms_m / std::sqrt(3.0) / w.fit.singular_values(5);
     }
-    if (w.located && !jc.axis && w.axis_sourceK.squaredNorm() > 0.0) {
-      // Every joint's principal rotation axis is reported, not only a hinge's.
-      JointAxis axis;
-      Vec3 d_world = axis_world[j].normalized();
-      if (d_world.dot(sm.X_world_segment[0].R.col(0)) < 0.0) d_world = -d_world;
-      axis.direction_world = d_world;
-      axis.point_world = sm.x_joint_world[j];
-      axis.direction_parent = sm.X_world_segment[joint.parent].R.transpose() * d_world;
-      axis.point_parent = joint.X_parent_jointP.p;
-      jc.axis = axis;
-    }
+    // Every joint's principal rotation axis is reported, not only a hinge's.
+    if (w.located && !jc.axis && w.axis_sourceK.squaredNorm() > 0.0) jc.axis = AxisOf(sm, static_cast<int>(j), axis_world[j]);
     res->joints.push_back(std::move(jc));
   }
 }
