@@ -83,14 +83,36 @@ std::vector<std::pair<int, int>> MirroredJoints(const Model& generic) {
 
 }  // namespace
 
-void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw,
-                 const std::vector<ClusterDeformation>& deformed, const std::optional<Mat3>& R_heading_measured,
-                 const CalibrationOptions& o, CalibrationResult* res) {
+namespace {
+constexpr double kNoisyMarkers = 1.5;
+}  // namespace
+
+double CentreBiasLeft(const JointCalibration& jc, const CalibrationOptions& o) {
+  // The refinement with refine_centres fits the orientations of all its frames together
+  // with the centre, which removes most of it (at 3 mm noise the hips 2–3 mm off after
+  // it, 4–6 mm before).
+  return o.refine && o.refine_centres ? 0.0 : jc.centre_bias_m;
+}
+
+double VouchedCentreError(const JointCalibration& jc) {
+  // The per-joint solution takes the noisy segment orientations as exact, which biases it
+  // by centre_bias_m (second order in the noise, noise.cc) besides its random error of
+  // standard deviation centre_uncertainty_m along the weakest direction: 2 of those cover
+  // ≈ 95 % of it, so the error stays within |bias| + 2 u. The bias is kept in the bound
+  // even after refine_centres: how much of it the refinement removes is not predicted
+  // (at 3 mm noise one knee stayed 6.9 mm off, against a predicted bias of 17 mm).
+  return jc.centre_bias_m + 2.0 * jc.centre_uncertainty_m;
+}
+
+namespace {
+
+// Rigid clusters: a marker whose distances to its cluster's others change is mislabelled.
+void CheckClusters(const Model& generic, const std::vector<JointWork>& jw, const std::vector<ClusterDeformation>& deformed,
+                   CalibrationResult* res) {
   std::vector<JointCalibration>& joints = res->joints;
   const auto touches = [&](std::size_t j, int segment) {
     return generic.joints()[j].parent == segment || generic.joints()[j].child == segment;
   };
-  // Rigid clusters: a marker whose distances to its cluster's others change is mislabelled.
   for (const ClusterDeformation& d : deformed) {
     const std::string what = fmt::format(
         "the markers of {} are not rigid in {} frame(s) of {} ({:.2f}–{:.2f} s; {} changed by up to {}): swapped or wrong labels? "
@@ -101,6 +123,11 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
       if (touches(j, d.segment) && jw[j].located) Downgrade(&joints[j], JointVerdict::kMarkersInconsistent, what);
     }
   }
+}
+
+void CheckSides(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw,
+                const std::optional<Mat3>& R_heading_measured, CalibrationResult* res) {
+  std::vector<JointCalibration>& joints = res->joints;
   // Left and right: measured against the heading of the base segment's own sensors, not
   // against the hip line (which a swapped leg turns with it).
   if (R_heading_measured) {
@@ -120,6 +147,11 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
       Downgrade(&joints[r], JointVerdict::kImplausible, why);
     }
   }
+}
+
+void CheckLengths(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw, const CalibrationOptions& o,
+                  CalibrationResult* res) {
+  std::vector<JointCalibration>& joints = res->joints;
   // Segment lengths against the generic model's.
   for (std::size_t g = 0; g < generic.segments().size(); ++g) {
     const Segment& seg = generic.segments()[g];
@@ -137,6 +169,11 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
       if (jw[j].located) Downgrade(&joints[j], JointVerdict::kImplausible, why);
     }
   }
+}
+
+// Informative frames, range of motion, predicted uncertainty and noise bias, gaps.
+void CheckFits(const std::vector<JointWork>& jw, const CalibrationOptions& o, CalibrationResult* res) {
+  std::vector<JointCalibration>& joints = res->joints;
   for (std::size_t j = 0; j < joints.size(); ++j) {
     JointCalibration& jc = joints[j];
     if (!jw[j].has_sources || !jw[j].located) continue;
@@ -156,6 +193,21 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
                 fmt::format("the motion leaves the centre uncertain by ±{} (limit {}); add rotation about the other axes",
                             Mm(jc.centre_uncertainty_m), Mm(o.max_centre_uncertainty_m)));
     }
+    const double vouched_m = VouchedCentreError(jc);
+    // Marker noise beyond what the limits were set for (1.5 × position_sigma_m; at 1 mm
+    // the knees' ≈ 3 mm bias is part of the documented 5 mm accuracy), a bias larger than
+    // the random error (what the noise, not the motion, costs; --refine-centres avoids
+    // it), and a bound beyond the limit: a failed check.
+    const double bias_m = CentreBiasLeft(jc, o);
+    const bool noisy = jc.marker_noise_m > kNoisyMarkers * o.position_sigma_m;
+    if (jc.verdict == JointVerdict::kOk && noisy && bias_m > jc.centre_uncertainty_m && vouched_m > o.max_centre_uncertainty_m) {
+      Downgrade(&jc, JointVerdict::kNoiseBias,
+                fmt::format("the marker noise ({} per coordinate, from the clusters' rigid-fit residuals) pulls the per-joint centre "
+                            "by about {} towards the sensors, ±{} besides: it can be vouched for to {} only (limit {}); use "
+                            "--refine-centres, which fits the segment orientations together with the centre, or larger marker clusters",
+                            Mm(jc.marker_noise_m), Mm(bias_m), Mm(jc.centre_uncertainty_m), Mm(vouched_m),
+                            Mm(o.max_centre_uncertainty_m)));
+    }
     if (jc.frames_used > 0 && (jc.rms_m > o.max_gap_rms_m || jc.delta_max_m > o.max_gap_m)) {
       Downgrade(&jc, JointVerdict::kLargeGap,
                 fmt::format("the two segments disagree about the centre by {} RMS, {} at most (limits {}, {}): a marker slipped or is "
@@ -163,6 +215,17 @@ void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector
                             Mm(jc.rms_m), Mm(jc.delta_max_m), Mm(o.max_gap_rms_m), Mm(o.max_gap_m)));
     }
   }
+}
+
+}  // namespace
+
+void CheckJoints(const Model& generic, const SubjectModel& sm, const std::vector<JointWork>& jw,
+                 const std::vector<ClusterDeformation>& deformed, const std::optional<Mat3>& R_heading_measured,
+                 const CalibrationOptions& o, CalibrationResult* res) {
+  CheckClusters(generic, jw, deformed, res);
+  CheckSides(generic, sm, jw, R_heading_measured, res);
+  CheckLengths(generic, sm, jw, o, res);
+  CheckFits(jw, o, res);
 }
 
 void CollectProblems(const std::vector<JointWork>& jw, const CalibrationOptions& o, CalibrationResult* res) {
