@@ -1,6 +1,10 @@
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <string>
@@ -57,7 +61,7 @@ nlohmann::json TrackingProvenance(const IkArgs& a, const Model& model) {
     if (!path->empty() && std::filesystem::exists(*path, ec)) inputs[*path] = HashFile(*path);
   }
   p["inputs"] = inputs;  // built-in models, sensor sets and maps are named by the version
-  nlohmann::json o = {{"solver", a.solver}, {"dropout_policy", a.dropout_policy}};
+  nlohmann::json o = {{"solver", a.solver}, {"dropout_policy", a.dropout_policy}, {"fill", a.fill}};
   if (a.rate_hz > 0.0) o["rate_hz"] = a.rate_hz;
   if (a.smooth_deg > 0.0) o["smooth_deg"] = a.smooth_deg;
   if (a.fill_gaps_s > 0.0) o["fill_gaps_s"] = a.fill_gaps_s;
@@ -107,8 +111,39 @@ const volatile std::sig_atomic_t* StopOnSignals::flag() const { return &g_stop_s
 
 bool Interrupted() { return g_stop_signal != 0; }
 
+namespace {
+bool g_verbose = false;
+const auto g_start = std::chrono::steady_clock::now();
+}  // namespace
+
+void SetVerbose(bool verbose) { g_verbose = verbose; }
+bool Verbose() { return g_verbose; }
+
 const char* CurrentStage() { return g_stage; }
-Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) { g_stage = what; }
+Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) {
+  g_stage = what;
+  if (g_verbose) {
+    fmt::print(stderr, "[{:7.2f} s] {}\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - g_start).count(), what);
+  }
+}
+
+TrackingProgress FrameProgress(bool print) {
+  TrackingProgress p;
+  const bool tty = print && ::isatty(::fileno(stderr)) != 0;  // piped: no progress lines, unless --verbose
+  if (!tty && !g_verbose) return p;
+  p.every_frames = 1000;
+  p.report = [tty](std::size_t done, std::size_t total) {
+    if (total < 10 * 1000) return;  // a short run is done before a line could be read
+    if (tty && !g_verbose) {
+      fmt::print(stderr, "\rtracking: frame {} of {} ({:.0f} %)   ", done, total, 100.0 * static_cast<double>(done) / static_cast<double>(total));
+      if (done + 1000 > total) fmt::print(stderr, "\r{:60}\r", "");  // the last report: the line is cleared
+    } else if (done * 10 / total != (done - 1000) * 10 / total) {  // --verbose: a line per tenth
+      fmt::print(stderr, "tracking: frame {} of {} ({:.0f} %)\n", done, total, 100.0 * static_cast<double>(done) / static_cast<double>(total));
+    }
+    std::fflush(stderr);
+  };
+  return p;
+}
 // Unwinding keeps the stage that failed, for main's message.
 Stage::~Stage() {
   if (std::uncaught_exceptions() <= exceptions_) g_stage = previous_;

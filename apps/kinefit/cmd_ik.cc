@@ -56,7 +56,7 @@ std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& mode
 }
 }  // namespace
 
-IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::path& dir, bool print) {
+IkRun TrackInto(const IkArgs& a, OutputSet& set, const std::filesystem::path& dir, bool print) {
   Stage reading("reading the model and the measurements");
   Model loaded = opensim::LoadAnyModel(a.model, a.sensors);
   std::vector<std::string> notes;
@@ -83,10 +83,13 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   const std::filesystem::path data_abs = std::filesystem::absolute(a.data), data_final = set.FinalPath(data_abs);
   info.data_path = data_final == data_abs ? a.data : data_final.string();
   info.angles = ParseAnglesOption(a.angles);
+  info.fill = *ParseFillPolicy(a.fill);  // checked by the option
+  if (info.fill == FillPolicy::kNaN) for (const char* name : kNaNRowFiles) set.AllowNaNRows(dir / name);
   Stage solving("solving the frames and writing the outputs");
   StreamedRun streamed = [&] {
     const StopOnSignals stop;  // SIGINT, SIGTERM: stop at the frame, write the frames so far
-    return TrackToFiles(dir, model, data, o, info, reference_table ? &*reference_table : nullptr, stop.flag());
+    const TrackingProgress progress = FrameProgress(print);
+    return TrackToFiles(dir, model, data, o, info, reference_table ? &*reference_table : nullptr, stop.flag(), &progress);
   }();
   IkRun run{model, std::move(streamed.summary), std::move(streamed.info), std::move(streamed.truth)};
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
@@ -221,6 +224,12 @@ void AddTrackingOptions(CLI::App* c, IkArgs& a) {
                 "Low-pass the marker trajectories first: zero-lag 4th-order Butterworth with this cutoff, Hz (6 is usual "
                 "for walking); gaps split a trajectory")
       ->check(Bounded(0.01, 1e4, "Hz"));
+  c->add_option("--fill", a.fill,
+                "Rows of frames flagged failed or under-determined (a segment without sensors) in frames.csv: hold "
+                "(default: the last good posture, the prior for a segment without sensors) or nan (NaN in the angle and "
+                "pose files)")
+      ->check(CLI::IsMember({"hold", "nan"}))
+      ->capture_default_str();
   c->add_flag("--strict", a.strict, "Treat every warning as a failure: exit status 4 when any warning is given");
 }
 
@@ -236,8 +245,11 @@ void RegisterIkCommand(CLI::App& app) {
   c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
   c->add_option("-o,--out", a.out, "Output directory")->required();
   AddTrackingOptions(c, a);
-  c->add_flag("-q,--quiet", a.quiet, "Print only warnings (on stderr) and errors");
+  CLI::Option* quiet = c->add_flag("-q,--quiet", a.quiet, "Print only warnings (on stderr) and errors");
+  c->add_flag("-v,--verbose", a.verbose, "Also print each stage as it starts and the progress of the frames (on stderr)")
+      ->excludes(quiet);
   c->callback([] {
+    SetVerbose(a.verbose);
     if (IsOpenSimRun(a)) return RunOpenSimIk(a);
     if (a.data.empty()) throw InputError("ik: give --data (measurements), or --setup (an OpenSim IK setup)");
     RunIk(a, !a.quiet);

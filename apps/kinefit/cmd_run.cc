@@ -32,7 +32,7 @@ std::string TrialName(const std::string& path) {
 
 }  // namespace
 
-void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const fs::path& out) {
+void RunCalibrateAndTrackInto(RunArgs& a, OutputSet& set, const fs::path& out) {
   std::vector<fs::path> trial_dirs;
   std::set<std::string> seen;
   for (const std::string& t : a.trials) {

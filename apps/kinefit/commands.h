@@ -16,6 +16,7 @@
 #include "kinefit/common/output_set.h"
 #include "kinefit/results/tracking_setup.h"
 #include "kinefit/results/outputs.h"
+#include "kinefit/results/sinks.h"
 #include "kinefit/report/report.h"
 #include "kinefit/model/model_spec.h"
 
@@ -46,6 +47,8 @@ struct IkArgs : TrackingSettings {
   std::vector<double> time_range_s;  // --time-range T0 T1
   double lowpass_hz = 0.0;           // > 0: zero-lag Butterworth on marker trajectories first (motion/filter.h)
   bool quiet = false;                // only warnings and errors
+  bool verbose = false;              // every stage and the progress printed on stderr
+  std::string fill = "hold";         // --fill: rows of failed/under-determined frames (results/outputs.h FillPolicy)
 };
 struct IkRun {
   Model model;
@@ -59,7 +62,7 @@ void RunImuIk(const IkArgs& args);
 // Tracks into its own output set at args.out (common/output_set.h).
 IkRun RunIk(const IkArgs& args, bool print);
 // Tracks into `dir`, a directory of `set` (several trials share one set in `run`).
-IkRun TrackInto(const IkArgs& args, const OutputSet& set, const std::filesystem::path& dir, bool print);
+IkRun TrackInto(const IkArgs& args, OutputSet& set, const std::filesystem::path& dir, bool print);
 // Refuses inputs of `args` that `set` would replace.
 void RequireInputsKept(const OutputSet& set, const IkArgs& args);
 // The options of `ik` that tune tracking (solver, locks, weights, dropouts, report), for
@@ -77,7 +80,7 @@ struct RunArgs {
 };
 void RunCalibrateAndTrack(RunArgs& a);
 // The same into `dir`, a directory of `set` (demo writes its data beside).
-void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const std::filesystem::path& dir);
+void RunCalibrateAndTrackInto(RunArgs& a, OutputSet& set, const std::filesystem::path& dir);
 // Writes dir/report.html for a run whose outputs were just written there (cmd_report.cc).
 ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements& data,
                             const std::filesystem::path& reference);
@@ -126,6 +129,13 @@ nlohmann::json TrackingProvenance(const IkArgs& args, const Model& model);
 // What the run is doing, for the message when it runs out of memory ("solving the
 // frames"); a Stage sets it for its scope.
 const char* CurrentStage();
+// --verbose: every Stage is printed (on stderr, with the seconds since the start) as it begins.
+void SetVerbose(bool verbose);
+bool Verbose();
+// The progress of a long tracking run (results/sinks.h), on stderr: on a terminal one line
+// rewritten in place; with --verbose a line per tenth of the trial, also when piped; none
+// when `print` is false (--quiet) or stderr is not a terminal.
+TrackingProgress FrameProgress(bool print);
 class Stage {
  public:
   explicit Stage(const char* what);

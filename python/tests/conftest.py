@@ -34,8 +34,8 @@ def need_shared(path):
 
 
 def read_csv(path):
-    """A CLI output CSV as (header, float rows)."""
-    lines = pathlib.Path(path).read_text().splitlines()
+    """A CLI output CSV as (header, float rows); its '#' lines (the run's provenance) skipped."""
+    lines = [line for line in pathlib.Path(path).read_text().splitlines() if not line.startswith("#")]
     header = lines[0].split(",")
     rows = np.array([[float(x) if x else np.nan for x in line.split(",")] for line in lines[1:]])
     return header, rows

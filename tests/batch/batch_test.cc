@@ -94,11 +94,13 @@ int Column(const std::vector<std::vector<std::string>>& csv, const std::string& 
   return static_cast<int>(it - h.begin());
 }
 
-// frames.csv without its solve_us column (a time measurement, different every run).
+// frames.csv without its solve_us column (a time measurement, different every run) and
+// its provenance line (it names the run).
 std::string WithoutSolveTimes(const fs::path& file) {
   std::istringstream in(kinefit::ReadFile(file));
   std::string out;
   for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("#")) continue;
     std::istringstream l(line);
     int k = 0;
     for (std::string f; std::getline(l, f, ','); ++k) {
@@ -109,7 +111,7 @@ std::string WithoutSolveTimes(const fs::path& file) {
   return out;
 }
 
-// A model file without its comment lines (they name the command that wrote it).
+// A model file or CSV without its comment lines (they name the command that wrote it).
 std::string WithoutComments(const fs::path& file) {
   std::istringstream in(kinefit::ReadFile(file));
   std::string out;
@@ -168,7 +170,7 @@ TEST(Batch, FolderEqualsCalibrateAndIkTrialByTrial) {
         const fs::path batch_file = out / subject / trial / f, single_file = single / trial / f;
         auto read = [&](const fs::path& file) {
           if (file.extension() == ".mot") return MotBody(file);
-          return file.filename() == "frames.csv" ? WithoutSolveTimes(file) : kinefit::ReadFile(file);
+          return file.filename() == "frames.csv" ? WithoutSolveTimes(file) : WithoutComments(file);  // CSVs: the provenance line
         };
         const std::string a = read(batch_file), b = read(single_file);
         EXPECT_FALSE(a.empty()) << batch_file;

@@ -77,11 +77,11 @@ void InterruptAndCheck(int signal) {
   EXPECT_GT(frames, 0);
   EXPECT_LT(frames, 30000) << "the run was stopped before the end";
   EXPECT_NE(summary["warnings"].dump().find("interrupted by a signal"), std::string::npos);
-  // Every file holds the same frames, complete.
-  EXPECT_EQ(Lines(Slurp(out / "frames.csv")), frames + 1);
-  EXPECT_EQ(Lines(Slurp(out / "joint_angles.csv")), frames + 1);
-  EXPECT_EQ(Lines(Slurp(out / "segment_poses.csv")), frames + 1);
-  EXPECT_EQ(Lines(Slurp(out / "sensor_errors.csv")), frames + 1);
+  // Every file holds the same frames, complete (after the provenance line and the header).
+  EXPECT_EQ(Lines(Slurp(out / "frames.csv")), frames + 2);
+  EXPECT_EQ(Lines(Slurp(out / "joint_angles.csv")), frames + 2);
+  EXPECT_EQ(Lines(Slurp(out / "segment_poses.csv")), frames + 2);
+  EXPECT_EQ(Lines(Slurp(out / "sensor_errors.csv")), frames + 2);
   const std::string mot = Slurp(out / "joint_angles.mot");
   EXPECT_NE(mot.find("\nnRows=" + std::to_string(frames) + "\n"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / "manifest.json"));

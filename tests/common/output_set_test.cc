@@ -29,6 +29,47 @@ TEST(OutputSetCommit, FindsANanSplitByTheReadBlock) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "rows.csv"));
 }
 
+// Commits `text` as `name` in a new set (AllowNaNRows for it when `nan_rows`); the error
+// message when the commit refuses it, else "".
+std::string CommitRefusal(const std::filesystem::path& dir, const std::string& name, const std::string& text, bool nan_rows) {
+  OutputSet set(dir, "test");
+  WriteFileAtomic(set.staging() / name, text);
+  if (nan_rows) set.AllowNaNRows(set.staging() / name);
+  try {
+    set.Commit();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Command lines and paths may hold "nan" as a word (ik --fill nan, a folder named nan):
+// '#' lines, quoted strings and a .mot header are not numbers; the numbers still are checked.
+TEST(OutputSetCommit, WordsAreNotNumbers) {
+  const std::filesystem::path dir = testing::ScratchDir();
+  EXPECT_EQ(CommitRefusal(dir / "a", "rows.csv", "# kinefit run x; provenance: {\"command\":\"kinefit ik --fill nan\"}\ntime,a\n0,1\n", false), "");
+  EXPECT_EQ(CommitRefusal(dir / "b", "summary.json", "{\"data\": \"/data/nan/inf.trc\", \"q\": \"a \\\" nan\"}\n", false), "");
+  const std::string mot = "kinefit joint angles\nkinefit_command=kinefit ik --fill nan\nendheader\ntime\ta\n0\t1\n";
+  EXPECT_EQ(CommitRefusal(dir / "c", "joint_angles.mot", mot, false), "");
+  EXPECT_NE(CommitRefusal(dir / "d", "joint_angles.mot", mot + "0.1\tnan\n", false).find("joint_angles.mot:6: internal error"), std::string::npos);
+  EXPECT_NE(CommitRefusal(dir / "e", "summary.json", "{\"x\": nan}\n", false).find("summary.json:1: internal error"), std::string::npos);
+  EXPECT_NE(CommitRefusal(dir / "f", "rows.csv", "time,a\n0,\"x\",inf\n", false).find("('inf')"), std::string::npos);
+}
+
+// AllowNaNRows lets through rows of a finite time and NaN in every other cell (ik --fill
+// nan), in the file named only; a partly NaN row or a NaN time is still refused.
+TEST(OutputSetCommit, NaNRowsOnlyWhereAllowedAndWhole) {
+  const std::filesystem::path dir = testing::ScratchDir();
+  const std::string rows = "time,a,b\n0,1,2\n0.02,NaN,NaN\n0.04,1,2\n";
+  EXPECT_EQ(CommitRefusal(dir / "a", "joint_angles.csv", rows, true), "");
+  EXPECT_EQ(CommitRefusal(dir / "b", "joint_angles.mot", "x\nendheader\ntime\ta\tb\n0\tNaN\tNaN\n", true), "");
+  EXPECT_NE(CommitRefusal(dir / "c", "joint_angles.csv", rows, false).find("joint_angles.csv:3: internal error: a non-finite number ('NaN')"),
+            std::string::npos);
+  EXPECT_NE(CommitRefusal(dir / "d", "joint_angles.csv", "time,a,b\n0.02,1,NaN\n", true).find(":2: internal error"), std::string::npos);
+  EXPECT_NE(CommitRefusal(dir / "e", "joint_angles.csv", "time,a,b\nNaN,NaN,NaN\n", true).find(":2: internal error"), std::string::npos);
+  EXPECT_NE(CommitRefusal(dir / "f", "joint_angles.csv", "time,a,b\n0.02,NaN,NaN,\n", true).find(":2: internal error"), std::string::npos);
+}
+
 TEST(OutputSetCommit, ManifestHashesTheWholeLargeFile) {
   const std::filesystem::path dir = testing::ScratchDir();
   std::string text;

@@ -20,10 +20,14 @@ std::string WithoutSolveTime(const std::string& csv) {
   std::istringstream in(csv);
   std::string line, out;
   while (std::getline(in, line)) {
+    if (line.starts_with("# kinefit run ")) {  // the provenance line
+      out += line + "\n";
+      continue;
+    }
     std::vector<std::string> cells;
     std::stringstream ss(line);
     for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    EXPECT_EQ(cells.size(), 16u) << line;
+    EXPECT_EQ(cells.size(), 17u) << line;
     if (cells.size() > 8) cells.erase(cells.begin() + 8);
     for (const auto& c : cells) out += c + ",";
     out += "\n";

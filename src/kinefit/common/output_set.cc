@@ -11,6 +11,8 @@
 #include <fstream>
 
 #include <cctype>
+#include <cmath>
+#include <optional>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -23,6 +25,7 @@
 #include "kinefit/common/error.h"
 #include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
 
 namespace kinefit {
 
@@ -126,25 +129,79 @@ bool EqualsLower(std::string_view token, std::string_view lower) {
   return true;
 }
 
-// Checks the whole tokens of `text` (a token may not continue past its end); counts lines.
-void RequireFiniteTokens(std::string_view text, const std::string& file, std::size_t& line) {
-  std::size_t i = 0;
-  while (i < text.size()) {
-    if (text[i] == '\n') ++line;
-    if (!IsTokenChar(text[i])) {
+// What the finite check reads of a file: its numbers, not its words. Skipped: lines that
+// start with '#' (the CSVs' provenance line), a .mot/.sto header up to "endheader", and
+// quoted strings (JSON, CSV); these hold command lines and paths, where "nan" may be a word.
+struct FiniteScan {
+  std::string file;
+  bool sto_header = false;  // inside a .mot/.sto header
+  bool nan_rows = false;    // OutputSet::AllowNaNRows: rows of a time and NaN cells pass
+  std::size_t line = 1;
+};
+
+bool IsNonFinite(std::string_view token) {
+  return EqualsLower(token, "nan") || EqualsLower(token, "inf") || EqualsLower(token, "infinity");
+}
+
+// "0.35,NaN,NaN" or "0.35\tNaN\tNaN": a finite first cell and NaN in every other one.
+bool IsNaNRow(std::string_view line) {
+  std::size_t cut = line.find_first_of(",\t");
+  if (cut == std::string_view::npos) return false;
+  const std::optional<double> t = ParseDouble(line.substr(0, cut));
+  if (!t || !std::isfinite(*t)) return false;
+  while (cut != std::string_view::npos) {
+    const std::size_t next = line.find_first_of(",\t", cut + 1);
+    if (!EqualsLower(line.substr(cut + 1, next == std::string_view::npos ? std::string_view::npos : next - cut - 1), "nan")) {
+      return false;
+    }
+    cut = next;
+  }
+  return true;
+}
+
+void RequireFiniteLine(std::string_view line, FiniteScan& s) {
+  if (s.sto_header) {
+    if (Trim(line) == "endheader") s.sto_header = false;
+    return;
+  }
+  if ((!line.empty() && line.front() == '#') || (s.nan_rows && IsNaNRow(line))) return;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size();) {
+    const char c = line[i];
+    if (quoted || c == '"') {
+      if (quoted && c == '\\') ++i;  // an escaped character of a JSON string
+      else if (c == '"') quoted = !quoted;
+      ++i;
+      continue;
+    }
+    if (!IsTokenChar(c)) {
       ++i;
       continue;
     }
     std::size_t j = i;
-    while (j < text.size() && IsTokenChar(text[j])) ++j;
-    const std::string_view token = text.substr(i, j - i);
-    if (EqualsLower(token, "nan") || EqualsLower(token, "inf") || EqualsLower(token, "infinity")) {
+    while (j < line.size() && IsTokenChar(line[j])) ++j;
+    if (const std::string_view token = line.substr(i, j - i); IsNonFinite(token)) {
       throw Error(fmt::format("{}:{}: internal error: a non-finite number ('{}') was about to be written; nothing was "
                               "written and the previous outputs are unchanged (please report this as a bug)",
-                              file, line, std::string(token)));
+                              s.file, s.line, std::string(token)));
     }
     i = j;
   }
+}
+
+// Checks every whole line of `text`; returns where the unfinished last line starts.
+std::size_t RequireFiniteLines(std::string_view text, FiniteScan& s, bool last_piece) {
+  std::size_t begin = 0;
+  for (std::size_t nl = text.find('\n'); nl != std::string_view::npos; nl = text.find('\n', begin)) {
+    RequireFiniteLine(text.substr(begin, nl - begin), s);
+    ++s.line;
+    begin = nl + 1;
+  }
+  if (last_piece && begin < text.size()) {
+    RequireFiniteLine(text.substr(begin), s);
+    begin = text.size();
+  }
+  return begin;
 }
 
 struct StagedFile {
@@ -152,27 +209,21 @@ struct StagedFile {
 };
 
 // Size and hash of a staged file, read a block at a time (outputs of long trials are large),
-// with RequireFiniteText's check unless `check_finite` is false.
-StagedFile ScanStagedFile(const fs::path& path, const std::string& name, bool check_finite) {
+// with the finite check of `scan` unless it is null.
+StagedFile ScanStagedFile(const fs::path& path, FiniteScan* scan) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ResourceError(path.string() + ": cannot read back a staged output");
   StagedFile out;
   out.hash = Fnv1a64("");
   std::string block(std::size_t(1) << 20, '\0'), carry;
-  std::size_t line = 1;
   while (in) {
     in.read(block.data(), static_cast<std::streamsize>(block.size()));
     const std::string_view piece(block.data(), static_cast<std::size_t>(in.gcount()));
     out.bytes += piece.size();
     out.hash = Fnv1a64(piece, out.hash);
-    if (!check_finite) continue;
-    // Tokens split by the block's end continue in the next block.
-    carry += piece;
-    std::size_t end = carry.size();
-    while (end > 0 && IsTokenChar(carry[end - 1])) --end;
-    if (!in) end = carry.size();
-    RequireFiniteTokens(std::string_view(carry).substr(0, end), name, line);
-    carry.erase(0, end);
+    if (!scan) continue;
+    carry += piece;  // a line split by the block's end continues in the next block
+    carry.erase(0, RequireFiniteLines(carry, *scan, !in));
   }
   if (in.bad()) throw ResourceError(path.string() + ": cannot read back a staged output");
   return out;
@@ -181,8 +232,8 @@ StagedFile ScanStagedFile(const fs::path& path, const std::string& name, bool ch
 }  // namespace
 
 void RequireFiniteText(std::string_view text, const std::string& file) {
-  std::size_t line = 1;
-  RequireFiniteTokens(text, file, line);
+  FiniteScan scan{file};
+  RequireFiniteLines(text, scan, true);
 }
 
 OutputSet::OutputSet(const fs::path& dir, std::string_view command) : command_(command), run_id_(NewRunId()) {
@@ -276,6 +327,8 @@ fs::path OutputSet::FinalPath(const fs::path& staged) const {
   return dir_ / rel;
 }
 
+void OutputSet::AllowNaNRows(const fs::path& staged_file) { nan_row_files_.insert(staged_file.lexically_normal()); }
+
 void OutputSet::Commit() {
   nlohmann::json files = nlohmann::json::array();
   std::vector<fs::directory_entry> staged(fs::recursive_directory_iterator(staging_), {});
@@ -284,7 +337,9 @@ void OutputSet::Commit() {
     if (!e.is_regular_file()) continue;
     const fs::path rel = e.path().lexically_relative(staging_);
     if (IsBookkeeping(rel)) continue;
-    const StagedFile f = ScanStagedFile(e.path(), FinalPath(e.path()).string(), e.path().extension() != ".html");
+    const fs::path ext = e.path().extension();
+    FiniteScan scan{FinalPath(e.path()).string(), ext == ".mot" || ext == ".sto", nan_row_files_.count(e.path().lexically_normal()) > 0};
+    const StagedFile f = ScanStagedFile(e.path(), ext == ".html" ? nullptr : &scan);
     files.push_back({{"path", rel.generic_string()}, {"bytes", f.bytes}, {"fnv1a64", fmt::format("{:016x}", f.hash)}});
   }
   // Files a person put beside the outputs survive; the previous run's own files do not.

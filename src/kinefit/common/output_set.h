@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -42,7 +43,13 @@ class OutputSet {
   // DIR/subject.yaml). Empty paths and built-in names (no such file) pass.
   void RequireNotReplaced(const std::filesystem::path& path, const std::string& option) const;
 
-  // Refuses non-finite numbers in the staged text files, carries over files of dir()
+  // Lets the staged file (a path under staging()) hold rows whose every cell but the first
+  // (a finite time) is NaN: the frames without a result of `ik --fill nan`. Any other
+  // non-finite number in it is still refused.
+  void AllowNaNRows(const std::filesystem::path& staged_file);
+
+  // Refuses non-finite numbers in the staged text files (numbers only: '#' comment lines,
+  // .mot/.sto headers and quoted strings are words), carries over files of dir()
   // that no kinefit run wrote, writes the manifest, and swaps the set into place.
   void Commit();
 
@@ -51,6 +58,7 @@ class OutputSet {
   std::filesystem::path dir_, staging_;
   std::string command_, run_id_;
   std::vector<std::string> previous_;  // top-level names of the previous set
+  std::set<std::filesystem::path> nan_row_files_;  // AllowNaNRows
   int lock_fd_ = -1, staging_lock_fd_ = -1;
   bool committed_ = false, created_dir_ = false;  // created: removed again when nothing was committed
 };
@@ -60,8 +68,8 @@ class OutputSet {
 // it. For a directory without a manifest it just calls `write`.
 void AddToOutputSet(const std::filesystem::path& dir, const std::filesystem::path& file, const std::function<void()>& write);
 
-// Throws (naming file and line) when `text` holds a nan or inf token: the last check
-// before an output file is committed.
+// Throws (naming file and line) when `text` holds a nan or inf token outside quoted
+// strings and '#' comment lines: the last check before an output file is committed.
 void RequireFiniteText(std::string_view text, const std::string& file);
 
 // Throws InputError, before any work, unless a single output file (`calibrate -o`) can be

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -189,6 +190,10 @@ NumericTable ParseSto(std::string_view text, const std::string& file) {
                                fmt::format("wrong number of columns: expected {} (time + {} labelled columns), got {}",
                                            n_cols + 1, n_cols, tokens.size()));
     }
+    // A frame without a result (kinefit ik --fill nan): NaN in every column but time.
+    const bool no_result = tokens.size() > 1 && std::all_of(tokens.begin() + 1, tokens.end(), [](std::string_view t) {
+      return EqualsIgnoreCase(t, "nan");
+    });
     for (std::size_t c = 0; c < tokens.size(); ++c) {
       const std::string_view label = c == 0 ? std::string_view("time") : std::string_view(table.labels[c - 1]);
       const std::optional<double> v = ParseDouble(tokens[c]);
@@ -197,7 +202,7 @@ NumericTable ParseSto(std::string_view text, const std::string& file) {
                                  fmt::format("bad number {} in column '{}': expected a decimal number",
                                              Quote(tokens[c]), label));
       }
-      if (!std::isfinite(*v)) {
+      if (!std::isfinite(*v) && !(no_result && c > 0)) {
         throw InputError::AtLine(file, line_no,
                                  fmt::format("non-finite value {} in column '{}': expected a finite number",
                                              Quote(tokens[c]), label));
@@ -293,6 +298,15 @@ void AppendStoRow(std::string& out, const NumericTable& table, std::size_t row, 
     }
     fmt::format_to(std::back_inserter(out), "\t{:.12g}", v);
   }
+  out += "\n";
+}
+
+void AppendStoNaNRow(std::string& out, const NumericTable& table, std::size_t row, double t, double previous_t) {
+  if (!std::isfinite(t) || (row > 0 && !(t > previous_t))) {
+    throw InputError(fmt::format("sto table '{}': time_s[{}] = {} is not finite and strictly increasing", table.name, row, t));
+  }
+  fmt::format_to(std::back_inserter(out), "{:.12g}", t);
+  for (std::size_t c = 0; c < table.labels.size(); ++c) out += "\tNaN";
   out += "\n";
 }
 

@@ -43,7 +43,9 @@ struct NumericTable {
 };
 
 // Reads .sto and .mot files (OpenSim 3/4 headers, and header-less files whose first line
-// is the "time ..." label line). Throws InputError("FILE:LINE: ...") on bad input.
+// is the "time ..." label line). Throws InputError("FILE:LINE: ...") on bad input; the
+// only non-finite values read are rows of NaN in every column but time (a frame without
+// a result: AppendStoNaNRow).
 NumericTable ReadSto(const std::filesystem::path& path);
 // Same, from text already in memory; `name_for_errors` is used in messages.
 NumericTable ParseSto(std::string_view text, const std::string& name_for_errors);
@@ -60,5 +62,7 @@ std::string FormatSto(const NumericTable& table);
 std::string FormatStoHeader(const NumericTable& table, std::size_t n_rows);
 void AppendStoRow(std::string& out, const NumericTable& table, std::size_t row, double t, double previous_t,
                   const double* values, std::size_t stride);
+// A row of a frame without a result: its time and NaN in every column (ik --fill nan).
+void AppendStoNaNRow(std::string& out, const NumericTable& table, std::size_t row, double t, double previous_t);
 
 }  // namespace kinefit::io

@@ -451,7 +451,7 @@ json BuildReportData(const ReportInput& in) {
   std::vector<double> time(nf);
   for (std::size_t f = 0; f < nf; ++f) {
     const auto t = poses.Number(f, 0);
-    if (!t) throw InputError::AtLine(poses.file, static_cast<int64_t>(f) + 2, "missing or bad time");
+    if (!t) throw InputError::AtLine(poses.file, poses.line_of_row[f], "missing or bad time");
     time[f] = *t;
   }
   std::vector<std::vector<Pose>> X(nf, std::vector<Pose>(nseg));
@@ -461,15 +461,23 @@ json BuildReportData(const ReportInput& in) {
     if (c < 0 || static_cast<std::size_t>(c) + 6 >= poses.header.size() || poses.header[static_cast<std::size_t>(c) + 6] != name + "_qz") {
       throw InputError::InFile(poses.file, "has no pose columns for segment '" + name + "': " + MismatchHint(model));
     }
+    std::optional<std::size_t> first_solved;
     for (std::size_t f = 0; f < nf; ++f) {
+      // A frame without a result (ik --fill nan): drawn at the nearest solved pose before it.
+      if (const std::string_view cell = Trim(poses.rows[f][static_cast<std::size_t>(c)]); cell == "NaN" || cell == "nan") {
+        if (f > 0) X[f][s] = X[f - 1][s];
+        continue;
+      }
       double v[7];
       for (int k = 0; k < 7; ++k) {
         const auto x = poses.Number(f, c + k);
-        if (!x) throw InputError::AtLine(poses.file, static_cast<int64_t>(f) + 2, "missing or bad pose value of '" + name + "'");
+        if (!x) throw InputError::AtLine(poses.file, poses.line_of_row[f], "missing or bad pose value of '" + name + "'");
         v[k] = *x;
       }
       X[f][s] = Pose{MatrixFromQuat(Quat(v[3], v[4], v[5], v[6])), Vec3(v[0], v[1], v[2])};
+      if (!first_solved) first_solved = f;
     }
+    for (std::size_t f = 0; first_solved && f < *first_solved; ++f) X[f][s] = X[*first_solved][s];
   }
   json time_json = json::array();
   for (double t : time) time_json.push_back(Round(t, 1e6));

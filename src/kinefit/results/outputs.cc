@@ -122,6 +122,16 @@ void CheckOutputNames(const Model& model) {
   for (const Sensor& s : model.sensors()) CheckName(s.name, "sensor", true);
 }
 
+std::optional<FillPolicy> ParseFillPolicy(std::string_view name) {
+  if (name == "hold") return FillPolicy::kHold;
+  if (name == "nan") return FillPolicy::kNaN;
+  return std::nullopt;
+}
+
+std::string ProvenanceComment(const RunInfo& info) {
+  return "# kinefit run " + (info.run_id.empty() ? std::string("-") : info.run_id) + "; provenance: " + info.provenance.dump() + "\n";
+}
+
 TrackingSummary SummaryOf(const TrackingResult& r) {
   return {r.solver, StatsOf(r), r.warnings, r.doubts, r.compute_s};
 }
@@ -148,6 +158,7 @@ nlohmann::json SummaryJson(const Model& model, const TrackingSummary& r, const R
   j["reinitialised_frames"] = st.reinitialised;
   j["underdetermined_frames"] = st.underdetermined;
   j["budget_missed_frames"] = st.budget_missed;
+  j["fill"] = info.fill == FillPolicy::kNaN ? "nan" : "hold";  // of the frames flagged `filled` in frames.csv
   nlohmann::json sensors = nlohmann::json::object();
   for (std::size_t s = 0; s < model.sensors().size(); ++s) {
     const SensorStats& ss = st.sensors[s];

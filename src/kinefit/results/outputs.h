@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "kinefit/ik/tracker.h"
@@ -55,19 +56,35 @@ std::optional<AngleConvention> ReferenceConvention(const Model& model, const io:
 // of `convention` (kinematics/clinical_angles.h: clinical for the built-in lower limb).
 io::NumericTable AngleTable(const Model& model, const TrackingResult& result, AngleConvention convention);
 
+// What joint_angles.mot/.csv and segment_poses.csv hold for a frame flagged `failed` or
+// `underdetermined` in frames.csv (`filled` there): the tracker's posture (kHold: a failed
+// frame keeps the last good posture, a segment without sensors is held by the prior), or
+// NaN in every column but time (kNaN; the output set lets through only such rows, and only
+// in those files: OutputSet::AllowNaNRows).
+enum class FillPolicy { kHold, kNaN };
+std::optional<FillPolicy> ParseFillPolicy(std::string_view name);  // "hold" | "nan"
+// The files whose rows a FillPolicy::kNaN run may leave NaN.
+inline constexpr const char* kNaNRowFiles[] = {"joint_angles.mot", "joint_angles.csv", "segment_poses.csv"};
+
 struct RunInfo {
   std::string run_id;  // of the output set (common/output_set.h): in summary.json and the .mot header
   std::string model_name, data_path;
   double duration_s = 0.0;
   double rate_hz = 0.0;
   AngleConvention angles = AngleConvention::kClinical;  // of joint_angles.mot/.csv
+  FillPolicy fill = FillPolicy::kHold;                   // of flagged frames' rows
   // Where the result came from: kinefit version, command line, options, input file
-  // hashes (an object of strings and objects): summary.json's "provenance", and one
-  // `kinefit_<key>=` line per entry in the .mot header.
+  // hashes (an object of strings and objects): summary.json's "provenance", one
+  // `kinefit_<key>=` line per entry in the .mot header, and the first line of each CSV
+  // (ProvenanceComment).
   nlohmann::json provenance = nlohmann::json::object();
   // Further top-level sections of summary.json (the OpenSim IK tool's "opensim").
   nlohmann::json sections = nlohmann::json::object();
 };
+
+// "# kinefit run <id>; provenance: {...}": one comment line (the JSON on one line) that
+// begins each CSV output; our CSV readers skip lines starting with '#'.
+std::string ProvenanceComment(const RunInfo& info);
 
 // summary.json from the run's statistics (a streamed run) or from a whole result.
 nlohmann::json SummaryJson(const Model& model, const TrackingSummary& summary, const RunInfo& info,

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
@@ -31,7 +32,7 @@ struct TrackingSink::File {
 };
 
 TrackingSink::TrackingSink(const std::filesystem::path& dir, const Model& model, const RunInfo& info)
-    : dir_(dir), model_(model), columns_(AngleColumnsFor(model, info.angles)) {
+    : dir_(dir), model_(model), columns_(AngleColumnsFor(model, info.angles)), fill_(info.fill) {
   CheckOutputNames(model);
   mot_.name = "kinefit joint angles";
   mot_.in_degrees = true;
@@ -47,24 +48,26 @@ TrackingSink::TrackingSink(const std::filesystem::path& dir, const Model& model,
   for (const char* name : {kMotRows, "joint_angles.csv", "segment_poses.csv", "sensor_errors.csv", "frames.csv"}) {
     files_.push_back(std::make_unique<File>(dir / name));
   }
+  const std::string provenance = ProvenanceComment(info);  // the first line of every CSV
+  for (std::size_t k = 1; k < files_.size(); ++k) files_[k]->buffer = provenance;
   std::string& csv = files_[1]->buffer;
-  csv = "time";
+  csv += "time";
   for (const auto& l : columns_.labels) csv += "," + l;
   csv += "\n";
   std::string& poses = files_[2]->buffer;
-  poses = "time";
+  poses += "time";
   for (const Segment& s : model.segments()) poses += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_qw,{0}_qx,{0}_qy,{0}_qz", s.name);
   poses += "\n";
   std::string& errors = files_[3]->buffer;
-  errors = "time";
+  errors += "time";
   for (const Sensor& s : model.sensors()) {
     if (MeasuresPosition(s.kind)) errors += "," + s.name + "_position_error_m";
     if (MeasuresOrientation(s.kind)) errors += "," + s.name + "_orientation_error_deg";
   }
   errors += "\n";
-  files_[4]->buffer =
+  files_[4]->buffer +=
       "time,iterations,termination,cost,residual_rms_m,max_position_error_m,max_orientation_error_deg,max_joint_gap_m,"
-      "solve_us,met_budget,reinitialised,failed,poor,underdetermined,gap_filled,downweighted\n";
+      "solve_us,met_budget,reinitialised,failed,poor,underdetermined,gap_filled,downweighted,filled\n";
 }
 
 TrackingSink::~TrackingSink() {
@@ -79,17 +82,28 @@ void TrackingSink::Add(const FrameResult& x, const State& state, const std::vect
   for (std::size_t k = 0; k < columns_.labels.size(); ++k) {
     if (columns_.is_angle[k]) row_[static_cast<Eigen::Index>(k)] *= kDegPerRad;
   }
-  io::AppendStoRow(files_[0]->buffer, mot_, frames_, x.time_s, previous_t_, row_.data(), 1);
+  // Flagged frames: the tracker's (held) posture, or with FillPolicy::kNaN rows of NaN.
+  const bool filled = x.failed || x.underdetermined, blank = filled && fill_ == FillPolicy::kNaN;
+  if (blank) {
+    row_.setConstant(std::numeric_limits<double>::quiet_NaN());
+    io::AppendStoNaNRow(files_[0]->buffer, mot_, frames_, x.time_s, previous_t_);
+  } else {
+    io::AppendStoRow(files_[0]->buffer, mot_, frames_, x.time_s, previous_t_, row_.data(), 1);
+  }
 
   auto out = [&](int file) { return std::back_inserter(files_[static_cast<std::size_t>(file)]->buffer); };
   fmt::format_to(out(1), "{:.10g}", x.time_s);
-  for (Eigen::Index k = 0; k < row_.size(); ++k) fmt::format_to(out(1), ",{:.10g}", row_[k]);
+  for (Eigen::Index k = 0; k < row_.size(); ++k) {
+    if (blank) files_[1]->buffer += ",NaN";
+    else fmt::format_to(out(1), ",{:.10g}", row_[k]);
+  }
   files_[1]->buffer += '\n';
 
   fmt::format_to(out(2), "{:.10g}", x.time_s);
   for (const Pose& P : X) {
     const Quat q = QuatFromMatrix(P.R);
-    fmt::format_to(out(2), ",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", P.p.x(), P.p.y(), P.p.z(), q.w(), q.x(), q.y(), q.z());
+    if (blank) files_[2]->buffer += ",NaN,NaN,NaN,NaN,NaN,NaN,NaN";
+    else fmt::format_to(out(2), ",{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}", P.p.x(), P.p.y(), P.p.z(), q.w(), q.x(), q.y(), q.z());
   }
   files_[2]->buffer += '\n';
 
@@ -108,11 +122,11 @@ void TrackingSink::Add(const FrameResult& x, const State& state, const std::vect
   }
   files_[3]->buffer += '\n';
 
-  fmt::format_to(out(4), "{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},{:d},{:d},{:d},{:d},{:d},{:d},{}\n", x.time_s,
+  fmt::format_to(out(4), "{:.10g},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},{:d},{:d},{:d},{:d},{:d},{:d},{},{:d}\n", x.time_s,
                  x.report.iterations, ToString(x.report.termination), x.report.cost, x.report.residual_rms_m,
                  x.report.max_position_error_m, x.report.max_orientation_error_rad * kDegPerRad, x.report.max_joint_gap_m,
                  x.solve_us, x.met_budget, x.reinitialised, x.failed, x.poor, x.underdetermined, x.gap_filled,
-                 x.report.num_downweighted);
+                 x.report.num_downweighted, filled);
   for (auto& f : files_) f->MaybeFlush();
   previous_t_ = x.time_s;
   ++frames_;
@@ -151,7 +165,7 @@ std::vector<std::filesystem::path> TrackingSink::Finish(const TrackingSummary& s
 
 StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, const Measurements& data,
                          const TrackingOptions& options, const RunInfo& info, const io::NumericTable* reference,
-                         const volatile std::sig_atomic_t* stop) {
+                         const volatile std::sig_atomic_t* stop, const TrackingProgress* progress) {
   options.Validate();
   std::vector<std::string> warnings;
   std::vector<bool> gap_filled;
@@ -170,6 +184,7 @@ StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, c
     const FrameResult& fr = tracker.Step({m.time_s[f], std::span<const Sample>(&m.samples[f * ns], ns), gap_filled[f]});
     sink.Add(fr, tracker.state(), tracker.X_world_segment(), tracker.position_error_m(), tracker.orientation_error_rad());
     if (compare) compare->Add(fr.time_s, tracker.state(), tracker.X_world_segment());
+    if (progress && progress->every_frames > 0 && (f + 1) % progress->every_frames == 0) progress->report(f + 1, nf);
   }
   StreamedRun run;
   if (f < nf) {

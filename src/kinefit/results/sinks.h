@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <optional>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -31,7 +32,8 @@ class TrackingSink {
   TrackingSink& operator=(const TrackingSink&) = delete;
 
   // One frame: the tracker's result, posture, segment poses and per-sensor errors (-1
-  // where none). Throws rather than write a non-finite number.
+  // where none). Throws rather than write a non-finite number, apart from the rows of NaN
+  // of flagged frames under FillPolicy::kNaN (RunInfo::fill).
   void Add(const FrameResult& frame, const State& state, const std::vector<Pose>& X_world_segment,
            std::span<const double> position_error_m, std::span<const double> orientation_error_rad);
   // The latest frame's joint-angle row (degrees, metres; the .mot's columns).
@@ -48,12 +50,20 @@ class TrackingSink {
   std::filesystem::path dir_;
   const Model& model_;
   AngleColumns columns_;
+  FillPolicy fill_;
   io::NumericTable mot_;  // the .mot's name, header and labels (no rows)
   std::vector<std::unique_ptr<File>> files_;  // mot body, angles csv, poses, errors, frames
   Eigen::VectorXd row_;
   std::size_t frames_ = 0;
   double previous_t_ = 0.0;
   bool finished_ = false;
+};
+
+// Progress of a long run: `report(frames done, frames in all)` every `every_frames` frames
+// of the loop (0: never). Calling it allocates nothing; what it prints is the caller's.
+struct TrackingProgress {
+  std::size_t every_frames = 0;
+  std::function<void(std::size_t done, std::size_t total)> report;
 };
 
 // A run tracked straight into the sink's files.
@@ -68,8 +78,9 @@ struct StreamedRun {
 // so nothing per frame is kept. When `*stop` becomes true (a signal) the run stops after
 // the frame being solved and writes what it has as a complete result flagged as
 // interrupted (summary.interrupted, a warning, summary.json "interrupted": true).
+// `progress`, when given, hears of the frames as they are done.
 StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, const Measurements& data,
                          const TrackingOptions& options, const RunInfo& info, const io::NumericTable* reference,
-                         const volatile std::sig_atomic_t* stop = nullptr);
+                         const volatile std::sig_atomic_t* stop = nullptr, const TrackingProgress* progress = nullptr);
 
 }  // namespace kinefit
