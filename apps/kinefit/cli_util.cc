@@ -117,7 +117,6 @@ const auto g_start = std::chrono::steady_clock::now();
 }  // namespace
 
 void SetVerbose(bool verbose) { g_verbose = verbose; }
-bool Verbose() { return g_verbose; }
 
 const char* CurrentStage() { return g_stage; }
 Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) {
@@ -127,14 +126,19 @@ Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_e
   }
 }
 
+// Unwinding keeps the stage that failed, for main's message.
+Stage::~Stage() {
+  if (std::uncaught_exceptions() <= exceptions_) g_stage = previous_;
+}
+
 TrackingProgress FrameProgress(bool print) {
   TrackingProgress p;
   const bool tty = print && ::isatty(::fileno(stderr)) != 0;  // piped: no progress lines, unless --verbose
   if (!tty && !g_verbose) return p;
   p.every_frames = 1000;
   p.report = [tty](std::size_t done, std::size_t total) {
-    if (total < 10 * 1000) return;  // a short run is done before a line could be read
     if (tty && !g_verbose) {
+      if (total < 10 * 1000) return;  // a short run is done before the line could be read
       fmt::print(stderr, "\rtracking: frame {} of {} ({:.0f} %)   ", done, total, 100.0 * static_cast<double>(done) / static_cast<double>(total));
       if (done + 1000 > total) fmt::print(stderr, "\r{:60}\r", "");  // the last report: the line is cleared
     } else if (done * 10 / total != (done - 1000) * 10 / total) {  // --verbose: a line per tenth
@@ -143,10 +147,6 @@ TrackingProgress FrameProgress(bool print) {
     std::fflush(stderr);
   };
   return p;
-}
-// Unwinding keeps the stage that failed, for main's message.
-Stage::~Stage() {
-  if (std::uncaught_exceptions() <= exceptions_) g_stage = previous_;
 }
 
 void AddAnglesOption(CLI::App* c, std::string& angles) {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "calibrate_command.h"
+#include "commands.h"
 #include "kinefit/calibration/calibration.h"
 #include "kinefit/common/error.h"
 #include "kinefit/common/file_id.h"
@@ -134,12 +135,19 @@ CalibrationResult RunCalibrate(const CalibrateArgs& a, bool print) {
 void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_option("--reference-exercise", a.reference_exercise, "Which calibration file starts with the reference posture (from 1)")
       ->capture_default_str();
-  c->add_option("--reference-at", a.reference_at_s, "Start of the reference posture in that file, s (default: its first frame)");
-  c->add_option("--reference-duration", a.reference_duration_s, "Length of the still reference posture averaged, s")->capture_default_str();
+  // Each option checked here, by its own name: the library's checks name its fields.
+  c->add_option("--reference-at", a.reference_at_s, "Start of the reference posture in that file, s (default: its first frame)")
+      ->check(Bounded(-1e9, 1e9, "s"));
+  c->add_option("--reference-duration", a.reference_duration_s, "Length of the still reference posture averaged, s")
+      ->capture_default_str()
+      ->check(Bounded(1e-3, 3600.0, "s"));
   c->add_option("--frame-selection", a.frame_selection, "rotation (default), distance (thesis 6.14) or all")->capture_default_str();
   c->add_option("--min-rotation-change", a.min_rotation_change_deg, "rotation: least change of relative rotation for a new frame, deg")
-      ->capture_default_str();
-  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: a frame counts when the distance between a joint's two sensors changed by more than this since the last frame kept, mm")->capture_default_str();
+      ->capture_default_str()
+      ->check(Bounded(0.0, 180.0, "degrees"));
+  c->add_option("--epsilon-k", a.epsilon_k_mm, "distance: a frame counts when the distance between a joint's two sensors changed by more than this since the last frame kept, mm")
+      ->capture_default_str()
+      ->check(Bounded(0.0, 1000.0, "mm"));
   c->add_option("--knee-axis", a.lateral_axis, "1-axis of thigh and shank: hip-line (default) or functional")->capture_default_str();
   c->add_flag("--keep-unmoved", a.keep_unmoved,
               "Keep generic centres for joints that did not rotate or cannot be located (e.g. IMUs only) instead of failing");
@@ -148,9 +156,12 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
   c->add_flag("--refine-centres", a.refine_centres,
               "Let the refinement move functional centres too (default: it keeps the per-joint solution)");
-  c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")->capture_default_str();
+  c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000000));
   c->add_option("--refine-iterations", a.refine_iterations, "At most this many refinement iterations; reaching it is reported as not converged")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
   c->add_option("--landmark", a.landmarks,
                 "JOINT=SENSOR[,SENSOR...]: that joint's centre is the mean of these markers in the reference posture "
                 "(e.g. knee epicondyles, malleoli) instead of the motion's (repeatable)");
@@ -162,12 +173,16 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
                 "FOOT=HEEL,TOE,LATERAL,MEDIAL: that foot's anatomical frame for the ankle angles, from the heel to the toe marker and "
                 "across the lateral and medial markers (repeatable)");
   c->add_option("--leg-length-mm", a.leg_length_mm, "Leg length (ASIS to medial malleolus) for --hip-regression davis (and harrington's "
-                                                    "leg-length equations), mm");
+                                                    "leg-length equations), mm")
+      ->check(Bounded(100.0, 2000.0, "mm"));
   c->add_option("--time-range", a.time_ranges,
                 "T0:T1 (every file) or FILE=T0:T1 (FILE counts --data from 1): use only these seconds of the file (repeatable)");
   c->add_option("--hinge-tolerance", a.hinge_tolerance,
-                "Smallest/largest singular-value ratio below which a joint counts as hinge-like (its axis is used)")
-      ->capture_default_str();
+                "Weakest-direction ratio (how well the motion determines the centre's least determined direction, "
+                "about half the RMS rotation about it, rad; see the calibration table) below which that direction is "
+                "undetermined: one makes a joint hinge-like (its axis is used), three unmoved; between 0 and 1")
+      ->capture_default_str()
+      ->check(Bounded(1e-9, 1.0 - 1e-9, "(a ratio)"));
 }
 
 void RegisterCalibrateCommand(CLI::App& app) {

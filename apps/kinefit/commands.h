@@ -131,7 +131,6 @@ nlohmann::json TrackingProvenance(const IkArgs& args, const Model& model);
 const char* CurrentStage();
 // --verbose: every Stage is printed (on stderr, with the seconds since the start) as it begins.
 void SetVerbose(bool verbose);
-bool Verbose();
 // The progress of a long tracking run (results/sinks.h), on stderr: on a terminal one line
 // rewritten in place; with --verbose a line per tenth of the trial, also when piped; none
 // when `print` is false (--quiet) or stderr is not a terminal.

@@ -23,7 +23,7 @@
 namespace kinefit {
 namespace {
 
-constexpr double kGapBegin_s = 0.6, kGapEnd_s = 1.0;
+constexpr double kGapBegin_s = 1.6, kGapEnd_s = 2.0;  // while the subject sits down
 
 struct Csv {
   std::string comment;  // the provenance line
@@ -117,27 +117,31 @@ TEST(FillPolicy, FlaggedFramesAreHeldOrWrittenAsNaN) {
     EXPECT_EQ(frames_nan.rows[f][static_cast<std::size_t>(filled)], frames.rows[f][static_cast<std::size_t>(filled)]);
     in_gap += t.InGap(time);
   }
-  EXPECT_EQ(in_gap, 21);  // 0.6 s to 1.0 s at 50 Hz, both ends included
+  EXPECT_EQ(in_gap, 21);  // 1.6 s to 2.0 s at 50 Hz, both ends included
 
   // hold: every row finite; the knee, whose shank markers stayed, matches the truth in the
-  // gap too, and the right ankle (no foot marker) is held near its value before the gap.
+  // gap too, and the right ankle (no foot marker) is carried by the constant-velocity
+  // prior: on the line through the last two frames before the gap (measured within
+  // 0.003°; the truth, bending on, is up to 0.9° away at the gap's end).
   const Csv hold = ReadCsv(dir / "hold" / "joint_angles.csv");
   ASSERT_EQ(hold.rows.size(), frames.rows.size());
   const int knee = hold.Column("knee_angle_r"), ankle = hold.Column("ankle_angle_r");
   ASSERT_GE(knee, 1);
   ASSERT_GE(ankle, 1);
-  double before_gap_deg = 0.0;
+  double t1 = 0.0, t2 = 0.0, ankle1_deg = 0.0, ankle2_deg = 0.0;  // the last two frames with foot markers
   for (std::size_t f = 0; f < hold.rows.size(); ++f) {
     const auto fi = static_cast<Eigen::Index>(f);
     for (const std::string& cell : hold.rows[f]) EXPECT_TRUE(std::isfinite(*ParseDouble(cell))) << hold.lines[f];
     const double knee_deg = *ParseDouble(hold.rows[f][static_cast<std::size_t>(knee)]);
     EXPECT_NEAR(knee_deg, t.truth(fi, knee - 1) * kDegPerRad, 1e-3) << hold.lines[f];
     const double ankle_deg = *ParseDouble(hold.rows[f][static_cast<std::size_t>(ankle)]);
+    const double time = *ParseDouble(hold.rows[f][0]);
     if (!is_filled[f]) {
       EXPECT_NEAR(ankle_deg, t.truth(fi, ankle - 1) * kDegPerRad, 1e-3) << hold.lines[f];
-      before_gap_deg = ankle_deg;
+      t1 = t2, ankle1_deg = ankle2_deg, t2 = time, ankle2_deg = ankle_deg;
     } else {
-      EXPECT_NEAR(ankle_deg, before_gap_deg, 5.0) << "held: " << hold.lines[f];
+      const double line_deg = ankle2_deg + (ankle2_deg - ankle1_deg) / (t2 - t1) * (time - t2);
+      EXPECT_NEAR(ankle_deg, line_deg, 0.05) << "held: " << hold.lines[f];
     }
   }
 

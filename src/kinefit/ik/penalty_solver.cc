@@ -161,13 +161,13 @@ constexpr double kMinBodySize_m = 0.1;
 }  // namespace
 
 void PenaltyOptions::Validate() const {
-  Require(PositiveFinite(joint_stiffness), "joint_stiffness", "a positive finite stiffness cG (N/m)", joint_stiffness);
-  Require(PositiveFinite(position_stiffness), "position_stiffness", "a positive finite stiffness cT (N/m)",
+  Require(PositiveFinite(joint_stiffness), "joint_stiffness", "a positive finite joint stiffness (N/m)", joint_stiffness);
+  Require(PositiveFinite(position_stiffness), "position_stiffness", "a positive finite position-sensor stiffness (N/m)",
           position_stiffness);
-  Require(PositiveFinite(orientation_stiffness), "orientation_stiffness", "a positive finite stiffness cT (N·m/rad)",
+  Require(PositiveFinite(orientation_stiffness), "orientation_stiffness", "a positive finite orientation-sensor stiffness (N·m/rad)",
           orientation_stiffness);
   if (lock_stiffness) {
-    Require(PositiveFinite(*lock_stiffness), "lock_stiffness", "a positive finite stiffness cGE (N·m) when set",
+    Require(PositiveFinite(*lock_stiffness), "lock_stiffness", "a positive finite lock stiffness (N·m) when set",
             *lock_stiffness);
   }
   Require(PositiveFinite(hard_lock_stiffness), "hard_lock_stiffness", "a positive finite stiffness (N·m)",
@@ -176,7 +176,7 @@ void PenaltyOptions::Validate() const {
     const auto& o = joint_overrides[i];
     if (o.joint.empty()) throw InputError(fmt::format("PenaltyOptions.joint_overrides[{}] must name a joint", i));
     Require(PositiveFinite(o.stiffness), fmt::format("joint_overrides[{}] ('{}').stiffness", i, o.joint),
-            "a positive finite stiffness cG (N/m)", o.stiffness);
+            "a positive finite joint stiffness (N/m)", o.stiffness);
     for (std::size_t k = 0; k < i; ++k) {
       if (joint_overrides[k].joint == o.joint) {
         throw InputError(fmt::format("PenaltyOptions.joint_overrides must name each joint once; '{}' is at [{}] and [{}]",
@@ -202,11 +202,11 @@ void PenaltyOptions::Validate() const {
       }
     }
   }
-  Require(PositiveFinite(step_tolerance), "step_tolerance", "a positive finite εI", step_tolerance);
-  Require(std::isfinite(min_damping) && min_damping > 0.0 && min_damping < 1.0, "min_damping", "λmin in (0, 1)",
+  Require(PositiveFinite(step_tolerance), "step_tolerance", "a positive finite step length (the solve stops below it)", step_tolerance);
+  Require(std::isfinite(min_damping) && min_damping > 0.0 && min_damping < 1.0, "min_damping", "a smallest step fraction in (0, 1)",
           min_damping);
   Require(max_newton_steps >= 1, "max_newton_steps", "at least 1", max_newton_steps);
-  Require(PositiveFinite(lm_initial_damping), "lm_initial_damping", "a positive finite μ", lm_initial_damping);
+  Require(PositiveFinite(lm_initial_damping), "lm_initial_damping", "a positive finite damping", lm_initial_damping);
   Require(std::isfinite(lm_max_damping) && lm_max_damping > lm_initial_damping, "lm_max_damping",
           fmt::format("finite and larger than lm_initial_damping ({})", lm_initial_damping), lm_max_damping);
 }
