@@ -57,7 +57,7 @@ nlohmann::json TrackingProvenance(const IkArgs& a, const Model& model) {
   p["model"] = model.name();
   nlohmann::json inputs = nlohmann::json::object();
   std::error_code ec;
-  for (const std::string* path : {&a.data, &a.model, &a.sensors, &a.map, &a.weights, &a.reference}) {
+  for (const std::string* path : {&a.setup, &a.data, &a.model, &a.sensors, &a.map, &a.weights, &a.reference}) {
     if (!path->empty() && std::filesystem::exists(*path, ec)) inputs[*path] = HashFile(*path);
   }
   p["inputs"] = inputs;  // built-in models, sensor sets and maps are named by the version
@@ -152,7 +152,7 @@ TrackingProgress FrameProgress(bool print) {
 void AddAnglesOption(CLI::App* c, std::string& angles) {
   c->add_option("--angles", angles,
                 "Joint-angle columns: clinical (named, mirrored left/right: hip_flexion_r, knee_angle_l, ...) or bryant "
-                "(each joint's raw Bryant 1-2-3 angles, <joint>_1.._3, as the thesis reports them)")
+                "(each joint's raw Bryant 1-2-3 angles, <joint>_1.._3, for comparisons with earlier results)")
       ->check(CLI::IsMember({"clinical", "bryant"}))
       ->capture_default_str();
 }

@@ -141,7 +141,8 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
   c->add_option("--reference-duration", a.reference_duration_s, "Length of the still reference posture averaged, s")
       ->capture_default_str()
       ->check(Bounded(1e-3, 3600.0, "s"));
-  c->add_option("--frame-selection", a.frame_selection, "rotation (default), distance (thesis 6.14) or all")->capture_default_str();
+  c->add_option("--frame-selection", a.frame_selection, "Frames the joint-centre fit uses: rotation (default: a new frame once the joint turned by --min-rotation-change), "
+                "distance (once two sensors' distance changed by --epsilon-k) or all")->capture_default_str();
   c->add_option("--min-rotation-change", a.min_rotation_change_deg, "rotation: least change of relative rotation for a new frame, deg")
       ->capture_default_str()
       ->check(Bounded(0.0, 180.0, "degrees"));
@@ -153,7 +154,7 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
               "Keep generic centres for joints that did not rotate or cannot be located (e.g. IMUs only) instead of failing");
   c->add_flag("--accept-problems", a.accept_problems,
               "Write the model even when a check failed (verdicts other than ok, hinge-like, from landmarks; no convergence)");
-  c->add_flag("--no-refine", a.no_refine, "Skip the global refinement (per-joint solution only, as in the thesis)");
+  c->add_flag("--no-refine", a.no_refine, "Skip the global refinement of all joints together (each joint's own fit only)");
   c->add_flag("--refine-centres", a.refine_centres,
               "Let the refinement move functional centres too (default: it keeps the per-joint solution)");
   c->add_option("--refine-frames", a.refine_frames, "At most this many frames in the refinement")

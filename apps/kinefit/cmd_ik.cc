@@ -14,6 +14,7 @@
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/opensim/osim_model.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/output_set.h"
 #include "kinefit/report/report.h"
@@ -174,6 +175,11 @@ void RunOpenSimIk(const IkArgs& a) {
   info.duration_s = tracked.time_s.size() > 1 ? tracked.time_s.back() - tracked.time_s.front() : 0.0;
   info.rate_hz = info.duration_s > 0.0 ? static_cast<double>(tracked.time_s.size() - 1) / info.duration_s : 0.0;
   info.sections["opensim"] = opensim::IkToolSummary(run.problem, run.result);
+  info.provenance = TrackingProvenance(a, model);
+  for (const std::string& named : {run.problem.marker_file, run.problem.osim.file}) {  // the files the setup names
+    std::error_code ec;
+    if (!named.empty() && std::filesystem::is_regular_file(named, ec)) info.provenance["inputs"][named] = HashFile(named);
+  }
   Stage writing("writing the outputs");
   WriteTrackingOutputs(dir, model, tracked, info, nullptr);
   WriteFileAtomic(dir / "model.yaml", "# kinefit run " + set.run_id() + ": the model built from " + run.problem.osim.file +
@@ -203,12 +209,13 @@ void RunOpenSimIk(const IkArgs& a) {
 }  // namespace
 
 void AddTrackingOptions(CLI::App* c, IkArgs& a) {
-  c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
+  c->add_option("--solver", a.solver, "lm (default: least squares, joints exact) or penalty (joints and sensors as stiff springs; docs/penalty-solver.md)")->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)")->check(Bounded(1e-3, kMaxRate_hz, "Hz"));
   c->add_option("--lock", a.locks, "JOINT:AXES[:STIFFNESS|hard][@T0-T1] (repeatable), e.g. LKnee:23");
   c->add_option("--weights", a.weights, "YAML file with per-sensor sigmas and robust-loss choices");
   c->add_option("--robust", a.robust, "Robust loss for every sensor: huber or cauchy");
-  c->add_option("--dropout-policy", a.dropout_policy, "remove (default) or hold (the thesis's policy)")->capture_default_str();
+  c->add_option("--dropout-policy", a.dropout_policy, "A marker without a sample: remove (default: left out of that frame's fit) or hold (its last position kept at a tenth of "
+                "the weight)")->capture_default_str();
   c->add_option("--smooth", a.smooth_deg,
                 "Constant-velocity prior on every frame, sigma in degrees per frame (e.g. 0.5): smooths noise; default: "
                 "only where a segment is under-determined")

@@ -55,7 +55,7 @@ void RunSynth(const SynthArgs& a) {
 
 void RegisterSynthCommand(CLI::App& app) {
   static SynthArgs a;
-  auto* c = app.add_subcommand("synth", "Write virtual measurements of a reference motion (thesis 8.2) and its ground truth");
+  auto* c = app.add_subcommand("synth", "Write virtual measurements of a reference motion and its ground truth (to try and test ik and calibrate)");
   c->add_option("--model", a.model, "Built-in model or model file")->capture_default_str();
   c->add_option("--sensors", a.sensors, "Built-in sensor set or sensor-set file (default: the model's own, else v1-markers)");
   c->add_option("--motion", a.motion, "Built-in motion (sit-down, walk, calib-hips, calib-knees, calib-ankles, calib-all) or .mot file")

@@ -261,6 +261,11 @@ TEST(Cli, IkRunsAnOpenSimSetup) {
   const auto summary = nlohmann::json::parse(kinefit::ReadFile(out / "summary.json"));
   EXPECT_NEAR(summary["opensim"]["marker_rms_mean_m"].get<double>(), 0.0219, 0.0002);
   EXPECT_EQ(summary["opensim"]["frames_not_converged"].get<int>(), 0);
+  // Provenance: the setup and the marker file it names, with their hashes; the CSVs' first line.
+  const auto& inputs = summary["provenance"]["inputs"];
+  EXPECT_TRUE(inputs.contains((shared / "subject01_Setup_IK.xml").string())) << inputs.dump();
+  EXPECT_EQ(inputs.size(), 3u) << inputs.dump();  // the setup, its marker file and its model
+  EXPECT_EQ(kinefit::ReadFile(out / "segment_poses.csv").rfind("# kinefit run " + summary["run_id"].get<std::string>() + "; provenance: {", 0), 0u);
   // kinefit's outputs and report beside OpenSim's, as one set; `report DIR` re-renders it.
   for (const char* f : {"report.html", "segment_poses.csv", "sensor_errors.csv", "frames.csv", "model.yaml", "manifest.json"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;

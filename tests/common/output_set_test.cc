@@ -52,6 +52,8 @@ TEST(OutputSetCommit, WordsAreNotNumbers) {
   const std::string mot = "kinefit joint angles\nkinefit_command=kinefit ik --fill nan\nendheader\ntime\ta\n0\t1\n";
   EXPECT_EQ(CommitRefusal(dir / "c", "joint_angles.mot", mot, false), "");
   EXPECT_NE(CommitRefusal(dir / "d", "joint_angles.mot", mot + "0.1\tnan\n", false).find("joint_angles.mot:6: internal error"), std::string::npos);
+  EXPECT_NE(CommitRefusal(dir / "g", "headerless.sto", "time\ta\n0\t1\n0.1\tinf\n", false).find("headerless.sto:3: internal error"),
+            std::string::npos);
   EXPECT_NE(CommitRefusal(dir / "e", "summary.json", "{\"x\": nan}\n", false).find("summary.json:1: internal error"), std::string::npos);
   EXPECT_NE(CommitRefusal(dir / "f", "rows.csv", "time,a\n0,\"x\",inf\n", false).find("('inf')"), std::string::npos);
 }

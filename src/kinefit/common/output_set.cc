@@ -134,7 +134,7 @@ bool EqualsLower(std::string_view token, std::string_view lower) {
 // quoted strings (JSON, CSV); these hold command lines and paths, where "nan" may be a word.
 struct FiniteScan {
   std::string file;
-  bool sto_header = false;  // inside a .mot/.sto header
+  bool sto_header = false;  // inside a .mot/.sto header (until "endheader")
   bool nan_rows = false;    // OutputSet::AllowNaNRows: rows of a time and NaN cells pass
   std::size_t line = 1;
 };
@@ -161,8 +161,10 @@ bool IsNaNRow(std::string_view line) {
 
 void RequireFiniteLine(std::string_view line, FiniteScan& s) {
   if (s.sto_header) {
+    // Its name (the first line) and key=value lines; a file without "endheader" has
+    // numbers from its second line on, and those hold no '='.
     if (Trim(line) == "endheader") s.sto_header = false;
-    return;
+    if (s.line == 1 || line.find('=') != std::string_view::npos || !s.sto_header) return;
   }
   if ((!line.empty() && line.front() == '#') || (s.nan_rows && IsNaNRow(line))) return;
   bool quoted = false;
