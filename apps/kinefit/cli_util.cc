@@ -163,16 +163,6 @@ AngleConvention ParseAnglesOption(const std::string& text) {
   return *c;
 }
 
-CLI::Validator Bounded(double lo, double hi, const std::string& unit) {
-  return CLI::Validator(
-      [=](std::string& text) -> std::string {
-        const auto v = ParseDouble(text);
-        if (v && std::isfinite(*v) && *v >= lo && *v <= hi) return {};
-        return fmt::format("'{}' is not a number from {:g} to {:g}{}", text, lo, hi, unit.empty() ? "" : " " + unit);
-      },
-      fmt::format("{:g}..{:g}{}", lo, hi, unit.empty() ? "" : " " + unit));
-}
-
 std::vector<std::string> SplitList(const std::string& text) {
   std::vector<std::string> out;
   for (auto f : SplitAny(text, ",")) out.emplace_back(Trim(f));

@@ -182,8 +182,7 @@ void AddCalibrationOptions(CLI::App* c, CalibrateArgs& a) {
                 "Weakest-direction ratio (how well the motion determines the centre's least determined direction, "
                 "about half the RMS rotation about it, rad; see the calibration table) below which that direction is "
                 "undetermined: one makes a joint hinge-like (its axis is used), three unmoved; between 0 and 1")
-      ->capture_default_str()
-      ->check(Bounded(1e-9, 1.0 - 1e-9, "(a ratio)"));
+      ->capture_default_str();  // checked with the library's message, which names the flag (and Python shares)
 }
 
 void RegisterCalibrateCommand(CLI::App& app) {

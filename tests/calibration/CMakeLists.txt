@@ -5,6 +5,7 @@ foreach(src ${calibration_tests})
   get_filename_component(name ${src} NAME_WE)
   if(name STREQUAL "cli_test")
     kinefit_test(calibration_${name} SOURCES ${src} ${PROJECT_SOURCE_DIR}/apps/kinefit/cmd_calibrate.cc
+                 ${PROJECT_SOURCE_DIR}/apps/kinefit/option_checks.cc
                  DEPS kinefit_calibration kinefit_synth kinefit_motion kinefit_opensim CLI11::CLI11 fmt::fmt)
     # cmd_calibrate.cc records the version in its provenance, as the kinefit binary does.
     target_compile_definitions(calibration_cli_test PRIVATE KINEFIT_VERSION="${PROJECT_VERSION}")

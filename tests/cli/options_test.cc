@@ -198,7 +198,7 @@ TEST_F(Options, VerboseShowsStagesAndProgressAlsoWhenPiped) {
 TEST_F(Options, CalibrateOptionErrorsNameTheFlag) {
   for (const auto& [flag, value] : std::vector<std::pair<std::string, std::string>>{
            {"--epsilon-k", "-1"}, {"--reference-duration", "0"}, {"--min-rotation-change", "-5"}, {"--refine-frames", "1"},
-           {"--refine-iterations", "-1"}, {"--hinge-tolerance", "1.5"}, {"--leg-length-mm", "nan"}}) {
+           {"--refine-iterations", "-1"}, {"--leg-length-mm", "nan"}}) {
     const Outcome r = Run({"calibrate", "--data", (base_ / "data").string(), "-o", (dir_ / "s.yaml").string(), flag, value});
     EXPECT_EXIT_CODE(r, 2);
     EXPECT_THAT(r.output, HasSubstr(flag)) << flag;

@@ -688,7 +688,7 @@ TEST(PenaltyOptions, ValidateNamesTheViolatedRule) {
   EXPECT_NO_THROW(PenaltyOptions{}.Validate());
   PenaltyOptions o;
   o.joint_stiffness = 0;
-  ExpectInputError(o, "PenaltyOptions.joint_stiffness must be a positive finite stiffness cG (N/m), got 0");
+  ExpectInputError(o, "PenaltyOptions.joint_stiffness must be a positive finite joint stiffness (N/m), got 0");
   o = {};
   o.position_stiffness = NAN;
   ExpectInputError(o, "PenaltyOptions.position_stiffness");
@@ -697,7 +697,7 @@ TEST(PenaltyOptions, ValidateNamesTheViolatedRule) {
   ExpectInputError(o, "PenaltyOptions.lock_stiffness");
   o = {};
   o.min_damping = 1.0;
-  ExpectInputError(o, "PenaltyOptions.min_damping must be λmin in (0, 1), got 1");
+  ExpectInputError(o, "PenaltyOptions.min_damping must be a smallest step fraction in (0, 1), got 1");
   o = {};
   o.max_newton_steps = 0;
   ExpectInputError(o, "PenaltyOptions.max_newton_steps must be at least 1");
