@@ -1,6 +1,10 @@
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <string>
@@ -53,11 +57,11 @@ nlohmann::json TrackingProvenance(const IkArgs& a, const Model& model) {
   p["model"] = model.name();
   nlohmann::json inputs = nlohmann::json::object();
   std::error_code ec;
-  for (const std::string* path : {&a.data, &a.model, &a.sensors, &a.map, &a.weights, &a.reference}) {
+  for (const std::string* path : {&a.setup, &a.data, &a.model, &a.sensors, &a.map, &a.weights, &a.reference}) {
     if (!path->empty() && std::filesystem::exists(*path, ec)) inputs[*path] = HashFile(*path);
   }
   p["inputs"] = inputs;  // built-in models, sensor sets and maps are named by the version
-  nlohmann::json o = {{"solver", a.solver}, {"dropout_policy", a.dropout_policy}};
+  nlohmann::json o = {{"solver", a.solver}, {"dropout_policy", a.dropout_policy}, {"fill", a.fill}};
   if (a.rate_hz > 0.0) o["rate_hz"] = a.rate_hz;
   if (a.smooth_deg > 0.0) o["smooth_deg"] = a.smooth_deg;
   if (a.fill_gaps_s > 0.0) o["fill_gaps_s"] = a.fill_gaps_s;
@@ -107,17 +111,48 @@ const volatile std::sig_atomic_t* StopOnSignals::flag() const { return &g_stop_s
 
 bool Interrupted() { return g_stop_signal != 0; }
 
+namespace {
+bool g_verbose = false;
+const auto g_start = std::chrono::steady_clock::now();
+}  // namespace
+
+void SetVerbose(bool verbose) { g_verbose = verbose; }
+
 const char* CurrentStage() { return g_stage; }
-Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) { g_stage = what; }
+Stage::Stage(const char* what) : previous_(g_stage), exceptions_(std::uncaught_exceptions()) {
+  g_stage = what;
+  if (g_verbose) {
+    fmt::print(stderr, "[{:7.2f} s] {}\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - g_start).count(), what);
+  }
+}
+
 // Unwinding keeps the stage that failed, for main's message.
 Stage::~Stage() {
   if (std::uncaught_exceptions() <= exceptions_) g_stage = previous_;
 }
 
+TrackingProgress FrameProgress(bool print) {
+  TrackingProgress p;
+  const bool tty = print && ::isatty(::fileno(stderr)) != 0;  // piped: no progress lines, unless --verbose
+  if (!tty && !g_verbose) return p;
+  p.every_frames = 1000;
+  p.report = [tty](std::size_t done, std::size_t total) {
+    if (tty && !g_verbose) {
+      if (total < 10 * 1000) return;  // a short run is done before the line could be read
+      fmt::print(stderr, "\rtracking: frame {} of {} ({:.0f} %)   ", done, total, 100.0 * static_cast<double>(done) / static_cast<double>(total));
+      if (done + 1000 > total) fmt::print(stderr, "\r{:60}\r", "");  // the last report: the line is cleared
+    } else if (done * 10 / total != (done - 1000) * 10 / total) {  // --verbose: a line per tenth
+      fmt::print(stderr, "tracking: frame {} of {} ({:.0f} %)\n", done, total, 100.0 * static_cast<double>(done) / static_cast<double>(total));
+    }
+    std::fflush(stderr);
+  };
+  return p;
+}
+
 void AddAnglesOption(CLI::App* c, std::string& angles) {
   c->add_option("--angles", angles,
                 "Joint-angle columns: clinical (named, mirrored left/right: hip_flexion_r, knee_angle_l, ...) or bryant "
-                "(each joint's raw Bryant 1-2-3 angles, <joint>_1.._3, as the thesis reports them)")
+                "(each joint's raw Bryant 1-2-3 angles, <joint>_1.._3, for comparisons with earlier results)")
       ->check(CLI::IsMember({"clinical", "bryant"}))
       ->capture_default_str();
 }
@@ -126,16 +161,6 @@ AngleConvention ParseAnglesOption(const std::string& text) {
   const auto c = ParseAngleConvention(text);
   if (!c) throw InputError("--angles must be clinical or bryant, got '" + text + "'");
   return *c;
-}
-
-CLI::Validator Bounded(double lo, double hi, const std::string& unit) {
-  return CLI::Validator(
-      [=](std::string& text) -> std::string {
-        const auto v = ParseDouble(text);
-        if (v && std::isfinite(*v) && *v >= lo && *v <= hi) return {};
-        return fmt::format("'{}' is not a number from {:g} to {:g}{}", text, lo, hi, unit.empty() ? "" : " " + unit);
-      },
-      fmt::format("{:g}..{:g}{}", lo, hi, unit.empty() ? "" : " " + unit));
 }
 
 std::vector<std::string> SplitList(const std::string& text) {

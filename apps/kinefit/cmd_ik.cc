@@ -14,6 +14,7 @@
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/opensim/osim_model.h"
+#include "kinefit/common/file_id.h"
 #include "kinefit/common/files.h"
 #include "kinefit/common/output_set.h"
 #include "kinefit/report/report.h"
@@ -56,7 +57,7 @@ std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& mode
 }
 }  // namespace
 
-IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::path& dir, bool print) {
+IkRun TrackInto(const IkArgs& a, OutputSet& set, const std::filesystem::path& dir, bool print) {
   Stage reading("reading the model and the measurements");
   Model loaded = opensim::LoadAnyModel(a.model, a.sensors);
   std::vector<std::string> notes;
@@ -83,10 +84,13 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   const std::filesystem::path data_abs = std::filesystem::absolute(a.data), data_final = set.FinalPath(data_abs);
   info.data_path = data_final == data_abs ? a.data : data_final.string();
   info.angles = ParseAnglesOption(a.angles);
+  info.fill = *ParseFillPolicy(a.fill);  // checked by the option
+  if (info.fill == FillPolicy::kNaN) for (const char* name : kNaNRowFiles) set.AllowNaNRows(dir / name);
   Stage solving("solving the frames and writing the outputs");
   StreamedRun streamed = [&] {
     const StopOnSignals stop;  // SIGINT, SIGTERM: stop at the frame, write the frames so far
-    return TrackToFiles(dir, model, data, o, info, reference_table ? &*reference_table : nullptr, stop.flag());
+    const TrackingProgress progress = FrameProgress(print);
+    return TrackToFiles(dir, model, data, o, info, reference_table ? &*reference_table : nullptr, stop.flag(), &progress);
   }();
   IkRun run{model, std::move(streamed.summary), std::move(streamed.info), std::move(streamed.truth)};
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
@@ -171,6 +175,11 @@ void RunOpenSimIk(const IkArgs& a) {
   info.duration_s = tracked.time_s.size() > 1 ? tracked.time_s.back() - tracked.time_s.front() : 0.0;
   info.rate_hz = info.duration_s > 0.0 ? static_cast<double>(tracked.time_s.size() - 1) / info.duration_s : 0.0;
   info.sections["opensim"] = opensim::IkToolSummary(run.problem, run.result);
+  info.provenance = TrackingProvenance(a, model);
+  for (const std::string& named : {run.problem.marker_file, run.problem.osim.file}) {  // the files the setup names
+    std::error_code ec;
+    if (!named.empty() && std::filesystem::is_regular_file(named, ec)) info.provenance["inputs"][named] = HashFile(named);
+  }
   Stage writing("writing the outputs");
   WriteTrackingOutputs(dir, model, tracked, info, nullptr);
   WriteFileAtomic(dir / "model.yaml", "# kinefit run " + set.run_id() + ": the model built from " + run.problem.osim.file +
@@ -200,12 +209,13 @@ void RunOpenSimIk(const IkArgs& a) {
 }  // namespace
 
 void AddTrackingOptions(CLI::App* c, IkArgs& a) {
-  c->add_option("--solver", a.solver, "lm (default) or penalty (the thesis's method)")->capture_default_str();
+  c->add_option("--solver", a.solver, "lm (default: least squares, joints exact) or penalty (joints and sensors as stiff springs; docs/penalty-solver.md)")->capture_default_str();
   c->add_option("--rate", a.rate_hz, "Computation rate, Hz (resamples the measurements)")->check(Bounded(1e-3, kMaxRate_hz, "Hz"));
   c->add_option("--lock", a.locks, "JOINT:AXES[:STIFFNESS|hard][@T0-T1] (repeatable), e.g. LKnee:23");
   c->add_option("--weights", a.weights, "YAML file with per-sensor sigmas and robust-loss choices");
   c->add_option("--robust", a.robust, "Robust loss for every sensor: huber or cauchy");
-  c->add_option("--dropout-policy", a.dropout_policy, "remove (default) or hold (the thesis's policy)")->capture_default_str();
+  c->add_option("--dropout-policy", a.dropout_policy, "A marker without a sample: remove (default: left out of that frame's fit) or hold (its last position kept at a tenth of "
+                "the weight)")->capture_default_str();
   c->add_option("--smooth", a.smooth_deg,
                 "Constant-velocity prior on every frame, sigma in degrees per frame (e.g. 0.5): smooths noise; default: "
                 "only where a segment is under-determined")
@@ -221,6 +231,12 @@ void AddTrackingOptions(CLI::App* c, IkArgs& a) {
                 "Low-pass the marker trajectories first: zero-lag 4th-order Butterworth with this cutoff, Hz (6 is usual "
                 "for walking); gaps split a trajectory")
       ->check(Bounded(0.01, 1e4, "Hz"));
+  c->add_option("--fill", a.fill,
+                "Rows of frames flagged failed or under-determined (a segment without sensors) in frames.csv: hold "
+                "(default: the last good posture, the prior for a segment without sensors) or nan (NaN in the angle and "
+                "pose files)")
+      ->check(CLI::IsMember({"hold", "nan"}))
+      ->capture_default_str();
   c->add_flag("--strict", a.strict, "Treat every warning as a failure: exit status 4 when any warning is given");
 }
 
@@ -236,8 +252,11 @@ void RegisterIkCommand(CLI::App& app) {
   c->add_option("--map", a.map, "Sensor map (built-in or file): data labels → the model's sensors (and their placement when the model has none)");
   c->add_option("-o,--out", a.out, "Output directory")->required();
   AddTrackingOptions(c, a);
-  c->add_flag("-q,--quiet", a.quiet, "Print only warnings (on stderr) and errors");
+  CLI::Option* quiet = c->add_flag("-q,--quiet", a.quiet, "Print only warnings (on stderr) and errors");
+  c->add_flag("-v,--verbose", a.verbose, "Also print each stage as it starts and the progress of the frames (on stderr)")
+      ->excludes(quiet);
   c->callback([] {
+    SetVerbose(a.verbose);
     if (IsOpenSimRun(a)) return RunOpenSimIk(a);
     if (a.data.empty()) throw InputError("ik: give --data (measurements), or --setup (an OpenSim IK setup)");
     RunIk(a, !a.quiet);
