@@ -61,6 +61,7 @@ nlohmann::json TrackingProvenance(const IkArgs& a, const Model& model) {
   if (a.rate_hz > 0.0) o["rate_hz"] = a.rate_hz;
   if (a.smooth_deg > 0.0) o["smooth_deg"] = a.smooth_deg;
   if (a.fill_gaps_s > 0.0) o["fill_gaps_s"] = a.fill_gaps_s;
+  if (!a.map.empty()) o["map"] = a.map;  // `kinefit report DIR` reads lab files through it
   if (a.lowpass_hz > 0.0) o["lowpass_hz"] = a.lowpass_hz;
   if (a.time_range_s.size() == 2) o["time_range_s"] = a.time_range_s;
   if (!a.robust.empty()) o["robust"] = a.robust;

@@ -95,8 +95,8 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   const std::size_t frames = run.result.stats.frames;
   if (!a.no_report && frames > kMaxReportFrames) {
     if (print) {
-      fmt::print("report: not written: {} frames, more than the {} a report draws (a browser cannot open a larger page); the "
-                 "other outputs are complete\n", frames, kMaxReportFrames);
+      fmt::print("report: not written: {} frames, more than the {} (1 hour at 100 Hz) a report draws; the other outputs are "
+                 "complete: `kinefit report DIR --time-range T0 T1` draws a part\n", frames, kMaxReportFrames);
     }
   } else if (!a.no_report && !run.result.interrupted) {
     Stage report("writing the report");

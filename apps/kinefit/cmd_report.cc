@@ -10,6 +10,8 @@ namespace kinefit::cli {
 namespace {
 struct ReportArgs {
   std::string dir, model, sensors, data, reference, normal, out;
+  std::vector<double> time_range_s;
+  bool force = false;
 };
 
 void PrintResult(const ReportResult& r) {
@@ -39,6 +41,9 @@ void RegisterReportCommand(CLI::App& app) {
   c->add_option("--reference", a.reference, "Reference .mot to compare joint angles with (default: truth.mot beside the data)");
   c->add_option("--normal", a.normal, "Normative band for the gait-cycle plots: CSV of percent,<angle>_mean,<angle>_sd (docs/report.md)");
   c->add_option("-o,--out", a.out, "Report file (default: DIR/report.html)");
+  c->add_option("--time-range", a.time_range_s, "T0 T1: only the run's frames from T0 to T1, seconds")->expected(2);
+  c->add_flag("--force", a.force,
+              "Replace the report even when it shows more than this one can (measured sensors when the data file is gone, ...)");
   c->callback([] {
     ReportInput in;
     in.dir = a.dir;
@@ -47,6 +52,8 @@ void RegisterReportCommand(CLI::App& app) {
     in.reference = a.reference;
     in.normal = a.normal;
     in.out = a.out;
+    in.time_range_s = a.time_range_s;
+    in.keep_better_report = !a.force;
     const std::filesystem::path out = a.out.empty() ? std::filesystem::path(a.dir) / "report.html" : std::filesystem::path(a.out);
     ReportResult r;
     AddToOutputSet(a.dir, out, [&] { r = WriteReport(in); });  // a report of the set joins its manifest

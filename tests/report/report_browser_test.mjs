@@ -185,7 +185,8 @@ function expectedPlots(data) {
   };
 }
 
-async function checkCommon(name, file, data) {
+// bounds: {readyMs, what} for the long trials (docs/report.md, "Size and speed").
+async function checkCommon(name, file, data, bounds = null) {
   const { page, errors, requests, wallMs, paintMs, readyMs, stages } = await openReport(file);
   timings.push({ name, paintMs, readyMs, stages, kib: statSync(file).size / 1024 });
   check(errors.length === 0, `${name}: no console errors`, errors.join(' | '));
@@ -197,6 +198,13 @@ async function checkCommon(name, file, data) {
   // whole drawing is looser there.
   check(paintMs < 2000, `${name}: shows its content within 2 s`, `${Math.round(paintMs)} ms`);
   check(readyMs < 8000, `${name}: draws everything in time`, `${Math.round(readyMs)} ms`);
+  // The long trials' bounds are for a quiet machine; CI runs this test beside others on
+  // 2 shared cores, where everything takes up to about twice as long: asserted with a
+  // factor 2, the figure printed (the `timing` lines) for docs/report.md.
+  if (bounds) {
+    check(readyMs < 2 * bounds.readyMs, `${name}: ready within ${bounds.readyMs / 1000} s (asserted: 2 × that, for a loaded machine)`,
+      `${Math.round(readyMs)} ms`);
+  }
 
   const plots = await page.evaluate(() => window.kinefitReport.plots);
   const bySection = (s) => plots.filter((p) => p.section === s);
@@ -208,7 +216,7 @@ async function checkCommon(name, file, data) {
   check(JSON.stringify(bySection('angles').map((p) => p.series)) === JSON.stringify(exp.series), `${name}: each side's curve and, where there is one, its reference`,
     JSON.stringify(bySection('angles').map((p) => p.series)));
   check(bySection('angles').every((p) => p.labels.every((l, k) => p.dashed[k] === l.endsWith('reference'))), `${name}: references dashed, kinefit solid`);
-  const wantSensorSeries = data.sensor_errors.map((e) => (e.position_mm ? 1 : 0) + (e.orientation_deg ? 1 : 0));
+  const wantSensorSeries = data.sensor_errors.map((e) => (e.position_mm ? 1 : 0) + (e.orientation_deg ? 1 : 0) + (e.lowpass_shift_mm ? 1 : 0));
   check(JSON.stringify(bySection('sensors').map((p) => p.series)) === JSON.stringify(wantSensorSeries), `${name}: sensor plots have their error series`);
   // What uPlot drew: its legend has one row per series plus the time.
   const drawn = await page.evaluate(() => [...document.querySelectorAll('.plot')].map((p) => p.querySelectorAll('.u-legend .u-series').length - 1));
@@ -426,6 +434,39 @@ try {
   await walkPage.locator('#gait').screenshot({ path: join(shots, 'report-gait.png') });
   await walkPage.close();
 
+  // --- `kinefit report DIR` options: --time-range, a poorer report refused, --lowpass ---
+  run(kinefit, ['report', 'walk-ik', '--time-range', '1', '3', '-o', 'walk-1-3.html']);
+  const part = await embeddedData(readFileSync(join(work, 'walk-1-3.html'), 'utf8'));
+  const inRange = walk.time_s.filter((t) => t >= 1 - 1e-9 && t <= 3 + 1e-9);
+  check(part.time_s.length === inRange.length && part.time_s[0] === inRange[0] && part.time_s[part.time_s.length - 1] === inRange[inRange.length - 1],
+    'report --time-range 1 3 holds the run\'s frames from 1 to 3 s', `${part.time_s.length} frames, ${part.time_s[0]}-${part.time_s[part.time_s.length - 1]} s`);
+  // Markers low-pass filtered before tracking: the raw ones are in the report too.
+  run(kinefit, ['ik', '--sensors', 'v1-markers', '--data', 'walk-data', '--lowpass', '6', '-o', 'lowpass-ik']);
+  const lowFile = join(work, 'lowpass-ik', 'report.html');
+  const low = await embeddedData(readFileSync(lowFile, 'utf8'));
+  check(low.lowpass_hz === 6 && low.motion.raw_measured_sensors && low.sensor_errors.every((e) => e.lowpass_shift_mm),
+    'a --lowpass run\'s report holds the raw markers and how far the filter moved each');
+  const lowPage = await checkCommon('lowpass walk', lowFile, low);
+  const lowLegend = await lowPage.locator('#view3d .legend').textContent();
+  const shiftPlots = (await lowPage.evaluate(() => window.kinefitReport.plots)).filter((p) => p.section === 'sensors' && p.labels.includes('low-pass shift mm'));
+  check(/low-pass 6 Hz/.test(lowLegend) && /raw/.test(lowLegend) && shiftPlots.length === low.sensor_errors.length,
+    'the --lowpass report shows raw and filtered markers in 3D and the filter\'s shift per marker', `${lowLegend}; ${shiftPlots.length} plots`);
+  await lowPage.close();
+  run(kinefit, ['report', 'lowpass-ik', '-o', 'lowpass-again.html']);
+  const lowAgain = await embeddedData(readFileSync(join(work, 'lowpass-again.html'), 'utf8'));
+  const sameSeries = (a, b) => a.length === b.length && a.every((v, k) => v === b[k]);
+  check(low.motion.measured_sensors.every((m, k) => !m || sameSeries(m, lowAgain.motion.measured_sensors[k])) &&
+    low.motion.raw_measured_sensors.every((m, k) => !m || sameSeries(m, lowAgain.motion.raw_measured_sensors[k])),
+    '`kinefit report DIR` of a --lowpass run shows the same filtered and raw markers as the run\'s own');
+  // The data are gone: the report that could be written now lacks the measured sensors,
+  // so the existing one is kept (exit 1) unless --force.
+  const lowBefore = readFileSync(lowFile);
+  const status = (argv) => { try { run(kinefit, argv); return 0; } catch (e) { return e.status; } };
+  const kept = status(['report', 'lowpass-ik', '--data', 'no-such-data']);
+  check(kept === 1 && readFileSync(lowFile).equals(lowBefore), 'report DIR without its data keeps the better report (exit 1)', `exit ${kept}`);
+  const forced = status(['report', 'lowpass-ik', '--data', 'no-such-data', '--force']);
+  check(forced === 0 && !readFileSync(lowFile).equals(lowBefore), '--force replaces it', `exit ${forced}`);
+
   // --- The gait2354 walk (real markers, ../shared): its one right cycle ----------------
   const gait2354 = new URL('../../../shared/data/gait/opensim-gait2354/subject01_walk1.trc', import.meta.url).pathname;
   if (existsSync(gait2354)) {
@@ -446,27 +487,49 @@ try {
     check(realTitles.includes('Knee flexion (+) / extension'), 'the gait2354 walk\'s plots have clinical names', realTitles.slice(0, 8).join(' | '));
     await realPage.screenshot({ path: join(shots, 'report-gait2354.png'), fullPage: false });
     await realPage.close();
+    // `kinefit report DIR` reads the TRC through the run's map: the same measured markers.
+    run(kinefit, ['report', 'gait2354-ik', '-o', 'gait2354-again.html']);
+    const again = await embeddedData(readFileSync(join(work, 'gait2354-again.html'), 'utf8'));
+    const shown = (d) => d.motion.measured_sensors.filter(Boolean).length;
+    check(shown(real) > 0 && shown(again) === shown(real) &&
+      real.motion.measured_sensors.every((m, k) => !m || m.every((v, i) => v === again.motion.measured_sensors[k][i])),
+      '`kinefit report DIR` of the gait2354 run shows the markers `ik` showed', `${shown(again)} of ${shown(real)} markers`);
   } else {
     console.log(`     (no ${gait2354}: the gait2354 walk's report is not checked)`);
   }
 
-  // --- A 10-minute walk at 50 Hz: size, opening time, its cycles ---------------------
+  // --- Long walks at 50 Hz: size, opening time, their cycles ---------------------------
+  // 10 minutes: at most 5 MB, ready within 2 s; 1 hour: at most 20 MB, within 5 s, its
+  // 3D motion every 5th frame (docs/report.md, "Size and speed").
   const stride = walk.gait.sides.find((x) => x.side === 'left').cycles[1];
-  const long = repeatStride(readFileSync(join(work, 'walk-data', 'truth.mot'), 'utf8'), stride.start_s, stride.end_s, 600, 50);
-  writeFileSync(join(work, 'long.mot'), long.text);
-  run(kinefit, ['synth', '--sensors', 'v1-markers', '--motion', 'long.mot', '--rate', '50', '--noise-mm', '1', '-o', 'long-data']);
-  run(kinefit, ['ik', '--sensors', 'v1-markers', '--data', 'long-data', '-o', 'long-ik']);
-  const longFile = join(work, 'long-ik', 'report.html');
-  const longMb = statSync(longFile).size / (1024 * 1024);
-  check(longMb <= 5, 'a 10-minute walk at 50 Hz makes a report of at most 5 MB', `${longMb.toFixed(2)} MB`);
-  const longData = await embeddedData(readFileSync(longFile, 'utf8'));
-  check(longData.time_s.length === 30001, 'the long report holds every frame', `${longData.time_s.length} frames`);
-  const longPage = await checkCommon('10-minute walk', longFile, longData);
-  const longGait = await longPage.evaluate(() => window.kinefitReport.gait.cycles);
-  const wantCycles = 600 / long.stride;
-  check(Math.abs(longGait.left - wantCycles) <= 2 && Math.abs(longGait.right - wantCycles) <= 2, 'the long walk\'s cycles: one per stride',
-    `${JSON.stringify(longGait)}, ${wantCycles.toFixed(1)} strides of ${long.stride.toFixed(3)} s`);
-  await longPage.close();
+  for (const [label, minutes, maxMb, readyMs, step] of [['10-minute walk', 10, 5, 2000, 1], ['1-hour walk', 60, 20, 5000, 5]]) {
+    const tag = `long${minutes}`;
+    const long = repeatStride(readFileSync(join(work, 'walk-data', 'truth.mot'), 'utf8'), stride.start_s, stride.end_s, 60 * minutes, 50);
+    writeFileSync(join(work, `${tag}.mot`), long.text);
+    run(kinefit, ['synth', '--sensors', 'v1-markers', '--motion', `${tag}.mot`, '--rate', '50', '--noise-mm', '1', '-o', `${tag}-data`]);
+    run(kinefit, ['ik', '--sensors', 'v1-markers', '--data', `${tag}-data`, '-o', `${tag}-ik`]);
+    rmSync(join(work, `${tag}.mot`));
+    const longFile = join(work, `${tag}-ik`, 'report.html');
+    const longMb = statSync(longFile).size / 1e6;
+    check(longMb <= maxMb, `a ${label} at 50 Hz makes a report of at most ${maxMb} MB`, `${longMb.toFixed(2)} MB`);
+    const longData = await embeddedData(readFileSync(longFile, 'utf8'));
+    const frames = 60 * minutes * 50 + 1;
+    check(longData.time_s.length === frames && longData.angles.values.every((v) => v.length === frames), `the ${label}'s report plots every frame`, `${longData.time_s.length} frames`);
+    check(longData.motion.frame_step === step && longData.motion.measured_sensors[0].length === 3 * Math.ceil(frames / step),
+      `the ${label}'s 3D motion holds every ${step === 1 ? '' : `${step}th `}frame`, `frame_step ${longData.motion.frame_step}`);
+    const longPage = await checkCommon(label, longFile, longData, { readyMs });
+    const longGait = await longPage.evaluate(() => window.kinefitReport.gait.cycles);
+    const wantCycles = (60 * minutes) / long.stride;
+    check(Math.abs(longGait.left - wantCycles) <= 2 && Math.abs(longGait.right - wantCycles) <= 2, `the ${label}'s cycles: one per stride`,
+      `${JSON.stringify(longGait)}, ${wantCycles.toFixed(1)} strides of ${long.stride.toFixed(3)} s`);
+    if (step > 1) {
+      // The 3D view at a frame between two stored ones shows the nearest stored one.
+      const probe = await longPage.evaluate((f) => { window.kinefitReport.timeline.setFrame(f); return window.kinefitReport.view(); }, 12347);
+      check(probe && probe.frame === 12347, `the ${label}'s 3D view follows the slider between its stored frames`, JSON.stringify(probe && probe.frame));
+    }
+    await longPage.close();
+    rmSync(join(work, `${tag}-data`), { recursive: true, force: true });
+  }
 } catch (e) {
   check(false, 'the browser test ran to its end', e && e.stack ? e.stack : String(e));
 } finally {

@@ -17,6 +17,7 @@
 #include "kinefit/model/model_file.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/math/types.h"
+#include "kinefit/motion/filter.h"
 #include "kinefit/motion/gait_events.h"
 #include "kinefit/synth/synth.h"
 
@@ -589,6 +590,155 @@ TEST(ReportData, NormalBandIsResampledOverTheCycle) {
     f << "percent,knee_angle_mean\n0,1\n100,1\n";
   }
   EXPECT_THROW(BuildReportData(in), InputError);
+}
+
+}  // namespace
+}  // namespace kinefit
+
+namespace kinefit {
+namespace {
+
+// A long trial's 3D motion is stored every step-th frame (here a short one with a small
+// max_motion_frames); its plots keep every frame, and the packed page gives both back.
+TEST(ReportData, LongTrialsDecimateOnlyThe3dMotion) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {{"LThigh1", 1.0, 1.4}});
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  in.max_motion_frames = 40;
+  const json d = BuildReportData(in);
+  const std::size_t nf = r.result.time_s.size(), step = (nf + 39) / 40, n3 = (nf + step - 1) / step;
+  ASSERT_GT(nf, 80u);
+  ASSERT_EQ(d["motion"]["frame_step"].get<std::size_t>(), step);
+  ASSERT_EQ(d["time_s"].size(), nf);
+  for (const json& a : d["angles"]["values"]) EXPECT_EQ(a.size(), nf);
+  for (const json& e : d["sensor_errors"]) EXPECT_EQ(e["position_mm"].size(), nf);
+  const int s = r.model.FindSensor("LThigh1");
+  const json& measured = d["motion"]["measured_sensors"][static_cast<std::size_t>(s)];
+  ASSERT_EQ(measured.size(), 3 * n3);
+  for (std::size_t k = 0; k < n3; ++k) {
+    const Sample& x = r.synth.measurements.at(k * step, static_cast<std::size_t>(s));
+    ASSERT_EQ(measured[3 * k].is_null(), !x.valid()) << "3D frame " << k;
+    if (x.valid()) EXPECT_LT((Point(measured, k) - x.p_world).norm(), 1e-4) << "3D frame " << k << " is data frame " << k * step;
+  }
+  for (std::size_t seg = 0; seg < r.model.segments().size(); ++seg) {
+    const std::size_t per = d["motion"]["segment_on_parent_joint"][seg].get<bool>() ? 4 : 7;
+    ASSERT_EQ(d["motion"]["segment_poses"][seg].size(), per * n3) << r.model.segments()[seg].name;
+  }
+  // A joint centre at 3D frame k is where the tracked pose of frame k * step puts it.
+  const Joint& knee = r.model.joints()[static_cast<std::size_t>(r.model.FindJoint("LKnee"))];
+  for (std::size_t k = 0; k < n3; k += 7) {
+    const Vec3 page = OnSegment(d, static_cast<std::size_t>(knee.parent), knee.X_parent_jointP.p, k);
+    const Vec3 run = r.result.X_world_segment[k * step][static_cast<std::size_t>(knee.parent)] * knee.X_parent_jointP.p;
+    EXPECT_LT((page - run).norm(), 1e-4) << "3D frame " << k;
+  }
+  EXPECT_EQ(UnpackAll(PackReportData(d)), d);
+}
+
+TEST(ReportData, TimeRangeKeepsOnlyItsFrames) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  const json all = Build(r);
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  in.time_range_s = {1.0, 2.5};
+  const json d = BuildReportData(in);
+  std::size_t first = 0, count = 0;
+  for (std::size_t f = 0; f < r.result.time_s.size(); ++f) {
+    const double t = r.result.time_s[f];
+    if (t < 1.0 - 1e-9 || t > 2.5 + 1e-9) continue;
+    if (count++ == 0) first = f;
+  }
+  ASSERT_EQ(count, 38u);  // 1.0 to 2.5 s at 25 Hz
+  ASSERT_EQ(d["time_s"].size(), count);
+  EXPECT_NEAR(d["time_s"][0].get<double>(), 1.0, 1e-6);
+  EXPECT_NEAR(d["time_s"][count - 1].get<double>(), r.result.time_s[first + count - 1], 1e-6);
+  EXPECT_GT(r.result.time_s[first + count], 2.5);
+  for (std::size_t k = 0; k < d["angles"]["values"].size(); ++k) {
+    for (std::size_t f = 0; f < count; ++f) {
+      ASSERT_EQ(d["angles"]["values"][k][f], all["angles"]["values"][k][first + f]) << "angle " << k << ", frame " << f;
+      ASSERT_EQ(d["angles"]["reference"][k][f], all["angles"]["reference"][k][first + f]);
+    }
+  }
+  for (std::size_t s = 0; s < d["sensor_errors"].size(); ++s) {
+    ASSERT_EQ(d["sensor_errors"][s]["position_mm"][count - 1], all["sensor_errors"][s]["position_mm"][first + count - 1]);
+  }
+  EXPECT_EQ(d["frames"]["iterations"][0], all["frames"]["iterations"][first]);
+  EXPECT_EQ(Point(d["motion"]["measured_sensors"][0], 0), Point(all["motion"]["measured_sensors"][0], first));
+  EXPECT_TRUE(std::any_of(d["notes"].begin(), d["notes"].end(), [](const json& n) { return n.get<std::string>().find("--time-range") != std::string::npos; }));
+  in.time_range_s = {20.0, 30.0};
+  EXPECT_THROW(BuildReportData(in), InputError) << "no frame in the range";
+  in.time_range_s = {2.0, 1.0};
+  EXPECT_THROW(BuildReportData(in), InputError) << "start after end";
+}
+
+// `kinefit report DIR` when the data file is gone: the report it could write lacks the
+// measured sensors, so the existing one is kept unless the caller forces it.
+TEST(ReportHtml, KeepsABetterReport) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt);
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  in.keep_better_report = true;
+  const ReportResult first = WriteReport(in);
+  const std::string before = ReadFile(first.path);
+  EXPECT_NO_THROW(WriteReport(in)) << "the same report again replaces itself";
+  fs::remove_all(r.data_dir);
+  try {
+    WriteReport(in);
+    ADD_FAILURE() << "a report without the measured sensors replaced one with them";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("measured sensors"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ReadFile(first.path), before) << "the existing report is kept as it was";
+  in.keep_better_report = false;
+  const ReportResult forced = WriteReport(in);
+  EXPECT_NE(ReadFile(forced.path), before);
+  const auto has = [](const json& d, const std::string& part) {
+    const auto parts = ReportParts(d);
+    return std::find(parts.begin(), parts.end(), part) != parts.end();
+  };
+  const json now = BuildReportData(in);
+  EXPECT_FALSE(has(now, "measured sensors"));
+  EXPECT_FALSE(has(now, "a reference motion")) << "truth.mot was beside the data";
+}
+
+// A run tracked with --lowpass (summary.json's provenance): the report shows the filtered
+// markers the run fitted, the raw ones from the file, and how far the filter moved them.
+TEST(ReportData, LowpassRunsShowRawAndFilteredMarkers) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {{"LThigh1", 1.0, 1.4}});
+  json summary = json::parse(ReadFile(r.ik_dir / "summary.json"));
+  summary["provenance"]["options"]["lowpass_hz"] = 4.0;
+  WriteFileAtomic(r.ik_dir / "summary.json", summary.dump(1));
+  const json d = Build(r);
+  Measurements filtered = r.synth.measurements;
+  LowpassMarkers(filtered, 4.0);
+  EXPECT_EQ(d["lowpass_hz"], 4.0);
+  const std::size_t nf = r.result.time_s.size();
+  double largest_shift_mm = 0.0;
+  for (const char* name : {"LThigh1", "RLowerLeg1"}) {
+    ASSERT_GE(r.model.FindSensor(name), 0) << name;
+    const auto s = static_cast<std::size_t>(r.model.FindSensor(name));
+    const json& m = d["motion"]["measured_sensors"][s];
+    const json& raw = d["motion"]["raw_measured_sensors"][s];
+    const json& shift = d["sensor_errors"][s]["lowpass_shift_mm"];
+    ASSERT_EQ(raw.size(), 3 * nf);
+    ASSERT_EQ(shift.size(), nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Sample& x = r.synth.measurements.at(f, s);
+      ASSERT_EQ(raw[3 * f].is_null(), !x.valid());
+      ASSERT_EQ(shift[f].is_null(), !x.valid());
+      if (!x.valid()) continue;
+      EXPECT_LT((Point(raw, f) - x.p_world).norm(), 1e-4) << name << " frame " << f;
+      EXPECT_LT((Point(m, f) - filtered.at(f, s).p_world).norm(), 1e-4) << name << " frame " << f;
+      EXPECT_NEAR(shift[f].get<double>(), 1e3 * (filtered.at(f, s).p_world - x.p_world).norm(), 0.06) << name << " frame " << f;
+      largest_shift_mm = std::max(largest_shift_mm, shift[f].get<double>());
+    }
+  }
+  EXPECT_GT(largest_shift_mm, 0.5) << "4 Hz takes off most of the 1 mm noise";
+  const auto parts = ReportParts(d);
+  EXPECT_NE(std::find(parts.begin(), parts.end(), "raw (unfiltered) markers"), parts.end());
 }
 
 }  // namespace

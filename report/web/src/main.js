@@ -149,6 +149,9 @@ function sensorSection(parent, data, plots) {
   sec.append(
     el('p', { class: 'note' }, 'Distance between each measured sensor and its body sensor on the model (position, mm) and the angle between their orientations (deg), over the frames where the sensor had a sample. Shaded: that sensor\u2019s dropouts.'),
   );
+  if (data.lowpass_hz) {
+    sec.append(el('p', { class: 'note' }, `The markers were low-pass filtered at ${data.lowpass_hz} Hz before tracking (--lowpass): the errors are from the filtered markers, and \u201clow-pass shift\u201d is how far the filter moved each one from its raw position. The 3D view shows the raw markers in grey.`));
+  }
   sec.append(sensorTable(data));
   const worst = largestErrorTables(data);
   if (worst) sec.append(worst);
@@ -160,6 +163,7 @@ function sensorSection(parent, data, plots) {
     if (e.orientation_deg) {
       series.push({ label: 'orientation deg', values: e.orientation_deg, color: PALETTE[1], scale: e.position_mm ? 'y2' : 'y' });
     }
+    if (e.lowpass_shift_mm) series.push({ label: 'low-pass shift mm', values: e.lowpass_shift_mm, color: PALETTE[3] });
     const missing = (e.position_mm ?? e.orientation_deg).map((v, f) => v === null && (e.orientation_deg ?? e.position_mm)[f] === null);
     plots.add({
       container: grid,

@@ -39,6 +39,7 @@ const COLORS = {
   measured: 0xf08c00,
   calibrated: 0x7048e8,
   error: 0x111111,
+  raw: 0x868e96,
 };
 const TRIAD_LENGTH = 0.07;
 
@@ -68,6 +69,10 @@ export function createView(container, data, timeline) {
   const motion = data.motion;
   const model = data.model;
   const nf = data.time_s.length;
+  // A long trial's motion holds every frame_step-th frame (docs/report.md, "Size and
+  // speed"): the 3D view shows the nearest of those.
+  const step = motion.frame_step ?? 1;
+  const at3 = (f) => Math.min(Math.ceil(nf / step) - 1, Math.round(f / step));
   const state = { renders: 0, available: false, errorScale: 10 };
 
   const legend = document.createElement('div');
@@ -163,6 +168,9 @@ export function createView(container, data, timeline) {
   model.sensors.forEach((s, k) => (bodies[k].userData.label = `${s.name} (on the model)`));
   const measured = model.sensors.map((s, i) => (motion.measured_sensors[i] ? ball(measMat, 0.009) : null));
   const positionSensors = model.sensors.map((s, i) => i).filter((i) => motion.measured_sensors[i]);
+  // With --lowpass: the raw markers too (small, grey), the measured ones being filtered.
+  const rawSeries = motion.raw_measured_sensors ?? [];
+  const raw = model.sensors.map((s, i) => (rawSeries[i] ? ball(new MeshLambertMaterial({ color: COLORS.raw }), 0.006) : null));
   const errorLines = dynamicLines(positionSensors.length, COLORS.error);
   scene.add(errorLines.object);
 
@@ -185,7 +193,7 @@ export function createView(container, data, timeline) {
     `<span class="dot" style="background:#${new Color(COLORS.joint).getHexString()}"></span>joint centre` +
     `<span class="dot" style="background:#${new Color(COLORS.body).getHexString()}"></span>body sensor` +
     (positionSensors.length
-      ? `<span class="dot" style="background:#${new Color(COLORS.measured).getHexString()}"></span>measured <span class="scale-note"></span>`
+      ? `<span class="dot" style="background:#${new Color(COLORS.measured).getHexString()}"></span>measured${data.lowpass_hz ? ` (low-pass ${data.lowpass_hz} Hz) ${dot(COLORS.raw)}raw` : ''} <span class="scale-note"></span>`
       : '') +
     (oriented.length ? '<br>triads: body sensor (strong) / measured (pale) orientation' : '') +
     (calibrated.length ? `<br>${dot(COLORS.calibrated)}calibrated joint centre and axis (calibration.json)` : '');
@@ -214,11 +222,12 @@ export function createView(container, data, timeline) {
   const q = new Quaternion();
   const tmp = new Vector3();
   const placeSegments = segmentPlacer(data, segGroups);
-  function update(f) {
+  function update(frame) {
+    const f = at3(frame);
     placeSegments(f);
     scene.updateMatrixWorld();
     for (let s = 0; s < bodies.length; s++) bodies[s].getWorldPosition(bodyWorld[s]);
-    followSubject(f);
+    followSubject(frame);
     // Measured markers sit at body + scale × (measured − body): the error vector, magnified.
     positionSensors.forEach((s, n) => {
       const m = motion.measured_sensors[s];
@@ -231,6 +240,11 @@ export function createView(container, data, timeline) {
         errorLines.set(n, bp, tmp);
       } else {
         errorLines.set(n, bp, bp);
+      }
+      const r = rawSeries[s];
+      if (raw[s]) {
+        raw[s].visible = r[f * 3] !== null;
+        if (raw[s].visible) raw[s].position.copy(tmp.set(r[f * 3], r[f * 3 + 1], r[f * 3 + 2]).sub(bp).multiplyScalar(state.errorScale).add(bp));
       }
     });
     errorLines.commit();
@@ -253,8 +267,8 @@ export function createView(container, data, timeline) {
   // The subject: its root segment's origin now, and its size from its sensors and joints
   // in the first frame (a walk's bounds would make the subject tiny).
   const root = Math.max(0, model.segments.findIndex((sg) => sg.parent_joint < 0));
-  const rootAt = (f, out) => {
-    const p = motion.segment_poses[root];
+  const rootAt = (frame, out) => {
+    const p = motion.segment_poses[root], f = at3(frame);
     return out.set(p[f * 7], p[f * 7 + 1], p[f * 7 + 2]);
   };
   const subjectSize = (() => {
@@ -270,8 +284,8 @@ export function createView(container, data, timeline) {
   })();
   // The subject's forward (its root's 2-axis, as the model's feet point) and up (world z).
   const up = new Vector3(0, 0, 1);
-  function forwardAt(f) {
-    const p = motion.segment_poses[root];
+  function forwardAt(frame) {
+    const p = motion.segment_poses[root], f = at3(frame);
     const fw = new Vector3(0, 1, 0).applyQuaternion(q.set(p[f * 7 + 4], p[f * 7 + 5], p[f * 7 + 6], p[f * 7 + 3]));
     fw.z = 0;
     return fw.lengthSq() > 1e-6 ? fw.normalize() : new Vector3(0, 1, 0);
@@ -312,8 +326,9 @@ export function createView(container, data, timeline) {
   // Hover: the name of the ball under the pointer.
   const ray = new Raycaster();
   const pointer = new Vector2();
-  const pickable = [...joints, ...bodies, ...measured.filter(Boolean), ...calibrated];
-  measured.forEach((m, k) => m && (m.userData.label = `${model.sensors[k].name} (measured)`));
+  const pickable = [...joints, ...bodies, ...measured.filter(Boolean), ...raw.filter(Boolean), ...calibrated];
+  measured.forEach((m, k) => m && (m.userData.label = `${model.sensors[k].name} (measured${data.lowpass_hz ? ', filtered' : ''})`));
+  raw.forEach((m, k) => m && (m.userData.label = `${model.sensors[k].name} (raw)`));
   let hoverQueued = false, hoverEvent = null;
   renderer.domElement.addEventListener('pointermove', (e) => {
     hoverEvent = e;

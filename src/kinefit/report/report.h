@@ -20,10 +20,10 @@
 
 namespace kinefit {
 
-// The most frames a report draws: its page grows ~2 KB per frame and a browser cannot
-// open a page whose embedded data outgrow its largest string (~500 MB); 100 000 frames
-// are 17 min at 100 Hz.
-inline constexpr std::size_t kMaxReportFrames = 100'000;
+// The most frames a report draws: 1 hour at 100 Hz. Beyond 36 000 frames the 3D view's
+// motion is decimated and the plots keep every frame (docs/report.md, "Size and speed"),
+// so a page costs about 110 B per frame, and 360 000 frames stay near 40 MB.
+inline constexpr std::size_t kMaxReportFrames = 360'000;
 
 struct ReportInput {
   std::filesystem::path dir;        // a tracking run's output directory (summary.json, ...)
@@ -35,6 +35,14 @@ struct ReportInput {
   std::filesystem::path reference;  // reference .mot; empty: truth.mot beside the data, if any
   std::filesystem::path normal;     // normative band over the gait cycle (CSV, docs/report.md); empty: none
   std::filesystem::path out;        // empty: dir/report.html
+  std::vector<double> time_range_s; // {T0, T1}: only the run's frames from T0 to T1 (s); empty: all
+  // An existing report at `out` that shows something this one cannot (measured sensors
+  // when the data file is gone, a reference, ...) is kept: WriteReport throws InputError.
+  bool keep_better_report = false;
+  // The most frames the 3D view's motion holds (12 min at 50 Hz); a longer trial's motion
+  // is stored every ceil(frames / max)-th frame, its plots at every frame. The measured
+  // markers are the costliest part of a frame (their noise does not compress).
+  std::size_t max_motion_frames = 36'000;
 };
 
 struct ReportResult {
@@ -59,6 +67,10 @@ nlohmann::json PackReportData(nlohmann::json data);
 
 // The page: the embedded template with `data` packed and inlined.
 std::string RenderReportHtml(const nlohmann::json& data);
+
+// What a report's data show beyond the run's own files ("measured sensors", "a reference
+// motion", "gait cycles", ...): a report that lost one of them is a poorer one.
+std::vector<std::string> ReportParts(const nlohmann::json& data);
 
 // BuildReportData + RenderReportHtml, written atomically.
 ReportResult WriteReport(const ReportInput& input);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <optional>
 #include <tuple>
 
@@ -20,8 +21,11 @@
 #include "kinefit/math/so3.h"
 #include "kinefit/math/units.h"
 #include "kinefit/model/model_file.h"
+#include "kinefit/motion/filter.h"
 #include "kinefit/motion/gait_events.h"
+#include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/measurements.h"
+#include "kinefit/motion/sensor_map.h"
 
 namespace kinefit {
 
@@ -37,48 +41,66 @@ using nlohmann::json;
 double Round(double v, double per_unit) { return std::round(v * per_unit) / per_unit; }
 constexpr double kMetre = 1e5, kTrack = 1e4, kQuat = 1e4, kAngle = 1e2, kMm = 1e2;
 
-// A comma-separated file with a header line, as the run's writers produce it.
+// A comma-separated file with a header line, as the run's writers produce it, read line by
+// line into columns of numbers (a 1-hour run's files are hundreds of MB as text; as
+// strings per cell they would take several times that).
 struct Csv {
   std::string file;
   std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::vector<int64_t> line_of_row;  // 1-based line numbers (comments and blank lines skipped)
+  std::vector<std::vector<double>> values;      // per column; NaN: empty or not a number
+  std::vector<std::vector<std::string>> text;   // per column; filled only for a column with a cell that is not a number
+  std::vector<int64_t> line_of_row;             // 1-based line numbers (comments and blank lines skipped)
+  std::size_t rows() const { return line_of_row.size(); }
   int Column(std::string_view name) const {
     const auto it = std::find(header.begin(), header.end(), name);
     return it == header.end() ? -1 : static_cast<int>(it - header.begin());
   }
+  bool IsText(std::size_t col) const { return !text[col].empty(); }
   // The cell as a number; nullopt when empty (no sample) or not a number.
   std::optional<double> Number(std::size_t row, int col) const {
-    if (col < 0 || static_cast<std::size_t>(col) >= rows[row].size()) return std::nullopt;
-    const std::string_view cell = Trim(rows[row][static_cast<std::size_t>(col)]);
-    if (cell.empty()) return std::nullopt;
-    const auto v = ParseDouble(cell);
-    if (!v || !std::isfinite(*v)) return std::nullopt;
-    return v;
+    if (col < 0 || static_cast<std::size_t>(col) >= values.size()) return std::nullopt;
+    const double v = values[static_cast<std::size_t>(col)][row];
+    return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
   }
 };
 
 Csv ReadCsv(const fs::path& path, std::string_view first_column = "time") {
   Csv csv;
   csv.file = path.string();
-  const std::string text = ReadFile(path);
-  std::size_t line_no = 0;
-  for (std::string_view line : SplitEach(text, '\n')) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError::InFile(csv.file, "cannot be read (no such file, or no permission)");
+  std::string line_text;
+  int64_t line_no = 0;
+  while (std::getline(in, line_text)) {
     ++line_no;
+    std::string_view line = line_text;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (Trim(line).empty() || line.front() == '#') continue;
-    std::vector<std::string> cells;
-    for (auto c : SplitEach(line, ',')) cells.emplace_back(c);
     if (csv.header.empty()) {
-      csv.header = std::move(cells);
+      for (auto c : SplitEach(line, ',')) csv.header.emplace_back(c);
+      if (Trim(csv.header[0]) != first_column) break;
+      csv.values.resize(csv.header.size());
+      csv.text.resize(csv.header.size());
       continue;
     }
-    if (cells.size() != csv.header.size()) {
-      throw InputError::AtLine(csv.file, static_cast<int64_t>(line_no),
-                               fmt::format("{} cells, the header has {}", cells.size(), csv.header.size()));
+    std::size_t c = 0;
+    for (auto cell : SplitEach(line, ',')) {
+      if (c < csv.header.size()) {
+        const std::string_view t = Trim(cell);
+        const auto v = t.empty() ? std::nullopt : ParseDouble(t);
+        if (!t.empty() && !v && !csv.IsText(c)) {  // a text column (termination): its cells kept as they are
+          csv.text[c].reserve(csv.rows() + 1);
+          for (double x : csv.values[c]) csv.text[c].push_back(std::isfinite(x) ? fmt::format("{}", x) : "");
+        }
+        csv.values[c].push_back(v && std::isfinite(*v) ? *v : NAN);
+        if (csv.IsText(c)) csv.text[c].emplace_back(cell);
+      }
+      ++c;
     }
-    csv.rows.push_back(std::move(cells));
-    csv.line_of_row.push_back(static_cast<int64_t>(line_no));
+    if (c != csv.header.size()) {
+      throw InputError::AtLine(csv.file, line_no, fmt::format("{} cells, the header has {}", c, csv.header.size()));
+    }
+    csv.line_of_row.push_back(line_no);
   }
   if (csv.header.empty() || Trim(csv.header[0]) != first_column) {
     throw InputError::InFile(csv.file, fmt::format("expected a header line starting with '{}'", first_column));
@@ -173,6 +195,110 @@ json ModelJson(const Model& model) {
   return m;
 }
 
+// The frames a report shows: [first, first + count) of the run's `total`.
+struct FrameWindow {
+  std::size_t first = 0, count = 0, total = 0;
+};
+
+// The frames whose times are inside `range_s` ({T0, T1}; empty: all of them).
+FrameWindow WindowOf(const std::vector<double>& time, const std::vector<double>& range_s, const std::string& file) {
+  FrameWindow w{0, time.size(), time.size()};
+  if (range_s.empty()) return w;
+  if (range_s.size() != 2 || !(range_s[0] <= range_s[1])) {
+    throw InputError("--time-range takes two times in seconds, start <= end, e.g. --time-range 0.4 1.6");
+  }
+  const auto lo = std::lower_bound(time.begin(), time.end(), range_s[0] - 1e-9);
+  const auto hi = std::upper_bound(time.begin(), time.end(), range_s[1] + 1e-9);
+  w.first = static_cast<std::size_t>(lo - time.begin());
+  w.count = hi > lo ? static_cast<std::size_t>(hi - lo) : 0;
+  if (w.count == 0) {
+    throw InputError::InFile(file, fmt::format("has no frame in --time-range {} {} (the run spans {} to {} s)", range_s[0], range_s[1],
+                                               time.empty() ? 0.0 : time.front(), time.empty() ? 0.0 : time.back()));
+  }
+  return w;
+}
+
+template <class Vector>
+void KeepWindow(Vector& v, FrameWindow w) {
+  v.erase(v.begin() + static_cast<std::ptrdiff_t>(w.first + w.count), v.end());
+  v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(w.first));
+}
+
+// `csv` with only the window's rows; refused when it does not have the run's frames.
+void KeepRows(Csv& csv, FrameWindow w) {
+  if (csv.rows() != w.total) throw InputError::InFile(csv.file, fmt::format("has {} rows, segment_poses.csv {}", csv.rows(), w.total));
+  for (auto& column : csv.values) KeepWindow(column, w);
+  for (auto& column : csv.text) if (!column.empty()) KeepWindow(column, w);
+  KeepWindow(csv.line_of_row, w);
+}
+
+// segment_poses.csv: per frame of the window the time and every segment's pose (the
+// file's text is not kept: a 1-hour run's is hundreds of MB).
+std::vector<std::vector<Pose>> ReadSegmentPoses(const fs::path& path, const Model& model, const std::vector<double>& range_s,
+                                                std::vector<double>* time_out, FrameWindow* window) {
+  Csv poses = ReadCsv(path);
+  if (poses.rows() == 0) throw InputError::InFile(poses.file, "has no frames");
+  *window = WindowOf(poses.values[0], range_s, poses.file);
+  KeepRows(poses, *window);
+  const std::size_t nf = poses.rows();
+  if (nf > kMaxReportFrames) {
+    throw InputError::InFile(poses.file, fmt::format("has {} frames; a report draws at most {} (its page would pass 20 MB): "
+                                                     "track a shorter part of the trial (--time-range), or a lower --rate",
+                                                     nf, kMaxReportFrames));
+  }
+  const std::size_t nseg = model.segments().size();
+  std::vector<double>& time = *time_out;
+  time.assign(nf, 0.0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto t = poses.Number(f, 0);
+    if (!t) throw InputError::AtLine(poses.file, poses.line_of_row[f], "missing or bad time");
+    time[f] = *t;
+  }
+  std::vector<std::vector<Pose>> X(nf, std::vector<Pose>(nseg));
+  for (std::size_t s = 0; s < nseg; ++s) {
+    const std::string& name = model.segments()[s].name;
+    const int c = poses.Column(name + "_x");
+    if (c < 0 || static_cast<std::size_t>(c) + 6 >= poses.header.size() || poses.header[static_cast<std::size_t>(c) + 6] != name + "_qz") {
+      throw InputError::InFile(poses.file, "has no pose columns for segment '" + name + "': " + MismatchHint(model));
+    }
+    for (std::size_t f = 0; f < nf; ++f) {
+      double v[7];
+      for (int k = 0; k < 7; ++k) {
+        const auto x = poses.Number(f, c + k);
+        if (!x) throw InputError::AtLine(poses.file, poses.line_of_row[f], "missing or bad pose value of '" + name + "'");
+        v[k] = *x;
+      }
+      X[f][s] = Pose{MatrixFromQuat(Quat(v[3], v[4], v[5], v[6])), Vec3(v[0], v[1], v[2])};
+    }
+  }
+  return X;
+}
+
+// The run's measurements as `kinefit ik` read them: the file (kinefit's own or a lab file)
+// through the run's sensor map and cropped to its --time-range, as summary.json's
+// provenance options record them; not low-pass filtered.
+Measurements ReadRunMeasurements(const fs::path& path, const json& options) {
+  Measurements m = LoadMeasurements(path);
+  if (options.contains("map") && options["map"].is_string()) m = ApplySensorMap(LoadSensorMap(options["map"].get<std::string>()), m);
+  if (options.contains("time_range_s") && options["time_range_s"].is_array() && options["time_range_s"].size() == 2) {
+    m = CropToTimeRange(m, options["time_range_s"][0].get<double>(), options["time_range_s"][1].get<double>());
+  }
+  return m;
+}
+
+// How far the low-pass filter moved a marker in each frame (mm; null without both samples).
+json LowpassShift(const Measurements& filtered, const Measurements& raw, int column, const std::vector<long>& filtered_frame,
+                  const std::vector<long>& raw_frame) {
+  const int raw_column = raw.FindSensor(filtered.sensor_names[static_cast<std::size_t>(column)]);
+  json shift = json::array();
+  for (std::size_t f = 0; f < filtered_frame.size(); ++f) {
+    const Sample* a = filtered_frame[f] >= 0 ? &filtered.at(static_cast<std::size_t>(filtered_frame[f]), static_cast<std::size_t>(column)) : nullptr;
+    const Sample* b = raw_column >= 0 && raw_frame[f] >= 0 ? &raw.at(static_cast<std::size_t>(raw_frame[f]), static_cast<std::size_t>(raw_column)) : nullptr;
+    shift.push_back(a && b && a->valid() && b->valid() ? json(Round(1e3 * (a->p_world - b->p_world).norm(), 1e1)) : json(nullptr));
+  }
+  return shift;
+}
+
 // Where the run's measurements are: the caller's path, else summary.json's "data"
 // (relative to the working directory of the run, or to DIR).
 std::optional<fs::path> DataPath(const ReportInput& in, const json& summary) {
@@ -235,9 +361,9 @@ double At(const std::vector<double>& time, const std::vector<double>& series, do
 // <quantity>_sd,...` rows over the cycle, resampled to the report's 0..100 %.
 json NormalJson(const fs::path& path, int points) {
   const Csv csv = ReadCsv(path, "percent");
-  if (csv.rows.size() < 2) throw InputError::InFile(csv.file, "needs at least two rows (percent of the gait cycle, 0 to 100)");
+  if (csv.rows() < 2) throw InputError::InFile(csv.file, "needs at least two rows (percent of the gait cycle, 0 to 100)");
   std::vector<double> pct;
-  for (std::size_t r = 0; r < csv.rows.size(); ++r) {
+  for (std::size_t r = 0; r < csv.rows(); ++r) {
     const auto p = csv.Number(r, 0);
     if (!p || *p < 0.0 || *p > 100.0 || (!pct.empty() && *p <= pct.back())) {
       throw InputError::AtLine(csv.file, csv.line_of_row[r], "expected a percent of the cycle in 0..100, increasing from row to row");
@@ -251,8 +377,8 @@ json NormalJson(const fs::path& path, int points) {
     const std::string quantity = name.substr(0, name.size() - 5);
     const int sd_col = csv.Column(quantity + "_sd");
     if (sd_col < 0) throw InputError::InFile(csv.file, "has '" + name + "' but no '" + quantity + "_sd' column");
-    std::vector<double> mean(csv.rows.size()), sd(csv.rows.size());
-    for (std::size_t r = 0; r < csv.rows.size(); ++r) {
+    std::vector<double> mean(csv.rows()), sd(csv.rows());
+    for (std::size_t r = 0; r < csv.rows(); ++r) {
       const auto m = csv.Number(r, static_cast<int>(c)), d = csv.Number(r, sd_col);
       mean[r] = m ? *m : NAN;
       sd[r] = d ? *d : NAN;
@@ -439,52 +565,41 @@ json BuildReportData(const ReportInput& in) {
   out["model"] = ModelJson(model);
 
   // Segment poses: the frames and the time axis of everything else.
-  const Csv poses = ReadCsv(dir / "segment_poses.csv");
-  const std::size_t nf = poses.rows.size();
-  if (nf == 0) throw InputError::InFile(poses.file, "has no frames");
-  if (nf > kMaxReportFrames) {
-    throw InputError::InFile(poses.file, fmt::format("has {} frames; a report draws at most {} (a browser cannot open a "
-                                                     "larger page): track a shorter part of the trial, or a lower --rate",
-                                                     nf, kMaxReportFrames));
-  }
-  const std::size_t nseg = model.segments().size(), nsen = model.sensors().size();
-  std::vector<double> time(nf);
-  for (std::size_t f = 0; f < nf; ++f) {
-    const auto t = poses.Number(f, 0);
-    if (!t) throw InputError::AtLine(poses.file, static_cast<int64_t>(f) + 2, "missing or bad time");
-    time[f] = *t;
-  }
-  std::vector<std::vector<Pose>> X(nf, std::vector<Pose>(nseg));
-  for (std::size_t s = 0; s < nseg; ++s) {
-    const std::string& name = model.segments()[s].name;
-    const int c = poses.Column(name + "_x");
-    if (c < 0 || static_cast<std::size_t>(c) + 6 >= poses.header.size() || poses.header[static_cast<std::size_t>(c) + 6] != name + "_qz") {
-      throw InputError::InFile(poses.file, "has no pose columns for segment '" + name + "': " + MismatchHint(model));
-    }
-    for (std::size_t f = 0; f < nf; ++f) {
-      double v[7];
-      for (int k = 0; k < 7; ++k) {
-        const auto x = poses.Number(f, c + k);
-        if (!x) throw InputError::AtLine(poses.file, static_cast<int64_t>(f) + 2, "missing or bad pose value of '" + name + "'");
-        v[k] = *x;
-      }
-      X[f][s] = Pose{MatrixFromQuat(Quat(v[3], v[4], v[5], v[6])), Vec3(v[0], v[1], v[2])};
-    }
+  std::vector<double> time;
+  FrameWindow window;
+  const std::vector<std::vector<Pose>> X = ReadSegmentPoses(dir / "segment_poses.csv", model, in.time_range_s, &time, &window);
+  const std::size_t nf = time.size(), nseg = model.segments().size(), nsen = model.sensors().size();
+  if (window.count < window.total) {
+    notes.push_back(fmt::format("only the frames from {} to {} s of the run (--time-range); the summary's figures are the whole run's",
+                                time.front(), time.back()));
   }
   json time_json = json::array();
   for (double t : time) time_json.push_back(Round(t, 1e6));
   out["time_s"] = time_json;
 
-  // Measurements, matched to the run's frames by time (the run may have resampled).
-  std::optional<Measurements> read;
+  // Measurements, matched to the run's frames by time (the run may have resampled); with
+  // --lowpass also the raw ones, read again from the file.
+  std::optional<Measurements> read, raw;
   const Measurements* data = in.measurements;
   std::vector<int> data_column(nsen, -1);
-  std::vector<long> data_frame(nf, -1);
+  std::vector<long> data_frame(nf, -1), raw_frame(nf, -1);
   const std::optional<fs::path> data_path = DataPath(in, summary);
   if (data_path) out["data_path"] = data_path->string();
+  const json options = summary.contains("provenance") && summary["provenance"].is_object()
+                           ? summary["provenance"].value("options", json::object()) : json::object();
+  const double lowpass_hz = options.contains("lowpass_hz") && options["lowpass_hz"].is_number() ? options["lowpass_hz"].get<double>() : 0.0;
   if (data || data_path) {
     try {
-      if (!data) data = &read.emplace(ReadMeasurements(*data_path));
+      if (data_path && (!data || lowpass_hz > 0.0)) raw.emplace(ReadRunMeasurements(*data_path, options));
+      if (!data) {
+        data = &read.emplace(lowpass_hz > 0.0 ? *raw : std::move(*raw));
+        if (lowpass_hz > 0.0) LowpassMarkers(*read, lowpass_hz);
+        else raw.reset();
+      }
+      if (raw) {
+        out["lowpass_hz"] = lowpass_hz;
+        for (std::size_t f = 0; f < nf; ++f) raw_frame[f] = NearestFrame(raw->time_s, time[f]);
+      }
       int matched = 0;
       for (std::size_t s = 0; s < nsen; ++s) {
         data_column[s] = data->FindSensor(model.sensors()[s].name);
@@ -494,12 +609,17 @@ json BuildReportData(const ReportInput& in) {
       if (matched == 0) notes.push_back("the measurements have none of the model's sensors: measured sensors are not shown");
     } catch (const InputError& e) {
       data = nullptr;
+      raw.reset();
       notes.push_back(std::string("measured sensors are not shown: ") + e.what());
     }
   } else {
     notes.push_back("summary.json names no measurements: measured sensors are not shown (give --data)");
   }
 
+  // The 3D view's motion: segment poses and the measured sensors, at every frame up to
+  // max_motion_frames, beyond at every step-th (the plots keep every frame).
+  const std::size_t max_motion = std::max<std::size_t>(1, in.max_motion_frames);
+  const std::size_t step = (nf + max_motion - 1) / max_motion;
   // The 3D view's motion: segment poses and the measured sensors. The page places joint
   // centres and body sensors on their segments itself (model offsets), which halves the
   // page; the bounds cover all of them.
@@ -524,18 +644,21 @@ json BuildReportData(const ReportInput& in) {
     on_joint.push_back(follows);
     json flat = json::array();
     for (std::size_t f = 0; f < nf; ++f) {
+      grow(X[f][s].p);
+      if (f % step != 0) continue;
       if (!follows) AppendPoint(flat, X[f][s].p);
       AppendQuat(flat, X[f][s].R);
-      grow(X[f][s].p);
     }
     seg_poses.push_back(std::move(flat));
   }
   for (std::size_t f = 0; f < nf; ++f) {
     for (const Joint& j : model.joints()) grow(X[f][static_cast<std::size_t>(j.parent)] * j.X_parent_jointP.p);
   }
+  json raw_measured = json::array();
   for (std::size_t s = 0; s < nsen; ++s) {
     const Sensor& sensor = model.sensors()[s];
-    json mp = json::array(), mq = json::array();
+    json mp = json::array(), mq = json::array(), rp = json::array();
+    const int raw_column = raw && data_column[s] >= 0 ? raw->FindSensor(sensor.name) : -1;
     for (std::size_t f = 0; f < nf; ++f) {
       grow(X[f][static_cast<std::size_t>(sensor.segment)] * sensor.X_segment_sensor.p);
       const Sample* sample = nullptr;
@@ -548,35 +671,43 @@ json BuildReportData(const ReportInput& in) {
       const SensorKind data_kind = data && data_column[s] >= 0 ? data->kinds[static_cast<std::size_t>(data_column[s])] : sensor.kind;
       const bool has_p = data && MeasuresPosition(sensor.kind) && MeasuresPosition(data_kind);
       const bool has_q = data && MeasuresOrientation(sensor.kind) && MeasuresOrientation(data_kind);
+      if (has_p && sample) grow(sample->p_world);
+      if (f % step != 0) continue;
       if (has_p) {
-        if (sample) {
-          AppendPoint(mp, sample->p_world);
-          grow(sample->p_world);
-        } else {
-          AppendNulls(mp, 3);
-        }
+        if (sample) AppendPoint(mp, sample->p_world);
+        else AppendNulls(mp, 3);
       }
       if (has_q) {
         if (sample) AppendQuat(mq, sample->R_world);
         else AppendNulls(mq, 4);
       }
+      if (has_p && raw_column >= 0) {
+        const Sample* x = raw_frame[f] >= 0 ? &raw->at(static_cast<std::size_t>(raw_frame[f]), static_cast<std::size_t>(raw_column)) : nullptr;
+        if (x && x->valid()) AppendPoint(rp, x->p_world);
+        else AppendNulls(rp, 3);
+      }
     }
+    raw_measured.push_back(rp.empty() ? json(nullptr) : std::move(rp));
     measured.push_back(mp.empty() ? json(nullptr) : std::move(mp));
     measured_q.push_back(mq.empty() ? json(nullptr) : std::move(mq));
   }
-  out["motion"] = {{"segment_poses", seg_poses},
+  if (raw) out["motion"]["raw_measured_sensors"] = std::move(raw_measured);
+  out["motion"].update({{"frame_step", step},
+                   {"segment_poses", seg_poses},
                    {"segment_on_parent_joint", on_joint},
                    {"measured_sensors", measured},
                    {"measured_sensor_quats", measured_q},
                    {"bounds_m", json::array({Round(lo.x(), kMetre), Round(lo.y(), kMetre), Round(lo.z(), kMetre), Round(hi.x(), kMetre),
-                                             Round(hi.y(), kMetre), Round(hi.z(), kMetre)})}};
+                                             Round(hi.y(), kMetre), Round(hi.z(), kMetre)})}});
 
   // Joint angles, and the reference at the same times (unwrapped onto the run's branch so
   // that the curves overlay; the page plots the difference).
-  const io::NumericTable mot = io::ReadSto(dir / "joint_angles.mot");
-  if (mot.time_s.size() != nf) {
-    throw InputError::InFile((dir / "joint_angles.mot").string(), fmt::format("has {} rows, segment_poses.csv {}", mot.time_s.size(), nf));
+  io::NumericTable mot = io::ReadSto(dir / "joint_angles.mot");
+  if (mot.time_s.size() != window.total) {
+    throw InputError::InFile((dir / "joint_angles.mot").string(), fmt::format("has {} rows, segment_poses.csv {}", mot.time_s.size(), window.total));
   }
+  KeepWindow(mot.time_s, window);
+  mot.values = mot.values.middleRows(static_cast<Eigen::Index>(window.first), static_cast<Eigen::Index>(nf)).eval();
   // The run's columns: the model's clinical angles or its Bryant angles (ik --angles).
   const AngleColumns clinical = AngleColumnsFor(model, AngleConvention::kClinical);
   const bool is_clinical = clinical.convention == AngleConvention::kClinical && mot.Column(clinical.labels.back()) >= 0;
@@ -641,8 +772,8 @@ json BuildReportData(const ReportInput& in) {
   }
 
   // Per-sensor errors: sensor_errors.csv's empty cells are frames without a sample.
-  const Csv errors = ReadCsv(dir / "sensor_errors.csv");
-  if (errors.rows.size() != nf) throw InputError::InFile(errors.file, fmt::format("has {} rows, segment_poses.csv {}", errors.rows.size(), nf));
+  Csv errors = ReadCsv(dir / "sensor_errors.csv");
+  KeepRows(errors, window);
   json sensor_errors = json::array();
   std::vector<int> missing_per_frame(nf, 0);
   for (std::size_t s = 0; s < nsen; ++s) {
@@ -681,6 +812,7 @@ json BuildReportData(const ReportInput& in) {
       }
     }
     e["missing_frames"] = missing;
+    if (raw && data && data_column[s] >= 0 && MeasuresPosition(sensor.kind)) e["lowpass_shift_mm"] = LowpassShift(*data, *raw, data_column[s], data_frame, raw_frame);
     if (summary.contains("sensors") && summary["sensors"].contains(sensor.name)) {
       e["downweighted_frames"] = summary["sensors"][sensor.name].value("downweighted_frames", 0);
     }
@@ -689,14 +821,12 @@ json BuildReportData(const ReportInput& in) {
   out["sensor_errors"] = sensor_errors;
 
   // Per-frame diagnostics: every column of frames.csv; text columns (termination) as codes.
-  const Csv frames = ReadCsv(dir / "frames.csv");
-  if (frames.rows.size() != nf) throw InputError::InFile(frames.file, fmt::format("has {} rows, segment_poses.csv {}", frames.rows.size(), nf));
+  Csv frames = ReadCsv(dir / "frames.csv");
+  KeepRows(frames, window);
   json fj = json::object();
   for (std::size_t c = 1; c < frames.header.size(); ++c) {
     const std::string& name = frames.header[c];
-    bool numeric = true;
-    for (std::size_t f = 0; f < nf && numeric; ++f) numeric = frames.rows[f][c].empty() || ParseDouble(Trim(frames.rows[f][c])).has_value();
-    if (numeric) {
+    if (!frames.IsText(c)) {
       json series = json::array();
       const bool metres = name.ends_with("_m");
       for (std::size_t f = 0; f < nf; ++f) {
@@ -708,7 +838,7 @@ json BuildReportData(const ReportInput& in) {
       std::vector<std::string> names;
       json codes = json::array();
       for (std::size_t f = 0; f < nf; ++f) {
-        const std::string& v = frames.rows[f][c];
+        const std::string& v = frames.text[c][f];
         auto it = std::find(names.begin(), names.end(), v);
         if (it == names.end()) it = names.insert(names.end(), v);
         codes.push_back(it - names.begin());

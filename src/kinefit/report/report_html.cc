@@ -4,11 +4,13 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
 
 namespace kinefit {
 
@@ -31,7 +33,8 @@ constexpr int kMaxExponent = 9;
 constexpr double kPow10[kMaxExponent + 1] = {1, 10, 100, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
 
 struct PackStream {
-  std::size_t frames = 0;       // length of time_s: arrays of frames*k values have stride k
+  std::size_t frames = 0;         // length of time_s: arrays of frames*k values have stride k
+  std::size_t motion_frames = 0;  // frames of the 3D view's motion (every frame_step-th)
   std::vector<uint32_t> codes;  // the shared stream
 };
 
@@ -136,7 +139,13 @@ void PackArrays(nlohmann::json& j, PackStream& s) {
     j = nlohmann::json{{"$rows", std::move(columns)}};
   }
   if (PackableArray(j)) {
-    const std::size_t stride = s.frames > 0 && j.size() % s.frames == 0 ? j.size() / s.frames : 1;
+    std::size_t stride = 1;
+    for (const std::size_t n : {s.frames, s.motion_frames}) {
+      if (n > 0 && j.size() % n == 0) {
+        stride = j.size() / n;
+        break;
+      }
+    }
     const int exponent = ExactExponent(j);
     const std::size_t first = s.codes.size();
     const int order = exponent >= 0 ? AppendPacked(j, stride, exponent, s) : -1;
@@ -191,6 +200,10 @@ std::string Base85(const std::string& bytes) {
 nlohmann::json PackReportData(nlohmann::json data) {
   PackStream s;
   if (data.contains("time_s") && data["time_s"].is_array()) s.frames = data["time_s"].size();
+  if (s.frames > 0 && data.contains("motion") && data["motion"].contains("frame_step")) {
+    const auto step = data["motion"]["frame_step"].get<std::size_t>();
+    if (step > 1) s.motion_frames = (s.frames + step - 1) / step;
+  }
   PackArrays(data, s);
   if (s.codes.empty()) return data;
   const std::size_t n = s.codes.size();
@@ -203,12 +216,14 @@ nlohmann::json PackReportData(nlohmann::json data) {
   return data;
 }
 
-std::string RenderReportHtml(const nlohmann::json& data) {
+namespace {
+// The page with `packed` (PackReportData's result) inlined.
+std::string InlineIntoTemplate(const nlohmann::json& packed) {
   const std::string_view page = ReportTemplate();
   const std::size_t at = page.find(kDataPlaceholder);
   if (at == std::string_view::npos) throw Error("the embedded report template has no data placeholder (a broken build)");
   // Invalid UTF-8 in a file name must not make the report fail; it becomes U+FFFD.
-  const std::string text = PackReportData(data).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  const std::string text = packed.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   std::string html;
   html.reserve(page.size() + text.size() + text.size() / 64);
   html.append(page.substr(0, at));
@@ -221,13 +236,59 @@ std::string RenderReportHtml(const nlohmann::json& data) {
   html.append(page.substr(at + kDataPlaceholder.size()));
   return html;
 }
+}  // namespace
+
+std::string RenderReportHtml(const nlohmann::json& data) { return InlineIntoTemplate(PackReportData(data)); }
+
+std::vector<std::string> ReportParts(const nlohmann::json& data) {
+  std::vector<std::string> parts;
+  auto any_of = [](const nlohmann::json& a) { return a.is_array() && std::any_of(a.begin(), a.end(), [](const auto& v) { return !v.is_null(); }); };
+  const nlohmann::json& motion = data.value("motion", nlohmann::json::object());
+  if (any_of(motion.value("measured_sensors", nlohmann::json())) || any_of(motion.value("measured_sensor_quats", nlohmann::json()))) {
+    parts.emplace_back("measured sensors");
+  }
+  if (any_of(motion.value("raw_measured_sensors", nlohmann::json()))) parts.emplace_back("raw (unfiltered) markers");
+  if (data.contains("angles") && data["angles"].contains("reference")) parts.emplace_back("a reference motion");
+  if (data.contains("gait")) parts.emplace_back("gait cycles");
+  if (data.contains("normal")) parts.emplace_back("a normative band");
+  if (data.contains("calibration")) parts.emplace_back("a calibration");
+  return parts;
+}
+
+namespace {
+// The parts an existing report shows (its inlined data); none when it is not a report.
+std::vector<std::string> ExistingReportParts(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return {};
+  const std::string html = ReadFile(path);
+  constexpr std::string_view kOpen = "<script id=\"kinefit-data\" type=\"application/json\">";
+  const std::size_t at = html.find(kOpen), end = at == std::string::npos ? at : html.find("</script>", at);
+  if (end == std::string::npos) return {};
+  const auto data = nlohmann::json::parse(html.begin() + static_cast<std::ptrdiff_t>(at + kOpen.size()),
+                                          html.begin() + static_cast<std::ptrdiff_t>(end), nullptr, false);
+  return data.is_object() ? ReportParts(data) : std::vector<std::string>{};
+}
+}  // namespace
 
 ReportResult WriteReport(const ReportInput& input) {
   ReportResult r;
-  const nlohmann::json data = BuildReportData(input);
+  nlohmann::json data = BuildReportData(input);
   for (const auto& n : data["notes"]) r.notes.push_back(n.get<std::string>());
-  const std::string html = RenderReportHtml(data);
   r.path = input.out.empty() ? input.dir / "report.html" : input.out;
+  if (input.keep_better_report) {
+    const std::vector<std::string> now = ReportParts(data);
+    std::vector<std::string> lost;
+    for (const std::string& p : ExistingReportParts(r.path)) {
+      if (std::find(now.begin(), now.end(), p) == now.end()) lost.push_back(p);
+    }
+    if (!lost.empty()) {
+      throw InputError(r.path.string() + " was kept: it shows " + Join(lost) + ", which this report could not (" +
+                       (r.notes.empty() ? std::string("see above") : Join(r.notes, "; ")) +
+                       "); give what it needs (--data, --reference, ...), another -o, or --force to replace it");
+    }
+  }
+  // Packed in place: a long trial's unpacked JSON is the largest thing the report holds.
+  const std::string html = InlineIntoTemplate(PackReportData(std::move(data)));
   WriteFileAtomic(r.path, html);
   r.bytes = html.size();
   return r;
