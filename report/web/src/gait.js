@@ -26,17 +26,26 @@ const fmt = (v, digits) => (v === null || v === undefined ? '-' : v.toFixed(digi
 const meanSd = (m, digits, scale = 1) =>
   m.mean === null ? '-' : `${(m.mean * scale).toFixed(digits)}${m.sd === null ? '' : ` \u00B1 ${(m.sd * scale).toFixed(digits)}`}`;
 
-function cycleTable(gait) {
+// The first `shown` cycles of each side; a long walk's thousands of rows (whose layout
+// alone takes seconds) come with a button.
+const SHOWN_CYCLES = 50;
+function cycleTable(gait, shown = SHOWN_CYCLES) {
   const head = ['side', 'cycle', 'start s', 'foot off s', 'end s', 'stride s', 'stance %', 'step length mm'];
   const table = el('table', { class: 'gait-cycles' }, el('tr', {}, ...head.map((h) => el('th', {}, h))));
   for (const side of gait.sides) {
-    side.cycles.forEach((c, k) => {
+    side.cycles.slice(0, shown).forEach((c, k) => {
       const cells = [side.side, String(k + 1), fmt(c.start_s, 3), fmt(c.foot_off_s, 3), fmt(c.end_s, 3), fmt(c.stride_s, 3), fmt(c.stance_pct, 1),
         c.step_length_m === null ? '-' : (c.step_length_m * 1000).toFixed(0)];
       table.append(el('tr', {}, ...cells.map((v) => el('td', {}, v))));
     });
   }
-  return el('div', { class: 'table-scroll' }, table);
+  const box = el('div', { class: 'table-scroll' }, table);
+  const hidden = gait.sides.reduce((n, side) => n + Math.max(0, side.cycles.length - shown), 0);
+  if (!hidden) return box;
+  const more = el('button', { type: 'button', class: 'more-cycles' }, `show all cycles (${hidden} more)`);
+  more.addEventListener('click', () => box.replaceWith(cycleTable(gait, Infinity)));
+  box.append(more);
+  return box;
 }
 
 function summaryTable(gait) {

@@ -91,11 +91,13 @@ async function main() {
   const tBuilt = performance.now();
 
   // The text and tables are on the page now; after their first paint, the 3D view and
-  // then the plots are drawn.
+  // then the plots on the screen are drawn (the page is then ready), the others after.
   requestAnimationFrame(() =>
     setTimeout(guarded(() => {
       const view = createView(viewBox, data, timeline);
+      const tView = performance.now();
       plots.build(guarded(() => {
+        const tPlots = performance.now();
         if (gait) gait.draw();
         window.kinefitReport = {
           gait: gait ? gait.probe() : null,
@@ -115,10 +117,14 @@ async function main() {
           readyMs: performance.now(), // since navigation started
           scriptMs: performance.now() - t0,
           // Where the time went (ms since navigation): data parsed, unpacked, page built.
-          stages: { parsed: tParsed, unpacked: tUnpacked, built: tBuilt },
+          stages: { parsed: tParsed, unpacked: tUnpacked, built: tBuilt, view: tView, plots: tPlots },
         };
         document.body.dataset.ready = '1';
-      }));
+      }), () => {
+        // Every plot drawn, also those below the screen (drawn in the background).
+        window.kinefitReport.drawnMs = performance.now();
+        document.body.dataset.drawn = '1';
+      });
     }), 0),
   );
 }

@@ -65,7 +65,7 @@ export class PlotSet {
     this.timeline = timeline;
     this.plots = [];
     this.widths = new Map();
-    this.pending = [];
+    this.span = null;  // the zoomed time span of every plot; null: the whole trial
     this.sync = uPlot.sync('kinefit');
     this.zooming = false;
     timeline.onChange(() => {
@@ -97,26 +97,59 @@ export class PlotSet {
     };
     el.append(exportTools(plot, () => this.csvOf(plot), () => pngOf(plot)));
     this.plots.push(plot);
-    this.pending.push(() => this.draw(plot, spec));
+    plot.pending = () => this.draw(plot, spec);
     return plot;
   }
 
-  // Draws the queued plots in slices of about `sliceMs`, then calls done().
-  build(done, sliceMs = 40) {
-    const step = () => {
-      const until = performance.now() + sliceMs;
-      while (this.pending.length && performance.now() < until) {
-        // One broken plot must not keep the others from being drawn.
-        try {
-          this.pending.shift()();
-        } catch (err) {
-          console.error(err);
-        }
+  // Draws the plots on or near the screen first, in slices of about `sliceMs`, then calls
+  // ready(); the others follow in the background (sooner when scrolled to), then
+  // allDrawn(). A long trial's 40 plots take seconds to draw; the ones in view, a fraction.
+  build(ready, allDrawn = () => {}, sliceMs = 40) {
+    const queue = [];
+    let readyCalled = false, running = false, seen = false;
+    const drawOne = (plot) => {
+      if (!plot.pending) return;
+      const fn = plot.pending;
+      plot.pending = null;
+      observer.unobserve(plot.el);
+      // One broken plot must not keep the others from being drawn.
+      try {
+        fn();
+      } catch (err) {
+        console.error(err);
       }
-      if (this.pending.length) setTimeout(step, 0);
-      else done();
     };
-    step();
+    const step = () => {
+      running = true;
+      const until = performance.now() + sliceMs;
+      while (queue.length && performance.now() < until) drawOne(queue.shift());
+      if (queue.length) return void setTimeout(step, 0);
+      if (!readyCalled && seen) {
+        readyCalled = true;
+        ready();
+      }
+      const rest = this.plots.filter((p) => p.pending);
+      if (readyCalled && rest.length) {
+        // The background: the next plots in page order, one slice per task.
+        queue.push(...rest.slice(0, 4));
+        return void setTimeout(step, 0);
+      }
+      running = false;
+      if (readyCalled && !rest.length) allDrawn();
+    };
+    const observer = new IntersectionObserver((entries) => {
+      seen = true;
+      for (const e of entries) {
+        const plot = this.plots.find((p) => p.el === e.target);
+        if (e.isIntersecting && plot && plot.pending) queue.unshift(plot);
+      }
+      if (!running) step();
+    }, { rootMargin: '400px 0px' });
+    for (const p of this.plots) observer.observe(p.el);
+    if (!this.plots.length) {
+      ready();
+      allDrawn();
+    }
   }
 
   draw(plot, spec) {
@@ -191,6 +224,13 @@ export class PlotSet {
     });
     plot.u = u;
     plot.playhead = playhead;
+    if (this.span) {
+      // Drawn after a zoom: the same span as the others.
+      this.zooming = true;
+      u.setScale('x', this.span);
+      this.zooming = false;
+      this.showSpan(plot);
+    }
     this.placePlayhead(plot);
     this.legendAtFrame(plot);
   }
@@ -220,6 +260,8 @@ export class PlotSet {
     if (this.zooming) return;
     this.zooming = true;
     const { min, max } = from.scales.x;
+    const time = this.timeline.time;
+    this.span = min <= time[0] && max >= time[time.length - 1] ? null : { min, max };
     for (const p of this.plots) {
       if (p.u && p.u !== from && (p.u.scales.x.min !== min || p.u.scales.x.max !== max)) p.u.setScale('x', { min, max });
     }

@@ -108,6 +108,14 @@ Csv ReadCsv(const fs::path& path, std::string_view first_column = "time") {
   return csv;
 }
 
+// An empty array with room for n values (a long trial's series would otherwise take up
+// to twice their size while they grow).
+json ArrayFor(std::size_t n) {
+  json a = json::array();
+  a.get_ref<json::array_t&>().reserve(n);
+  return a;
+}
+
 json NumberOrNull(std::optional<double> v, double per_unit) { return v ? json(Round(*v, per_unit)) : json(nullptr); }
 
 json Vec3Json(const Vec3& v, double per_unit) {
@@ -290,7 +298,7 @@ Measurements ReadRunMeasurements(const fs::path& path, const json& options) {
 json LowpassShift(const Measurements& filtered, const Measurements& raw, int column, const std::vector<long>& filtered_frame,
                   const std::vector<long>& raw_frame) {
   const int raw_column = raw.FindSensor(filtered.sensor_names[static_cast<std::size_t>(column)]);
-  json shift = json::array();
+  json shift = ArrayFor(filtered_frame.size());
   for (std::size_t f = 0; f < filtered_frame.size(); ++f) {
     const Sample* a = filtered_frame[f] >= 0 ? &filtered.at(static_cast<std::size_t>(filtered_frame[f]), static_cast<std::size_t>(column)) : nullptr;
     const Sample* b = raw_column >= 0 && raw_frame[f] >= 0 ? &raw.at(static_cast<std::size_t>(raw_frame[f]), static_cast<std::size_t>(raw_column)) : nullptr;
@@ -423,7 +431,7 @@ bool Alternates(const GaitCycle& c, const std::vector<TrialEvent>& events, GaitS
 // Cycles per side from the recording's events, else detected from the tracked heels and
 // toes; each angle curve time-normalised over every cycle (mean ± SD at 0..100 %), the
 // foot-off split and the cycle table. Null when the trial holds no whole cycle.
-json GaitJson(const Model& model, const std::vector<double>& time, const std::vector<std::vector<Pose>>& X, const Measurements* data,
+json GaitJson(const Model& model, const std::vector<double>& time, const std::vector<std::vector<Pose>>& X, const std::vector<TrialEvent>& events,
               const std::vector<std::vector<double>>& angles, json& notes) {
   const double t0 = time.front(), t1 = time.back();
   std::vector<GaitCycle> cycles[2];
@@ -431,8 +439,8 @@ json GaitJson(const Model& model, const std::vector<double>& time, const std::ve
   GaitTracks tracks;
   std::string why;
   const bool have_tracks = GaitTracksFromModel(model, time, X, &tracks, &why);
-  if (data && !data->events.empty()) {
-    for (int s = 0; s < 2; ++s) cycles[s] = GaitCyclesFromEvents(data->events, static_cast<GaitSide>(s), t0, t1);
+  if (!events.empty()) {
+    for (int s = 0; s < 2; ++s) cycles[s] = GaitCyclesFromEvents(events, static_cast<GaitSide>(s), t0, t1);
     if (!cycles[0].empty() || !cycles[1].empty()) source = "events";
     else notes.push_back("the recording's events give no whole gait cycle (foot strike to foot strike) within the tracked frames");
   }
@@ -573,9 +581,9 @@ json BuildReportData(const ReportInput& in) {
     notes.push_back(fmt::format("only the frames from {} to {} s of the run (--time-range); the summary's figures are the whole run's",
                                 time.front(), time.back()));
   }
-  json time_json = json::array();
+  json time_json = ArrayFor(nf);
   for (double t : time) time_json.push_back(Round(t, 1e6));
-  out["time_s"] = time_json;
+  out["time_s"] = std::move(time_json);
 
   // Measurements, matched to the run's frames by time (the run may have resampled); with
   // --lowpass also the raw ones, read again from the file.
@@ -692,13 +700,27 @@ json BuildReportData(const ReportInput& in) {
     measured_q.push_back(mq.empty() ? json(nullptr) : std::move(mq));
   }
   if (raw) out["motion"]["raw_measured_sensors"] = std::move(raw_measured);
-  out["motion"].update({{"frame_step", step},
-                   {"segment_poses", seg_poses},
-                   {"segment_on_parent_joint", on_joint},
-                   {"measured_sensors", measured},
-                   {"measured_sensor_quats", measured_q},
-                   {"bounds_m", json::array({Round(lo.x(), kMetre), Round(lo.y(), kMetre), Round(lo.z(), kMetre), Round(hi.x(), kMetre),
-                                             Round(hi.y(), kMetre), Round(hi.z(), kMetre)})}});
+  // What later parts need of the measurements; then they are let go (a 1-hour trial's
+  // are hundreds of MB).
+  std::vector<json> lowpass_shift(nsen);
+  for (std::size_t s = 0; s < nsen; ++s) {
+    if (raw && data && data_column[s] >= 0 && MeasuresPosition(model.sensors()[s].kind)) {
+      lowpass_shift[s] = LowpassShift(*data, *raw, data_column[s], data_frame, raw_frame);
+    }
+  }
+  const std::vector<TrialEvent> events = data ? data->events : std::vector<TrialEvent>{};
+  data = nullptr;
+  read.reset();
+  raw.reset();
+  // Moved, not copied (an initializer list would copy): long series are large.
+  json& motion = out["motion"];
+  motion["frame_step"] = step;
+  motion["segment_poses"] = std::move(seg_poses);
+  motion["segment_on_parent_joint"] = std::move(on_joint);
+  motion["measured_sensors"] = std::move(measured);
+  motion["measured_sensor_quats"] = std::move(measured_q);
+  motion["bounds_m"] = json::array({Round(lo.x(), kMetre), Round(lo.y(), kMetre), Round(lo.z(), kMetre), Round(hi.x(), kMetre),
+                                    Round(hi.y(), kMetre), Round(hi.z(), kMetre)});
 
   // Joint angles, and the reference at the same times (unwrapped onto the run's branch so
   // that the curves overlay; the page plots the difference).
@@ -735,7 +757,7 @@ json BuildReportData(const ReportInput& in) {
     const bool angle = !IsTranslation(label);
     const double scale = angle && !mot.in_degrees ? kDegPerRad : 1.0;
     units.push_back(angle ? "deg" : "m");
-    json values = json::array();
+    json values = ArrayFor(nf);
     std::vector<double> mine(nf);
     for (std::size_t f = 0; f < nf; ++f) {
       mine[f] = mot.values(static_cast<Eigen::Index>(f), c) * scale;
@@ -750,7 +772,7 @@ json BuildReportData(const ReportInput& in) {
     }
     ++ref_columns;
     const double rscale = angle && !ref->in_degrees ? kDegPerRad : 1.0;
-    json r = json::array();
+    json r = ArrayFor(nf);
     for (std::size_t f = 0; f < nf; ++f) {
       std::optional<double> v = Interpolate(*ref, rc, time[f]);
       if (v && angle) *v = *v * rscale + 360.0 * std::round((mine[f] - *v * rscale) / 360.0);
@@ -759,13 +781,14 @@ json BuildReportData(const ReportInput& in) {
     ref_values.push_back(std::move(r));
   }
   if (ref && ref_columns == 0) notes.push_back("the reference " + ref_path.string() + " has none of the model's coordinates");
-  out["angles"] = {{"labels", labels}, {"units", units}, {"values", angle_values}};
+  out["angles"] = {{"labels", labels}, {"units", units}};
+  out["angles"]["values"] = std::move(angle_values);
   if (ref && ref_columns > 0) {
-    out["angles"]["reference"] = ref_values;
+    out["angles"]["reference"] = std::move(ref_values);
     out["reference_path"] = ref_path.string();
   }
 
-  if (json gait = GaitJson(model, time, X, data, angle_series, notes); !gait.is_null()) out["gait"] = std::move(gait);
+  if (json gait = GaitJson(model, time, X, events, angle_series, notes); !gait.is_null()) out["gait"] = std::move(gait);
   if (!in.normal.empty()) {
     out["normal"] = NormalJson(in.normal, kCyclePoints);  // asked for: its errors are the caller's
     if (!out.contains("gait")) notes.push_back("the normative band is not shown: the trial has no whole gait cycle");
@@ -786,7 +809,7 @@ json BuildReportData(const ReportInput& in) {
     int missing = 0;
     for (const auto& [col, key, factor, unit] : {std::tuple{pc, "position_mm", 1e3, "mm"}, std::tuple{oc, "orientation_deg", 1.0, "deg"}}) {
       if (col < 0) continue;
-      json series = json::array();
+      json series = ArrayFor(nf);
       double sum = 0.0, max = 0.0;
       int n = 0;
       for (std::size_t f = 0; f < nf; ++f) {
@@ -812,13 +835,13 @@ json BuildReportData(const ReportInput& in) {
       }
     }
     e["missing_frames"] = missing;
-    if (raw && data && data_column[s] >= 0 && MeasuresPosition(sensor.kind)) e["lowpass_shift_mm"] = LowpassShift(*data, *raw, data_column[s], data_frame, raw_frame);
+    if (!lowpass_shift[s].is_null()) e["lowpass_shift_mm"] = std::move(lowpass_shift[s]);
     if (summary.contains("sensors") && summary["sensors"].contains(sensor.name)) {
       e["downweighted_frames"] = summary["sensors"][sensor.name].value("downweighted_frames", 0);
     }
     sensor_errors.push_back(std::move(e));
   }
-  out["sensor_errors"] = sensor_errors;
+  out["sensor_errors"] = std::move(sensor_errors);
 
   // Per-frame diagnostics: every column of frames.csv; text columns (termination) as codes.
   Csv frames = ReadCsv(dir / "frames.csv");
@@ -827,7 +850,7 @@ json BuildReportData(const ReportInput& in) {
   for (std::size_t c = 1; c < frames.header.size(); ++c) {
     const std::string& name = frames.header[c];
     if (!frames.IsText(c)) {
-      json series = json::array();
+      json series = ArrayFor(nf);
       const bool metres = name.ends_with("_m");
       for (std::size_t f = 0; f < nf; ++f) {
         const auto v = frames.Number(f, static_cast<int>(c));
@@ -836,7 +859,7 @@ json BuildReportData(const ReportInput& in) {
       fj[metres ? name.substr(0, name.size() - 2) + "_mm" : name] = series;
     } else {
       std::vector<std::string> names;
-      json codes = json::array();
+      json codes = ArrayFor(nf);
       for (std::size_t f = 0; f < nf; ++f) {
         const std::string& v = frames.text[c][f];
         auto it = std::find(names.begin(), names.end(), v);
@@ -847,7 +870,7 @@ json BuildReportData(const ReportInput& in) {
     }
   }
   fj["missing_sensors"] = missing_per_frame;
-  out["frames"] = fj;
+  out["frames"] = std::move(fj);
 
   // Calibration: shown when the calibration module wrote its file here.
   if (fs::exists(dir / "calibration.json")) {
