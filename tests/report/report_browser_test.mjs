@@ -203,10 +203,10 @@ async function checkCommon(name, file, data, bounds = null) {
   check(paintMs < 2000, `${name}: shows its content within 2 s`, `${Math.round(paintMs)} ms`);
   check(readyMs < 8000, `${name}: ready in time`, `${Math.round(readyMs)} ms`);
   check(drawnMs < 30000, `${name}: draws every plot in time`, `${Math.round(drawnMs)} ms`);
-  // The long trials' bounds are for a quiet machine. This test runs beside other builds
-  // and tests on 2 shared cores, where the 10-minute and 1-hour walks were measured 2 to
-  // 2.5 times slower (load 6-8) than on a quiet one: asserted with a factor 3, the figure
-  // printed (the `timing` lines) for docs/report.md.
+  // The long trials' bounds (2 s, 5 s) are for a quiet machine. This test runs beside
+  // other builds and tests on 2 shared cores: at load 5 to 8 the 10-minute and 1-hour
+  // walks were ready in 2.7-3.6 s and 5.9-10.8 s, so the bound asserted is 3 times the
+  // target, and the figure is printed (the `timing` lines) for docs/report.md.
   if (bounds) {
     check(readyMs < 3 * bounds.readyMs, `${name}: ready within ${bounds.readyMs / 1000} s (asserted: 3 × that, for a loaded machine)`,
       `${Math.round(readyMs)} ms`);

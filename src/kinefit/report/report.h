@@ -20,10 +20,10 @@
 
 namespace kinefit {
 
-// The most frames a report draws: 1 hour at 100 Hz. Beyond 36 000 frames the 3D view's
-// motion is decimated and the plots keep every frame (docs/report.md, "Size and speed"),
-// so a page costs about 110 B per frame, and 360 000 frames stay near 40 MB.
-inline constexpr std::size_t kMaxReportFrames = 360'000;
+// The most frames a report draws: over an hour at 100 Hz (360 001 frames). Beyond
+// ReportInput::max_motion_frames the 3D view's motion is decimated and the plots keep
+// every frame, so the page grows by about 50 B per frame (docs/report.md, "Size and speed").
+inline constexpr std::size_t kMaxReportFrames = 400'000;
 
 struct ReportInput {
   std::filesystem::path dir;        // a tracking run's output directory (summary.json, ...)
@@ -39,10 +39,10 @@ struct ReportInput {
   // An existing report at `out` that shows something this one cannot (measured sensors
   // when the data file is gone, a reference, ...) is kept: WriteReport throws InputError.
   bool keep_better_report = false;
-  // The most frames the 3D view's motion holds (12 min at 50 Hz); a longer trial's motion
-  // is stored every ceil(frames / max)-th frame, its plots at every frame. The measured
-  // markers are the costliest part of a frame (their noise does not compress).
-  std::size_t max_motion_frames = 36'000;
+  // The most frames the 3D view's motion holds (12 min at 50 Hz, both ends); a longer
+  // trial's motion is stored every ceil(frames / max)-th frame, its plots at every frame.
+  // The measured markers are the costliest part of a frame (their noise does not compress).
+  std::size_t max_motion_frames = 36'001;
 };
 
 struct ReportResult {

@@ -250,8 +250,8 @@ std::vector<std::vector<Pose>> ReadSegmentPoses(const fs::path& path, const Mode
   KeepRows(poses, *window);
   const std::size_t nf = poses.rows();
   if (nf > kMaxReportFrames) {
-    throw InputError::InFile(poses.file, fmt::format("has {} frames; a report draws at most {} (its page would pass 20 MB): "
-                                                     "track a shorter part of the trial (--time-range), or a lower --rate",
+    throw InputError::InFile(poses.file, fmt::format("has {} frames; a report draws at most {} (over an hour at 100 Hz): "
+                                                     "draw a part of it (--time-range), or track at a lower --rate",
                                                      nf, kMaxReportFrames));
   }
   const std::size_t nseg = model.segments().size();
