@@ -743,3 +743,35 @@ TEST(ReportData, LowpassRunsShowRawAndFilteredMarkers) {
 
 }  // namespace
 }  // namespace kinefit
+
+namespace kinefit {
+namespace {
+
+// The contract with a caller that streams its measurements (ReportInput::measurements
+// null): the report reads ReportInput::data itself, even when summary.json names none.
+TEST(ReportData, ReadsTheMeasurementsItselfWithoutTheCallers) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {{"LThigh1", 1.0, 1.4}});
+  json summary = json::parse(ReadFile(r.ik_dir / "summary.json"));
+  summary.erase("data");
+  WriteFileAtomic(r.ik_dir / "summary.json", summary.dump(1));
+  ReportInput in;
+  in.dir = r.ik_dir;
+  in.model = r.model;
+  in.data = r.data_dir;
+  ASSERT_EQ(in.measurements, nullptr);
+  const json d = BuildReportData(in);
+  EXPECT_EQ(d["data_path"], r.data_dir.string());
+  for (std::size_t s = 0; s < r.model.sensors().size(); ++s) {
+    const json& m = d["motion"]["measured_sensors"][s];
+    ASSERT_EQ(m.size(), 3 * r.result.time_s.size()) << r.model.sensors()[s].name;
+    for (std::size_t f = 0; f < r.result.time_s.size(); f += 5) {
+      const Sample& x = r.synth.measurements.at(f, s);
+      ASSERT_EQ(m[3 * f].is_null(), !x.valid());
+      if (x.valid()) EXPECT_LT((Point(m, f) - x.p_world).norm(), 1e-4) << r.model.sensors()[s].name << " frame " << f;
+    }
+  }
+  EXPECT_TRUE(d["angles"].contains("reference")) << "truth.mot beside the given data";
+}
+
+}  // namespace
+}  // namespace kinefit
