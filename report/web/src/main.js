@@ -91,11 +91,13 @@ async function main() {
   const tBuilt = performance.now();
 
   // The text and tables are on the page now; after their first paint, the 3D view and
-  // then the plots are drawn.
+  // then the plots on the screen are drawn (the page is then ready), the others after.
   requestAnimationFrame(() =>
     setTimeout(guarded(() => {
       const view = createView(viewBox, data, timeline);
+      const tView = performance.now();
       plots.build(guarded(() => {
+        const tPlots = performance.now();
         if (gait) gait.draw();
         window.kinefitReport = {
           gait: gait ? gait.probe() : null,
@@ -115,10 +117,14 @@ async function main() {
           readyMs: performance.now(), // since navigation started
           scriptMs: performance.now() - t0,
           // Where the time went (ms since navigation): data parsed, unpacked, page built.
-          stages: { parsed: tParsed, unpacked: tUnpacked, built: tBuilt },
+          stages: { parsed: tParsed, unpacked: tUnpacked, built: tBuilt, view: tView, plots: tPlots },
         };
         document.body.dataset.ready = '1';
-      }));
+      }), () => {
+        // Every plot drawn, also those below the screen (drawn in the background).
+        window.kinefitReport.drawnMs = performance.now();
+        document.body.dataset.drawn = '1';
+      });
     }), 0),
   );
 }
@@ -149,6 +155,9 @@ function sensorSection(parent, data, plots) {
   sec.append(
     el('p', { class: 'note' }, 'Distance between each measured sensor and its body sensor on the model (position, mm) and the angle between their orientations (deg), over the frames where the sensor had a sample. Shaded: that sensor\u2019s dropouts.'),
   );
+  if (data.lowpass_hz) {
+    sec.append(el('p', { class: 'note' }, `The markers were low-pass filtered at ${data.lowpass_hz} Hz before tracking (--lowpass): the errors are from the filtered markers, and \u201clow-pass shift\u201d is how far the filter moved each one from its raw position. The 3D view shows the raw markers in grey.`));
+  }
   sec.append(sensorTable(data));
   const worst = largestErrorTables(data);
   if (worst) sec.append(worst);
@@ -160,6 +169,7 @@ function sensorSection(parent, data, plots) {
     if (e.orientation_deg) {
       series.push({ label: 'orientation deg', values: e.orientation_deg, color: PALETTE[1], scale: e.position_mm ? 'y2' : 'y' });
     }
+    if (e.lowpass_shift_mm) series.push({ label: 'low-pass shift mm', values: e.lowpass_shift_mm, color: PALETTE[3] });
     const missing = (e.position_mm ?? e.orientation_deg).map((v, f) => v === null && (e.orientation_deg ?? e.position_mm)[f] === null);
     plots.add({
       container: grid,
