@@ -6,7 +6,7 @@
 # Pinned to CPU 0; each generated TRC and its outputs are deleted after its run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-kinefit=build/release/apps/kinefit/kinefit
+kinefit=${KINEFIT:-build/release/apps/kinefit/kinefit}  # KINEFIT=another build's binary (a base to compare with)
 work=$(mktemp -d "${TMPDIR:-/tmp}/kinefit_stream_bench.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 "$kinefit" synth --model lower-limb --sensors v1-markers --motion walk --rate 100 --noise-mm 1 -o "$work/walk" >/dev/null

@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 
@@ -10,6 +11,9 @@
 #include "kinefit/math/units.h"
 #include "kinefit/results/outputs.h"
 #include "kinefit/results/sinks.h"
+#include "kinefit/ik/trial_stream.h"
+#include "kinefit/io/trc_reader.h"
+#include "kinefit/motion/measurement_blocks.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/kinematics/state.h"
 #include "kinefit/model/model_file.h"
@@ -56,22 +60,73 @@ std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& mode
 }
 }  // namespace
 
+namespace {
+// A trial `ik` can track as it reads it (docs/scale.md, "Streaming"): a TRC without the
+// options that need the whole trial at once (a sensor map may place sensors from it,
+// --rate resamples, --time-range crops, --lowpass filters forwards and backwards).
+bool Streamable(const IkArgs& a) {
+  const std::filesystem::path p(a.data);
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::error_code ec;
+  return ext == ".trc" && std::filesystem::is_regular_file(p, ec) && a.map.empty() && a.rate_hz == 0.0 &&
+         a.time_range_s.empty() && a.lowpass_hz == 0.0;
+}
+
+// The trial as `ik` tracks it: read whole (`data`) or in blocks (`blocks`, scanned).
+struct IkTrial {
+  TrackingInputs in;
+  TrackingOptions options;
+  std::vector<std::string> notes;
+  std::unique_ptr<FrameBlocks> blocks;
+  std::optional<ScannedTrial> scan;
+};
+
+IkTrial ReadWhole(const IkArgs& a, Model loaded) {
+  std::vector<std::string> notes;
+  Measurements raw = LoadMeasurements(a.data, &notes);
+  IkTrial t;
+  t.in = PrepareTrackingInputs(std::move(loaded), std::move(raw), a.map, a.locks);
+  t.notes = std::move(notes);
+  t.notes.insert(t.notes.end(), t.in.notes.begin(), t.in.notes.end());
+  Measurements& data = t.in.data;
+  CheckOutputNames(t.in.model);
+  if (!a.time_range_s.empty()) data = CropToTimeRange(data, a.time_range_s.at(0), a.time_range_s.at(1));
+  if (a.lowpass_hz > 0.0) t.notes.push_back(LowpassMarkers(data, a.lowpass_hz));
+  t.options = MakeTrackingOptions(a, t.in.model);
+  return t;
+}
+
+// Reads the TRC twice before tracking (ScanTrial); nullopt when only ReadTrc can read it.
+std::optional<IkTrial> ReadInBlocks(const IkArgs& a, const Model& loaded) {
+  IkTrial t;
+  t.blocks = OpenTrcBlocks(a.data);
+  Measurements sensors = t.blocks->sensors();
+  t.in = PrepareTrackingInputs(loaded, std::move(sensors), a.map, a.locks);
+  CheckOutputNames(t.in.model);
+  t.options = MakeTrackingOptions(a, t.in.model);
+  try {
+    t.scan = ScanTrial(t.in.model, *t.blocks, t.options);
+  } catch (const io::TrcNeedsWholeFile&) {
+    return std::nullopt;
+  }
+  t.notes = t.blocks->Warnings();
+  t.notes.insert(t.notes.end(), t.in.notes.begin(), t.in.notes.end());
+  return t;
+}
+}  // namespace
+
 IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::path& dir, bool print) {
   Stage reading("reading the model and the measurements");
   Model loaded = opensim::LoadAnyModel(a.model, a.sensors);
-  std::vector<std::string> notes;
-  Measurements raw = LoadMeasurements(a.data, &notes);
-  TrackingInputs in = PrepareTrackingInputs(std::move(loaded), std::move(raw), a.map, a.locks);
-  notes.insert(notes.end(), in.notes.begin(), in.notes.end());
-  const Model& model = in.model;
-  Measurements& data = in.data;  // cropped and filtered below when asked
+  std::optional<IkTrial> trial;
+  if (Streamable(a)) trial = ReadInBlocks(a, loaded);
+  if (!trial) trial = ReadWhole(a, std::move(loaded));
+  const Model& model = trial->in.model;
   // written beside the outputs when the map gave the model its sensors
-  const std::string model_yaml = in.sensors_from_map ? ModelToYaml(model, "the model kinefit ik used: sensors from map " + in.map_source) : "";
-  CheckOutputNames(model);
-  if (!a.time_range_s.empty()) data = CropToTimeRange(data, a.time_range_s.at(0), a.time_range_s.at(1));
-  if (a.lowpass_hz > 0.0) notes.push_back(LowpassMarkers(data, a.lowpass_hz));
-  if (print) for (const auto& n : notes) fmt::print("note: {}\n", n);
-  const TrackingOptions o = MakeTrackingOptions(a, model);
+  const std::string model_yaml = trial->in.sensors_from_map ? ModelToYaml(model, "the model kinefit ik used: sensors from map " + trial->in.map_source) : "";
+  if (print) for (const auto& n : trial->notes) fmt::print("note: {}\n", n);
+  const TrackingOptions& o = trial->options;
 
   std::filesystem::path reference;
   const std::optional<io::NumericTable> reference_table = ReadReference(a, model, &reference);
@@ -86,7 +141,9 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
   Stage solving("solving the frames and writing the outputs");
   StreamedRun streamed = [&] {
     const StopOnSignals stop;  // SIGINT, SIGTERM: stop at the frame, write the frames so far
-    return TrackToFiles(dir, model, data, o, info, reference_table ? &*reference_table : nullptr, stop.flag());
+    const io::NumericTable* ref = reference_table ? &*reference_table : nullptr;
+    if (trial->scan) return TrackToFiles(dir, model, *trial->blocks, *trial->scan, o, info, ref, stop.flag());
+    return TrackToFiles(dir, model, trial->in.data, o, info, ref, stop.flag());
   }();
   IkRun run{model, std::move(streamed.summary), std::move(streamed.info), std::move(streamed.truth)};
   const AngleErrors* truth = run.truth ? &*run.truth : nullptr;
@@ -100,7 +157,8 @@ IkRun TrackInto(const IkArgs& a, const OutputSet& set, const std::filesystem::pa
     }
   } else if (!a.no_report && !run.result.interrupted) {
     Stage report("writing the report");
-    const ReportResult r = WriteRunReport(a, dir, model, data, reference);
+    // A streamed run holds no measurements: the report reads what it needs itself.
+    const ReportResult r = WriteRunReport(a, dir, model, trial->scan ? nullptr : &trial->in.data, reference);
     if (print) {
       for (const auto& n : r.notes) fmt::print("report: {}\n", n);
       fmt::print("report: {} ({:.0f} KiB)\n", set.FinalPath(r.path).string(), static_cast<double>(r.bytes) / 1024.0);

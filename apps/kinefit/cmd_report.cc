@@ -18,13 +18,13 @@ void PrintResult(const ReportResult& r) {
 }
 }  // namespace
 
-ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements& data,
+ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements* data,
                             const std::filesystem::path& reference) {
   ReportInput in;
   in.dir = dir;
   in.model = model;
   in.data = a.data;
-  in.measurements = &data;
+  in.measurements = data;
   in.reference = reference;
   return WriteReport(in);
 }

@@ -79,7 +79,9 @@ void RunCalibrateAndTrack(RunArgs& a);
 // The same into `dir`, a directory of `set` (demo writes its data beside).
 void RunCalibrateAndTrackInto(RunArgs& a, const OutputSet& set, const std::filesystem::path& dir);
 // Writes dir/report.html for a run whose outputs were just written there (cmd_report.cc).
-ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements& data,
+// `data`: the measurements as the run saw them; nullptr (a streamed run) lets the report
+// read what it needs from a.data.
+ReportResult WriteRunReport(const IkArgs& a, const std::filesystem::path& dir, const Model& model, const Measurements* data,
                             const std::filesystem::path& reference);
 
 // Exit codes (the table in the README and docs/reliability.md).

@@ -7,6 +7,11 @@
 #include <sstream>
 
 #include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
+#include "kinefit/ik/trial_stream.h"
+#include "kinefit/io/trc.h"
+#include "kinefit/motion/lab_files.h"
+#include "kinefit/motion/measurement_blocks.h"
 #include "kinefit/io/sto.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/synth/synth.h"
@@ -138,6 +143,54 @@ TEST(TrackingSink, AStopFlagEndsTheRunWithAFlaggedCompleteResult) {
   EXPECT_EQ(j["frames"], 0);
   EXPECT_NE(j["warnings"].dump().find("interrupted by a signal after 0 of"), std::string::npos) << j["warnings"].dump();
   EXPECT_NE(ReadFile(dir / "joint_angles.mot").find("\nnRows=0\n"), std::string::npos);
+}
+
+// `kinefit ik` on a TRC reads it in blocks (ik/trial_stream.h): the outputs are those of
+// the whole trial read at once, with gaps filled across block boundaries, a gap too long
+// to fill, a sensor without data and the checks' frames picked from passes over the file.
+TEST(TrackingSink, ATrcTrackedInBlocksGivesTheOutputsOfTheWholeTrial) {
+  Trial t;
+  const std::string unfilled = t.model.sensors()[3].name, empty = t.model.sensors()[7].name;
+  for (std::size_t f = 0; f < t.data.measurements.num_frames(); ++f) {
+    const double time = t.data.measurements.time_s[f];
+    if (time >= 1.0 && time <= 1.6) t.data.measurements.at(f, 3).quality = 0.0;  // 0.6 s: not filled
+    t.data.measurements.at(f, 7).quality = 0.0;
+  }
+  const std::filesystem::path dir = testing::ScratchDir(), trc = dir / "trial.trc";
+  io::WriteTrc(trc, MarkerTableFromMeasurements(t.data.measurements), "mm");
+  TrackingOptions o;
+  o.max_gap_fill_s = 0.25;  // fills RLowerLeg2's 0.2 s dropout (10 frames at 50 Hz) across blocks of 7
+  o.allow_underdetermined = true;
+  std::vector<std::string> notes;
+  const Measurements whole_data = LoadMeasurements(trc, &notes);
+  const StreamedRun whole = TrackToFiles(dir / "whole", t.model, whole_data, o, Info(), &t.truth);
+  const std::unique_ptr<FrameBlocks> blocks = OpenTrcBlocks(trc, 7);
+  const ScannedTrial scan = ScanTrial(t.model, *blocks, o);
+  EXPECT_EQ(blocks->Warnings(), notes);
+  EXPECT_EQ(scan.frames, whole_data.num_frames());
+  ASSERT_EQ(scan.warnings.size(), 1u);
+  EXPECT_NE(scan.warnings[0].find(empty), std::string::npos);
+  const StreamedRun streamed = TrackToFiles(dir / "streamed", t.model, *blocks, scan, o, Info(), &t.truth);
+
+  int filled = 0;
+  const std::string frames_csv = ReadFile(dir / "whole" / "frames.csv");
+  for (const std::string_view line : SplitEach(frames_csv, '\n')) {
+    const std::vector<std::string_view> cells = SplitEach(line, ',');
+    filled += cells.size() == 16 && cells[14] == "1";  // gap_filled
+  }
+  EXPECT_GT(filled, 5) << "the 0.2 s dropout is filled";
+  EXPECT_EQ(streamed.summary.warnings, whole.summary.warnings);
+  EXPECT_EQ(streamed.info.duration_s, whole.info.duration_s);
+  ASSERT_TRUE(streamed.truth && whole.truth);
+  EXPECT_EQ(streamed.truth->rms_deg, whole.truth->rms_deg);
+  for (const char* name : {"joint_angles.mot", "joint_angles.csv", "segment_poses.csv", "sensor_errors.csv"}) {
+    const std::string a = ReadFile(dir / "streamed" / name), b = ReadFile(dir / "whole" / name);
+    EXPECT_GT(a.size(), 1000u) << name;
+    EXPECT_TRUE(a == b) << name << " differs";
+  }
+  EXPECT_EQ(WithoutSolveTime(ReadFile(dir / "streamed" / "frames.csv")), WithoutSolveTime(ReadFile(dir / "whole" / "frames.csv")));
+  EXPECT_EQ(WithoutTimes(nlohmann::json::parse(ReadFile(dir / "streamed" / "summary.json"))),
+            WithoutTimes(nlohmann::json::parse(ReadFile(dir / "whole" / "summary.json"))));
 }
 
 }  // namespace

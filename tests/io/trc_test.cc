@@ -6,6 +6,10 @@
 #include <limits>
 
 #include "io/io_test_util.h"
+#include "kinefit/common/error.h"
+#include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
+#include "kinefit/io/trc_reader.h"
 
 namespace kinefit::io {
 namespace {
@@ -353,6 +357,128 @@ TEST(TrcSharedData, OpenSimWalking2Reference) {
   EXPECT_EQ(t.marker_names.front(), "RTH1");
   EXPECT_EQ(t.marker_names.back(), "RKJC");
   EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+// TrcReader (trc_reader.h) reads what ParseTrc reads, in blocks of any size: the same
+// rows, warnings and error lines, across line breaks that straddle its 1 MiB reads.
+MarkerTable ReadInBlocks(const std::filesystem::path& path, std::size_t frames_per_block, std::vector<std::string>* warnings) {
+  TrcReader reader(path);
+  MarkerTable all = reader.header(), rows;
+  std::vector<double> xyz;
+  while (reader.Next(rows, frames_per_block)) {
+    EXPECT_LE(rows.time_s.size(), frames_per_block);
+    all.time_s.insert(all.time_s.end(), rows.time_s.begin(), rows.time_s.end());
+    all.frame_numbers.insert(all.frame_numbers.end(), rows.frame_numbers.begin(), rows.frame_numbers.end());
+    for (Eigen::Index r = 0; r < rows.xyz_m.rows(); ++r) {
+      for (Eigen::Index c = 0; c < rows.xyz_m.cols(); ++c) xyz.push_back(rows.xyz_m(r, c));
+    }
+  }
+  all.xyz_m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      xyz.data(), static_cast<Eigen::Index>(all.time_s.size()), 3 * all.num_markers());
+  *warnings = reader.warnings();
+  return all;
+}
+
+void ExpectSameTable(const MarkerTable& a, const MarkerTable& b) {
+  EXPECT_EQ(a.marker_names, b.marker_names);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.frame_numbers, b.frame_numbers);
+  ASSERT_EQ(a.xyz_m.rows(), b.xyz_m.rows());
+  ASSERT_EQ(a.xyz_m.cols(), b.xyz_m.cols());
+  for (Eigen::Index r = 0; r < a.xyz_m.rows(); ++r) {
+    for (Eigen::Index c = 0; c < a.xyz_m.cols(); ++c) {
+      const double x = a.xyz_m(r, c), y = b.xyz_m(r, c);
+      ASSERT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << r << "," << c;
+    }
+  }
+}
+
+TEST(TrcReader, BlocksGiveTheRowsAndWarningsOfTheWholeFile) {
+  // 2,500 frames of 15 markers (~1.6 MB: line breaks fall across the reader's 1 MiB reads),
+  // a missing marker, a partial one, a short row, a wrong NumFrames.
+  MarkerTable t;
+  t.data_rate_hz = t.camera_rate_hz = t.orig_data_rate_hz = 100.0;
+  for (int m = 0; m < 15; ++m) t.marker_names.push_back("M" + std::to_string(m));
+  const int n = 2500;
+  t.xyz_m.resize(n, 45);
+  for (int f = 0; f < n; ++f) {
+    t.time_s.push_back(f / 100.0);
+    for (int c = 0; c < 45; ++c) t.xyz_m(f, c) = 0.1 + 0.001 * std::sin(0.01 * f + c);
+  }
+  t.xyz_m.block(100, 3, 50, 3).setConstant(std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::string> lines;
+  {
+    const std::string formatted = FormatTrc(t, "mm", "test.trc");
+    for (const std::string_view l : SplitEach(formatted, '\n')) lines.emplace_back(l);
+  }
+  lines[2].replace(lines[2].find("\t2500\t"), 6, "\t2499\t");  // NumFrames off by one
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    for (const std::string_view c : SplitEach(line, '\t')) out.emplace_back(c);
+    return out;
+  };
+  auto join = [](const std::vector<std::string>& c) {
+    std::string out;
+    for (std::size_t k = 0; k < c.size(); ++k) out += (k ? "\t" : "") + c[k];
+    return out;
+  };
+  const std::size_t first_row = 6;  // after the header's 5 lines and a blank one
+  ASSERT_EQ(cells(lines[first_row])[0], "1");
+  std::vector<std::string> partial = cells(lines[first_row + 1200]);
+  partial[2] = "";  // marker M0 without its X
+  lines[first_row + 1200] = join(partial);
+  std::vector<std::string> cut = cells(lines[first_row + 2000]);
+  cut.resize(20);  // ends before the last markers
+  lines[first_row + 2000] = join(cut);
+  std::string text;
+  for (const std::string& l : lines) text += l + "\n";
+  const std::filesystem::path dir = ScratchDir();
+  for (const std::string eol : {"\n", "\r\n", "\r"}) {
+    std::string e = "\xEF\xBB\xBF";
+    for (char c : text) e += c == '\n' ? eol : std::string(1, c);
+    const std::filesystem::path path = dir / "blocks.trc";
+    WriteFileAtomic(path, e);
+    const MarkerTable whole = ParseTrc(e, path.string());
+    ASSERT_EQ(whole.num_frames(), n);
+    ASSERT_FALSE(whole.warnings.empty());
+    for (std::size_t block : {std::size_t(1), std::size_t(7), std::size_t(4096)}) {
+      std::vector<std::string> warnings;
+      const MarkerTable blocks = ReadInBlocks(path, block, &warnings);
+      ExpectSameTable(blocks, whole);
+      EXPECT_EQ(warnings, whole.warnings) << "block " << block;
+    }
+  }
+}
+
+TEST(TrcReader, ABadRowIsReportedAtItsLine) {
+  const std::string text = kTwoMarkers + "1\t0.00\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\tx\t3\t4\t5\t6\n";
+  const std::filesystem::path path = ScratchDir() / "bad.trc";
+  WriteFileAtomic(path, text);
+  std::string whole_error, block_error;
+  try {
+    ParseTrc(text, path.string());
+  } catch (const InputError& e) {
+    whole_error = e.what();
+  }
+  TrcReader reader(path);
+  MarkerTable rows;
+  try {
+    while (reader.Next(rows, 1)) {}
+  } catch (const InputError& e) {
+    block_error = e.what();
+  }
+  EXPECT_NE(whole_error.find(":7:"), std::string::npos) << whole_error;
+  EXPECT_EQ(block_error, whole_error);
+}
+
+TEST(TrcReader, ARowWiderThanTheNamesNeedsTheWholeFile) {
+  const std::string text = kTwoMarkers + "1\t0.00\t1\t2\t3\t4\t5\t6\t7\t8\t9\n";
+  const std::filesystem::path path = ScratchDir() / "wide.trc";
+  WriteFileAtomic(path, text);
+  EXPECT_EQ(ParseTrc(text, path.string()).num_markers(), 3);  // ReadTrc names the third
+  TrcReader reader(path);
+  MarkerTable rows;
+  EXPECT_THROW(reader.Next(rows, 10), TrcNeedsWholeFile);
 }
 
 }  // namespace

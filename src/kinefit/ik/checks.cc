@@ -18,7 +18,7 @@ constexpr std::size_t kMaxCheckedFrames = 200;
 
 std::vector<std::size_t> CheckedFrames(std::size_t num_frames) {
   std::vector<std::size_t> out;
-  const std::size_t step = std::max<std::size_t>(1, num_frames / kMaxCheckedFrames);
+  const std::size_t step = CheckedFrameStride(num_frames);
   for (std::size_t f = 0; f < num_frames; f += step) out.push_back(f);
   return out;
 }
@@ -71,6 +71,8 @@ std::string LikelyUnits(double ratio) {
 }
 
 }  // namespace
+
+std::size_t CheckedFrameStride(std::size_t num_frames) { return std::max<std::size_t>(1, num_frames / kMaxCheckedFrames); }
 
 double MarkerSpreadRatio(const Model& model, const Measurements& m) {
   const std::vector<Vec3> reference = ReferencePositions(model);

@@ -14,6 +14,11 @@
 
 namespace kinefit {
 
+// The checks below look at frames 0, k, 2k, ... with k this stride (at most about 200
+// frames: the trial's typical posture, not every frame). Given exactly those frames they
+// look at every one of them (fewer than 400), which lets a streamed run collect them.
+std::size_t CheckedFrameStride(std::size_t num_frames);
+
 // The data's scale against the model's: the median over frames of the markers' RMS
 // distance from their centroid, divided by the same for the model's reference posture
 // (same markers). 0 when no frame has 3 position samples the model also places.

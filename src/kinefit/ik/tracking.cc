@@ -8,6 +8,7 @@
 #include "kinefit/common/text.h"
 #include "kinefit/ik/checks.h"
 #include "kinefit/ik/tracker.h"
+#include "kinefit/ik/trial_stream.h"
 #include "kinefit/kinematics/forward_kinematics.h"
 #include "kinefit/kinematics/observability.h"
 #include "kinefit/math/resample.h"
@@ -35,38 +36,27 @@ void TrackingOptions::Validate() const {
 
 namespace {
 
-Sample Interpolate(const Sample& a, const Sample& b, double t) {
-  Sample s;
-  s.quality = std::min(a.quality, b.quality);
-  s.p_world = (1.0 - t) * a.p_world + t * b.p_world;
-  s.R_world = Slerp(a.R_world, b.R_world, t);
-  return s;
-}
-
-void FillGaps(Measurements& m, double max_gap_s, double quality, std::vector<bool>* filled) {
-  const std::size_t nf = m.num_frames();
-  for (std::size_t s = 0; s < m.num_sensors(); ++s) {
-    std::size_t f = 0;
-    while (f < nf) {
-      if (m.at(f, s).valid()) {
-        ++f;
-        continue;
-      }
-      std::size_t end = f;
-      while (end < nf && !m.at(end, s).valid()) ++end;
-      // [f, end) is a gap; fill only when bounded by valid samples on both sides.
-      if (f > 0 && end < nf && m.time_s[end] - m.time_s[f - 1] <= max_gap_s + 1e-9) {
-        const Sample a = m.at(f - 1, s), b = m.at(end, s);
-        const double t0 = m.time_s[f - 1], t1 = m.time_s[end];
-        for (std::size_t k = f; k < end; ++k) {
-          m.at(k, s) = Interpolate(a, b, (m.time_s[k] - t0) / (t1 - t0));
-          m.at(k, s).quality = quality;
-          if (filled) (*filled)[k] = true;
-        }
-      }
-      f = end;
+// FillGaps over the whole trial: the streamed filler, fed every frame (one implementation).
+void FillGaps(Measurements& m, double max_gap_s, double quality, std::vector<bool>& filled) {
+  GapFiller filler;
+  filler.Reset(m.num_sensors(), max_gap_s, quality);
+  const std::size_t ns = m.num_sensors();
+  std::size_t out = 0;
+  std::vector<Sample> samples;
+  auto take = [&] {
+    double t = 0.0;
+    bool f = false;
+    while (filler.Pop(t, samples, f)) {
+      std::copy(samples.begin(), samples.end(), m.samples.begin() + static_cast<std::ptrdiff_t>(out * ns));
+      filled[out++] = f;
     }
+  };
+  for (std::size_t f = 0; f < m.num_frames(); ++f) {
+    filler.Push(m.time_s[f], std::span<const Sample>(m.samples.data() + f * ns, ns));
+    take();
   }
+  filler.Close();
+  take();
 }
 
 // `in` (at least 2 frames) on the clock of `steps`. Samples interpolate only between two
@@ -85,22 +75,20 @@ Measurements Resample(const Measurements& in, const std::vector<ResampleStep>& s
       const Sample& b = in.at(i + 1, s);
       if (u < 1e-9) out.at(f, s) = a;
       else if (u > 1.0 - 1e-9) out.at(f, s) = b;
-      else if (a.valid() && b.valid()) out.at(f, s) = Interpolate(a, b, u);
+      else if (a.valid() && b.valid()) out.at(f, s) = InterpolateSamples(a, b, u);
       else out.at(f, s) = Sample{0.0, a.p_world, a.R_world};
     }
   }
   return out;
 }
 
+}  // namespace
+
 std::string NoDataWarning(const std::string& sensor) {
   return "sensor '" + sensor + "' has no data: treated as missing in every frame";
 }
 
-}  // namespace
-
-Measurements PrepareMeasurements(const Model& model, const Measurements& data, const TrackingOptions& options,
-                                 std::vector<std::string>* warnings, std::vector<bool>* gap_filled_frames) {
-  if (data.num_frames() == 0) throw InputError("the measurements hold no frames");
+Measurements MapToModel(const Model& model, const Measurements& data) {
   std::vector<std::string> unknown;
   Measurements m = MapSensors(model, data, &unknown);
   if (!unknown.empty()) {
@@ -110,6 +98,13 @@ Measurements PrepareMeasurements(const Model& model, const Measurements& data, c
                                     : "; did you mean " + Join(close, " or ") + "?") +
                      " (give the model's sensor set with --sensors, or a sensor map)");
   }
+  return m;
+}
+
+Measurements PrepareMeasurements(const Model& model, const Measurements& data, const TrackingOptions& options,
+                                 std::vector<std::string>* warnings, std::vector<bool>* gap_filled_frames) {
+  if (data.num_frames() == 0) throw InputError("the measurements hold no frames");
+  Measurements m = MapToModel(model, data);
   for (std::size_t s = 0; s < m.num_sensors(); ++s) {
     bool any = false;
     for (std::size_t f = 0; f < m.num_frames() && !any; ++f) any = m.at(f, s).valid();
@@ -117,7 +112,7 @@ Measurements PrepareMeasurements(const Model& model, const Measurements& data, c
     if (!any && warnings) warnings->push_back(NoDataWarning(m.sensor_names[s]));
   }
   std::vector<bool> filled(m.num_frames(), false);
-  if (options.max_gap_fill_s > 0.0) FillGaps(m, options.max_gap_fill_s, options.gap_fill_quality, &filled);
+  if (options.max_gap_fill_s > 0.0) FillGaps(m, options.max_gap_fill_s, options.gap_fill_quality, filled);
   if (options.rate_hz > 0.0 && m.num_frames() >= 2 && std::abs(options.rate_hz - m.rate_hz()) > 1e-6 * options.rate_hz) {
     const std::vector<ResampleStep> steps = UniformResampling(m.time_s, options.rate_hz);
     Measurements r = Resample(m, steps);
@@ -230,16 +225,11 @@ std::unique_ptr<FrameSolver> MakeSolver(const Model& model, const TrackingOption
   throw InputError("unknown solver");
 }
 
-void CheckTrackable(const Model& model, const Measurements& m, const TrackingOptions& options, Tracker& tracker) {
-  CheckUnits(model, m);
-  if (std::string up = CheckUpAxis(model, m); !up.empty()) tracker.Warn(std::move(up), true);
-  // Observability with every sensor the data ever provide.
-  const std::size_t ns = m.num_sensors();
-  std::vector<bool> ever(ns, false);
-  for (std::size_t f = 0; f < m.num_frames(); ++f) {
-    for (std::size_t s = 0; s < ns; ++s) ever[s] = ever[s] || m.at(f, s).valid();
-  }
-  const ObservabilityReport obs = CheckObservability(model, ever, m.time_s.front());
+namespace {
+// Observability with every sensor the data ever provide.
+void CheckObservable(const Model& model, const std::vector<bool>& ever, double t0_s, const TrackingOptions& options,
+                     Tracker& tracker) {
+  const ObservabilityReport obs = CheckObservability(model, ever, t0_s);
   if (!obs.AllObservable()) {
     std::string msg = "the sensors leave " + std::to_string(obs.num_dof - obs.rank) + " DOF of model '" + model.name() +
                       "' undetermined:";
@@ -249,6 +239,25 @@ void CheckTrackable(const Model& model, const Measurements& m, const TrackingOpt
     }
     tracker.Warn(std::move(msg), false);
   }
+}
+}  // namespace
+
+void CheckTrackable(const Model& model, const Measurements& m, const TrackingOptions& options, Tracker& tracker) {
+  CheckUnits(model, m);
+  if (std::string up = CheckUpAxis(model, m); !up.empty()) tracker.Warn(std::move(up), true);
+  const std::size_t ns = m.num_sensors();
+  std::vector<bool> ever(ns, false);
+  for (std::size_t f = 0; f < m.num_frames(); ++f) {
+    for (std::size_t s = 0; s < ns; ++s) ever[s] = ever[s] || m.at(f, s).valid();
+  }
+  CheckObservable(model, ever, m.time_s.front(), options, tracker);
+}
+
+void CheckTrackable(const Model& model, const ScannedTrial& trial, const TrackingOptions& options, Tracker& tracker) {
+  // trial.checked holds exactly the frames the checks pick from the whole trial.
+  CheckUnits(model, trial.checked);
+  if (std::string up = CheckUpAxis(model, trial.checked); !up.empty()) tracker.Warn(std::move(up), true);
+  CheckObservable(model, trial.ever, trial.first_time_s, options, tracker);
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include "kinefit/common/files.h"
 #include "kinefit/common/text.h"
 #include "kinefit/io/lines.h"
+#include "kinefit/io/trc_reader.h"
 
 namespace kinefit::io {
 
@@ -82,11 +83,21 @@ bool LooksNumeric(std::string_view line) {
 
 }  // namespace
 
-MarkerTable ParseTrc(std::string_view text, const std::string& file) {
-  const std::vector<std::string_view> lines = internal::SplitLines(text);
-  MarkerTable table;
-  auto line_no = [](std::size_t index) { return static_cast<int64_t>(index + 1); };
+namespace {
 
+// What the header says that the rows and the closing warnings need.
+struct TrcHeader {
+  std::size_t data_index = 0;  // the first line that may be a data row
+  std::optional<int64_t> frames, markers;
+  double scale = 1.0;  // metres per unit
+};
+
+// The header lines of `lines` (from the first non-blank one to the optional X1 Y1 Z1 line)
+// into `table`: rates, units, marker names, header warnings. `lines` needs at least the
+// five lines after any leading blank ones (fewer only when the file has no more).
+TrcHeader ParseTrcHeader(const std::vector<std::string_view>& lines, const std::string& file, MarkerTable& table) {
+  auto line_no = [](std::size_t index) { return static_cast<int64_t>(index + 1); };
+  TrcHeader h;
   std::size_t i = 0;
   while (i < lines.size() && IsBlank(lines[i])) ++i;
   if (i == lines.size()) {
@@ -152,8 +163,8 @@ MarkerTable ParseTrc(std::string_view text, const std::string& file) {
   table.data_rate_hz = rate("DataRate");
   table.camera_rate_hz = rate("CameraRate");
   table.orig_data_rate_hz = value_of("OrigDataRate") ? rate("OrigDataRate") : table.data_rate_hz;
-  const std::optional<int64_t> header_frames = count("NumFrames");
-  const std::optional<int64_t> header_markers = count("NumMarkers");
+  h.frames = count("NumFrames");
+  h.markers = count("NumMarkers");
   // OrigDataStartFrame and OrigNumFrames describe the original capture; nothing here
   // depends on them, so they are not checked.
   const std::optional<std::string_view> units = value_of("Units");
@@ -161,8 +172,8 @@ MarkerTable ParseTrc(std::string_view text, const std::string& file) {
     throw InputError::AtLine(file, line_no(key_index),
                              "header has no Units; expected Units mm, cm or m among the header keys");
   }
-  const double scale = MetresPerUnit(*units);
-  if (scale == 0.0) {
+  h.scale = MetresPerUnit(*units);
+  if (h.scale == 0.0) {
     throw InputError::AtLine(file, line_no(value_index),
                              "unknown units " + Quote(*units) + ": expected mm, cm or m");
   }
@@ -184,26 +195,158 @@ MarkerTable ParseTrc(std::string_view text, const std::string& file) {
       if (!name.empty()) table.marker_names.emplace_back(name);
     }
   }
-  std::size_t data_index = names_index + 1;
-  if (data_index < lines.size() && !LooksNumeric(lines[data_index])) {
+  h.data_index = names_index + 1;
+  if (h.data_index < lines.size() && !LooksNumeric(lines[h.data_index])) {
     // The X1 Y1 Z1 ... line: it may reveal markers that have no name.
-    const std::size_t coordinates = SplitAny(lines[data_index], " \t").size();
+    const std::size_t coordinates = SplitAny(lines[h.data_index], " \t").size();
     if (coordinates % 3 != 0) {
       table.warnings.push_back(fmt::format("line {}: {} coordinate labels, not a multiple of 3",
-                                           line_no(data_index), coordinates));
+                                           line_no(h.data_index), coordinates));
     }
     const std::size_t triples = coordinates / 3;
     if (triples > table.marker_names.size()) {
       table.warnings.push_back(fmt::format("line {}: {} coordinate triples but only {} marker names; naming "
                                            "the rest Unlabeled<N>",
-                                           line_no(data_index), triples, table.marker_names.size()));
+                                           line_no(h.data_index), triples, table.marker_names.size()));
       NameUnlabeled(table.marker_names, triples);
     }
-    ++data_index;
+    ++h.data_index;
   }
+  return h;
+}
+
+// The data rows, one at a time, with the counts the closing warnings report.
+class TrcRows {
+ public:
+  TrcRows(const std::string& file, const TrcHeader& header, std::size_t num_markers)
+      : file_(file), header_(header), n_markers_(num_markers) {}
+
+  // Appends the row at `index` (0-based line) to `table`'s frame numbers and times and
+  // `xyz` (3 per marker, metres, NaN where missing). Blank lines are skipped. Returns
+  // false, adding nothing, when the row has more cells than the markers (only a reader
+  // that named the markers from the widest row can read it).
+  bool Parse(std::string_view line, std::size_t index, MarkerTable& table, std::vector<double>& xyz) {
+    if (IsBlank(line)) return true;
+    const auto line_no = static_cast<int64_t>(index + 1);
+    const std::size_t n_cells = 3 * n_markers_;
+    SplitInto(line, fields_);
+    DropTrailingBlanks(fields_);
+    if (fields_.size() > 2 + n_cells) return false;
+    if (fields_.size() < 2) {
+      throw InputError::AtLine(file_, line_no,
+                               fmt::format("expected at least the Frame# and Time cells, got {} cell(s)", fields_.size()));
+    }
+    const std::optional<int64_t> frame = internal::ParseInteger(fields_[0]);
+    if (!frame || *frame < std::numeric_limits<int>::min() || *frame > std::numeric_limits<int>::max()) {
+      throw InputError::AtLine(file_, line_no,
+                               "non-numeric cell " + Quote(fields_[0]) + " in column 'Frame#': expected a frame number");
+    }
+    const std::optional<double> time = ParseDouble(fields_[1]);
+    if (!time || !std::isfinite(*time)) {
+      throw InputError::AtLine(file_, line_no,
+                               "non-numeric cell " + Quote(fields_[1]) + " in column 'Time': expected a finite time");
+    }
+    if (unsplit_cells_ < 2 + n_cells) ++short_rows_;
+    if (frames_ > 0 && !(*time > previous_time_)) ++time_not_increasing_;
+    previous_time_ = *time;
+    ++frames_;
+    table.frame_numbers.push_back(static_cast<int>(*frame));
+    table.time_s.push_back(*time);
+
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t m = 0; m < n_markers_; ++m) {
+      double p[3];
+      int present = 0;
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t f = 2 + 3 * m + static_cast<std::size_t>(c);
+        const std::string_view cell = f < fields_.size() ? Trim(fields_[f]) : std::string_view();
+        p[c] = nan;
+        if (cell.empty()) continue;
+        const std::optional<double> v = ParseDouble(cell);
+        if (!v) {
+          throw InputError::AtLine(file_, line_no,
+                                   fmt::format("non-numeric cell {} for marker '{}' {}: expected a number, "
+                                               "an empty cell or NaN",
+                                               Quote(cell), table.marker_names[m], "XYZ"[c]));
+        }
+        if (std::isinf(*v)) {
+          throw InputError::AtLine(file_, line_no,
+                                   fmt::format("infinite coordinate {} for marker '{}' {}", Quote(cell),
+                                               table.marker_names[m], "XYZ"[c]));
+        }
+        if (std::isnan(*v)) continue;
+        p[c] = *v * header_.scale;
+        ++present;
+      }
+      if (present != 3) {
+        if (present != 0) ++partial_markers_;
+        p[0] = p[1] = p[2] = nan;
+      }
+      xyz.insert(xyz.end(), p, p + 3);
+    }
+    return true;
+  }
+
+  // The warnings of the whole file, after its last row.
+  void Finish(MarkerTable& table) const {
+    if (header_.frames && static_cast<std::size_t>(*header_.frames) != frames_) {
+      table.warnings.push_back(fmt::format("header says NumFrames={}, the data hold {} frames; following the data",
+                                           *header_.frames, frames_));
+    }
+    if (header_.markers && static_cast<std::size_t>(*header_.markers) != n_markers_) {
+      table.warnings.push_back(fmt::format(
+          "header says NumMarkers={}, the marker-name line has {} markers; following the names", *header_.markers,
+          n_markers_));
+    }
+    if (short_rows_ > 0) {
+      table.warnings.push_back(fmt::format("{} row(s) end before the last marker; the markers they lack are missing",
+                                           short_rows_));
+    }
+    if (partial_markers_ > 0) {
+      table.warnings.push_back(fmt::format(
+          "{} marker sample(s) had only some of X, Y, Z; they are treated as missing", partial_markers_));
+    }
+    if (time_not_increasing_ > 0) {
+      table.warnings.push_back(fmt::format("time does not increase on {} row(s)", time_not_increasing_));
+    }
+  }
+
+ private:
+  // SplitRow into a reused vector (no allocation per row once it has grown).
+  void SplitInto(std::string_view line, std::vector<std::string_view>& out) {
+    out.clear();
+    if (line.find('\t') != std::string_view::npos) {
+      std::size_t start = 0;
+      for (;;) {
+        const std::size_t tab = line.find('\t', start);
+        out.push_back(line.substr(start, tab == std::string_view::npos ? std::string_view::npos : tab - start));
+        if (tab == std::string_view::npos) break;
+        start = tab + 1;
+      }
+    } else {
+      out = SplitAny(line, " ");
+    }
+    unsplit_cells_ = out.size();
+  }
+
+  const std::string& file_;
+  TrcHeader header_;
+  std::size_t n_markers_;
+  std::vector<std::string_view> fields_;
+  std::size_t unsplit_cells_ = 0, frames_ = 0;
+  double previous_time_ = 0.0;
+  int64_t short_rows_ = 0, partial_markers_ = 0, time_not_increasing_ = 0;
+};
+
+}  // namespace
+
+MarkerTable ParseTrc(std::string_view text, const std::string& file) {
+  const std::vector<std::string_view> lines = internal::SplitLines(text);
+  MarkerTable table;
+  const TrcHeader header = ParseTrcHeader(lines, file, table);
   // Rows wider than the names (NumMarkers 0, markers added while recording): read every
   // column, as Motion Analysis' and Vicon's exports are read elsewhere.
-  if (const std::size_t widest = WidestRow(lines, data_index); widest > 2 + 3 * table.marker_names.size()) {
+  if (const std::size_t widest = WidestRow(lines, header.data_index); widest > 2 + 3 * table.marker_names.size()) {
     const std::size_t markers = (widest - 2 + 2) / 3;
     table.warnings.push_back(fmt::format("rows hold up to {} cells, more than Frame#, Time and 3 x {} named markers; "
                                          "naming the other {} markers Unlabeled<N>",
@@ -213,102 +356,178 @@ MarkerTable ParseTrc(std::string_view text, const std::string& file) {
   if (auto w = internal::DuplicateWarning(table.marker_names, "marker name", "MarkerIndex() finds the first")) {
     table.warnings.push_back(std::move(*w));
   }
-
   const std::size_t n_markers = table.marker_names.size();
-  const std::size_t n_cells = 3 * n_markers;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+  TrcRows rows(file, header, n_markers);
   std::vector<double> row_major;
-  int64_t short_rows = 0, partial_markers = 0, time_not_increasing = 0;
-  for (std::size_t r = data_index; r < lines.size(); ++r) {
-    if (IsBlank(lines[r])) continue;
-    std::vector<std::string_view> fields = SplitRow(lines[r]);
-    if (fields.size() < 2 + n_cells) ++short_rows;
-    DropTrailingBlanks(fields);
-    if (fields.size() < 2) {
-      throw InputError::AtLine(file, line_no(r),
-                               fmt::format("expected at least the Frame# and Time cells, got {} cell(s)",
-                                           fields.size()));
-    }
-    if (fields.size() > 2 + n_cells) {
-      throw InputError::AtLine(
-          file, line_no(r),
-          fmt::format("inconsistent column count: expected at most {} cells (Frame#, Time and 3 x {} markers), "
-                      "got {}",
-                      2 + n_cells, n_markers, fields.size()));
-    }
-    const std::optional<int64_t> frame = internal::ParseInteger(fields[0]);
-    if (!frame || *frame < std::numeric_limits<int>::min() || *frame > std::numeric_limits<int>::max()) {
-      throw InputError::AtLine(file, line_no(r),
-                               "non-numeric cell " + Quote(fields[0]) + " in column 'Frame#': expected a frame number");
-    }
-    const std::optional<double> time = ParseDouble(fields[1]);
-    if (!time || !std::isfinite(*time)) {
-      throw InputError::AtLine(file, line_no(r),
-                               "non-numeric cell " + Quote(fields[1]) + " in column 'Time': expected a finite time");
-    }
-    if (!table.time_s.empty() && !(*time > table.time_s.back())) ++time_not_increasing;
-    table.frame_numbers.push_back(static_cast<int>(*frame));
-    table.time_s.push_back(*time);
-
-    for (std::size_t m = 0; m < n_markers; ++m) {
-      double xyz[3];
-      int present = 0;
-      for (int c = 0; c < 3; ++c) {
-        const std::size_t f = 2 + 3 * m + static_cast<std::size_t>(c);
-        const std::string_view cell = f < fields.size() ? Trim(fields[f]) : std::string_view();
-        xyz[c] = nan;
-        if (cell.empty()) continue;
-        const std::optional<double> v = ParseDouble(cell);
-        if (!v) {
-          throw InputError::AtLine(file, line_no(r),
-                                   fmt::format("non-numeric cell {} for marker '{}' {}: expected a number, "
-                                               "an empty cell or NaN",
-                                               Quote(cell), table.marker_names[m], "XYZ"[c]));
-        }
-        if (std::isinf(*v)) {
-          throw InputError::AtLine(file, line_no(r),
-                                   fmt::format("infinite coordinate {} for marker '{}' {}", Quote(cell),
-                                               table.marker_names[m], "XYZ"[c]));
-        }
-        if (std::isnan(*v)) continue;
-        xyz[c] = *v * scale;
-        ++present;
-      }
-      if (present != 3) {
-        if (present != 0) ++partial_markers;
-        xyz[0] = xyz[1] = xyz[2] = nan;
-      }
-      row_major.insert(row_major.end(), xyz, xyz + 3);
+  for (std::size_t r = header.data_index; r < lines.size(); ++r) {
+    if (!rows.Parse(lines[r], r, table, row_major)) {
+      throw std::logic_error("TRC row wider than the widest row");  // WidestRow named every column
     }
   }
   const std::size_t n_frames = table.time_s.size();
   table.xyz_m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      row_major.data(), static_cast<Eigen::Index>(n_frames), static_cast<Eigen::Index>(n_cells));
-
-  if (header_frames && static_cast<std::size_t>(*header_frames) != n_frames) {
-    table.warnings.push_back(fmt::format("header says NumFrames={}, the data hold {} frames; following the data",
-                                         *header_frames, n_frames));
-  }
-  if (header_markers && static_cast<std::size_t>(*header_markers) != n_markers) {
-    table.warnings.push_back(fmt::format(
-        "header says NumMarkers={}, the marker-name line has {} markers; following the names", *header_markers,
-        n_markers));
-  }
-  if (short_rows > 0) {
-    table.warnings.push_back(fmt::format("{} row(s) end before the last marker; the markers they lack are missing",
-                                         short_rows));
-  }
-  if (partial_markers > 0) {
-    table.warnings.push_back(fmt::format(
-        "{} marker sample(s) had only some of X, Y, Z; they are treated as missing", partial_markers));
-  }
-  if (time_not_increasing > 0) {
-    table.warnings.push_back(fmt::format("time does not increase on {} row(s)", time_not_increasing));
-  }
+      row_major.data(), static_cast<Eigen::Index>(n_frames), static_cast<Eigen::Index>(3 * n_markers));
+  rows.Finish(table);
   return table;
 }
 
 MarkerTable ReadTrc(const std::filesystem::path& path) { return ParseTrc(ReadFile(path), path.string()); }
+
+// --- TrcReader ----------------------------------------------------------------------
+
+namespace {
+constexpr std::size_t kReadBytes = std::size_t(1) << 20;
+}  // namespace
+
+struct TrcReader::State {
+  TrcHeader header;
+  std::optional<TrcRows> rows;
+  std::vector<std::string_view> head;  // the header's lines and the rows read with them
+  std::vector<std::string> head_text;
+  std::size_t head_next = 0;           // next of `head` to hand out as a row
+  std::string buffer;                  // bytes read, from `start` on not yet split
+  std::size_t start = 0;
+  std::string line;                    // a line that crossed a block boundary
+  std::size_t line_index = 0;          // 0-based index of the next line
+  bool eof = false, first_block = true, skip_lf = false;
+  std::vector<double> xyz;
+  MarkerTable finished;                // the closing warnings, once the rows are done
+  bool done = false;
+};
+
+TrcReader::TrcReader(const std::filesystem::path& path) : file_(path.string()), state_(std::make_unique<State>()) {
+  in_ = std::fopen(file_.c_str(), "rb");
+  if (!in_) throw ResourceError(file_ + ": cannot open for reading");
+  Rewind();
+}
+
+TrcReader::~TrcReader() {
+  if (in_) std::fclose(in_);
+}
+
+// The next line as SplitLines cuts them (LF, CRLF or lone CR; a UTF-8 BOM dropped).
+bool TrcReader::NextLine(std::string_view& line) {
+  State& s = *state_;
+  s.line.clear();
+  for (;;) {
+    if (s.start == s.buffer.size()) {
+      if (s.eof) break;
+      s.buffer.resize(kReadBytes);
+      const std::size_t n = std::fread(s.buffer.data(), 1, kReadBytes, in_);
+      if (n < kReadBytes && std::ferror(in_)) throw ResourceError(file_ + ": read error");
+      s.buffer.resize(n);
+      s.start = 0;
+      s.eof = n < kReadBytes;
+      if (s.first_block) {
+        s.first_block = false;
+        if (s.buffer.size() >= 3 && s.buffer.compare(0, 3, "\xEF\xBB\xBF") == 0) s.start = 3;
+      }
+      if (s.skip_lf && s.start < s.buffer.size() && s.buffer[s.start] == '\n') ++s.start;
+      s.skip_lf = false;
+      continue;
+    }
+    const char* begin = s.buffer.data() + s.start;
+    const char* end = s.buffer.data() + s.buffer.size();
+    const char* p = begin;
+    while (p != end && *p != '\n' && *p != '\r') ++p;
+    if (p == end) {  // the line goes on in the next block
+      s.line.append(begin, p);
+      s.start = s.buffer.size();
+      continue;
+    }
+    std::size_t next = static_cast<std::size_t>(p - s.buffer.data()) + 1;
+    if (*p == '\r') {
+      if (next < s.buffer.size()) {
+        if (s.buffer[next] == '\n') ++next;
+      } else {
+        s.skip_lf = true;
+      }
+    }
+    if (s.line.empty()) {
+      line = std::string_view(begin, static_cast<std::size_t>(p - begin));
+    } else {
+      s.line.append(begin, p);
+      line = s.line;
+    }
+    s.start = next;
+    ++s.line_index;
+    return true;
+  }
+  if (s.line.empty()) return false;  // the file ended with a line break (or is empty)
+  line = s.line;
+  ++s.line_index;
+  return true;
+}
+
+void TrcReader::Rewind() {
+  State& s = *state_;
+  std::rewind(in_);
+  s.buffer.clear();
+  s.start = 0;
+  s.line_index = 0;
+  s.eof = false;
+  s.first_block = true;
+  s.skip_lf = false;
+  s.done = false;
+  // The header from its first non-blank line and the four after it.
+  s.head_text.clear();
+  std::string_view line;
+  std::size_t counted = 0;  // lines from the first non-blank one
+  bool seen = false;
+  while (counted < 5 && NextLine(line)) {
+    seen = seen || !IsBlank(line);
+    if (seen) ++counted;
+    s.head_text.emplace_back(line);
+  }
+  s.head.assign(s.head_text.begin(), s.head_text.end());
+  header_ = MarkerTable{};
+  s.header = ParseTrcHeader(s.head, file_, header_);
+  if (auto w = internal::DuplicateWarning(header_.marker_names, "marker name", "MarkerIndex() finds the first")) {
+    header_.warnings.push_back(std::move(*w));
+  }
+  s.head_next = s.header.data_index;
+  s.rows.emplace(file_, s.header, header_.marker_names.size());
+}
+
+bool TrcReader::Next(MarkerTable& rows, std::size_t max_frames) {
+  State& s = *state_;
+  rows.frame_numbers.clear();
+  rows.time_s.clear();
+  s.xyz.clear();
+  if (!s.done) {
+    std::string_view line;
+    while (header_.time_s.size() < max_frames) {  // Parse() appends to the header's table
+      std::size_t index = 0;
+      if (s.head_next < s.head.size()) {
+        index = s.head_next;
+        line = s.head[s.head_next++];
+      } else if (NextLine(line)) {
+        index = s.line_index - 1;
+      } else {
+        s.done = true;
+        s.finished = header_;
+        s.rows->Finish(s.finished);
+        break;
+      }
+      if (!s.rows->Parse(line, index, header_, s.xyz)) {
+        throw TrcNeedsWholeFile(fmt::format("{}:{}: more cells than the marker-name line names", file_, index + 1));
+      }
+    }
+  }
+  // Parse() appended the rows to the header's table: move them out.
+  rows.frame_numbers.swap(header_.frame_numbers);
+  rows.time_s.swap(header_.time_s);
+  header_.frame_numbers.clear();
+  header_.time_s.clear();
+  const auto n = static_cast<Eigen::Index>(rows.time_s.size());
+  rows.xyz_m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      s.xyz.data(), n, static_cast<Eigen::Index>(3 * header_.marker_names.size()));
+  return n > 0;
+}
+
+std::vector<std::string> TrcReader::warnings() const {
+  return state_->done ? state_->finished.warnings : header_.warnings;
+}
 
 std::string FormatTrc(const MarkerTable& table, std::string_view units, std::string_view file_name) {
   const double metres_per_unit = MetresPerUnit(units);

@@ -1,4 +1,6 @@
 #include "kinefit/motion/lab_files.h"
+#include "kinefit/motion/measurement_blocks.h"
+#include "kinefit/io/trc_reader.h"
 
 #include <fmt/format.h>
 
@@ -24,26 +26,29 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-void CheckTimes(const std::vector<double>& t, const char* what) {
+// `first` is the index of t[0] in the whole trial, `previous` (when first > 0) the time before it.
+void CheckTimes(const std::vector<double>& t, const char* what, std::size_t first = 0, double previous = 0.0) {
   for (std::size_t i = 0; i < t.size(); ++i) {
-    if (!std::isfinite(t[i])) throw InputError(fmt::format("{} frame {}: time {} is not a number", what, i + 1, t[i]));
-    if (i > 0 && !(t[i] > t[i - 1])) {
+    const std::size_t frame = first + i;  // 0-based in the trial
+    if (!std::isfinite(t[i])) throw InputError(fmt::format("{} frame {}: time {} is not a number", what, frame + 1, t[i]));
+    const double before = i > 0 ? t[i - 1] : previous;
+    if (frame > 0 && !(t[i] > before)) {
       throw InputError(fmt::format("{} frame {}: time {} s does not increase (frame {}: {} s); kinefit needs strictly "
                                    "increasing times",
-                                   what, i + 1, t[i], i, t[i - 1]));
+                                   what, frame + 1, t[i], frame, before));
     }
   }
 }
 
 // Positions given as frames × 3·sensors (NaN = missing) as position sensors.
 Measurements FromPoints(const std::vector<std::string>& names, const std::vector<double>& time_s,
-                        const Eigen::MatrixXd& xyz_m, const char* what) {
+                        const Eigen::MatrixXd& xyz_m, const char* what, std::size_t first = 0, double previous = 0.0) {
   if (static_cast<std::size_t>(xyz_m.rows()) != time_s.size() ||
       static_cast<std::size_t>(xyz_m.cols()) != 3 * names.size()) {
     throw InputError(fmt::format("{}: coordinates are {}x{}, expected {} frames x 3·{} markers", what, xyz_m.rows(),
                                  xyz_m.cols(), time_s.size(), names.size()));
   }
-  CheckTimes(time_s, what);
+  CheckTimes(time_s, what, first, previous);
   Measurements m;
   m.sensor_names = names;
   m.kinds.assign(names.size(), SensorKind::kPosition);
@@ -240,6 +245,63 @@ Measurements LoadMeasurements(const std::filesystem::path& path, std::vector<std
   LabData d = LoadLabData(path);
   if (warnings) warnings->insert(warnings->end(), d.warnings.begin(), d.warnings.end());
   return std::move(d.measurements);
+}
+
+namespace {
+
+class TrcBlocks final : public FrameBlocks {
+ public:
+  TrcBlocks(const std::filesystem::path& path, std::size_t frames_per_block)
+      : file_(path.string()), reader_(path), per_block_(std::max<std::size_t>(1, frames_per_block)) {
+    sensors_ = FromPoints(reader_.header().marker_names, {}, Eigen::MatrixXd(0, 3 * reader_.header().num_markers()), "TRC");
+    Rewind();
+  }
+  const Measurements& sensors() const override { return sensors_; }
+  void Rewind() override {
+    reader_.Rewind();
+    drop_.Reset(sensors_.num_sensors());
+    frames_ = 0;
+    previous_t_ = 0.0;
+  }
+  bool Next(Measurements& block) override {
+    if (!reader_.Next(rows_, per_block_)) {
+      // LoadLabData's checks of the whole file, in its order.
+      if (frames_ == 0) throw InputError::InFile(file_, "the file holds no frames");
+      if (sensors_.num_sensors() == 0) throw InputError::InFile(file_, "the file holds no sensors (no labels)");
+      return false;
+    }
+    try {
+      block = FromPoints(sensors_.sensor_names, rows_.time_s, rows_.xyz_m, "TRC", frames_, previous_t_);
+    } catch (const InputError& e) {
+      throw InputError::InFile(file_, e.what());
+    }
+    drop_.Drop(block);
+    frames_ += block.num_frames();
+    previous_t_ = block.time_s.back();
+    return true;
+  }
+  std::vector<std::string> Warnings() const override {
+    std::vector<std::string> out;
+    for (const auto& w : reader_.warnings()) out.push_back(file_ + ": warning: " + w);
+    for (const auto& w : drop_.Warnings(sensors_.sensor_names)) out.push_back(file_ + ": warning: " + w);
+    return out;
+  }
+
+ private:
+  std::string file_;
+  io::TrcReader reader_;
+  std::size_t per_block_;
+  Measurements sensors_;
+  io::MarkerTable rows_;
+  ImplausibleSamples drop_;
+  std::size_t frames_ = 0;
+  double previous_t_ = 0.0;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameBlocks> OpenTrcBlocks(const std::filesystem::path& path, std::size_t frames_per_block) {
+  return std::make_unique<TrcBlocks>(path, frames_per_block);
 }
 
 // --- Back to lab files ---------------------------------------------------------------

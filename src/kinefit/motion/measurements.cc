@@ -1,4 +1,5 @@
 #include "kinefit/motion/measurements.h"
+#include "kinefit/motion/measurement_blocks.h"
 
 #include <fmt/format.h>
 
@@ -161,11 +162,13 @@ Measurements ParseMeasurements(std::string_view text, const std::string& file) {
   return m;
 }
 
-std::size_t DropImplausibleSamples(Measurements& m, std::vector<std::string>* warnings) {
-  std::size_t total = 0;
+void ImplausibleSamples::Reset(std::size_t num_sensors) {
+  dropped_.assign(num_sensors, 0);
+  first_t_.assign(num_sensors, 0.0);
+}
+
+void ImplausibleSamples::Drop(Measurements& m) {
   for (std::size_t s = 0; s < m.num_sensors(); ++s) {
-    std::size_t dropped = 0;
-    double first_t = 0.0;
     for (std::size_t f = 0; f < m.num_frames(); ++f) {
       Sample& x = m.at(f, s);
       if (!x.valid()) continue;
@@ -173,17 +176,37 @@ std::size_t DropImplausibleSamples(Measurements& m, std::vector<std::string>* wa
                                (x.p_world.allFinite() && x.p_world.cwiseAbs().maxCoeff() <= kMaxAbsPosition_m);
       const bool rotation_ok = !MeasuresOrientation(m.kinds[s]) || IsRotation(x.R_world, kRotationTolerance);
       if (position_ok && rotation_ok && std::isfinite(x.quality)) continue;
-      if (dropped++ == 0) first_t = m.time_s[f];
+      if (dropped_[s]++ == 0) first_t_[s] = m.time_s[f];
       x = Sample{0.0, Vec3::Zero(), Mat3::Identity()};
     }
-    if (dropped && warnings) {
-      warnings->push_back(fmt::format("sensor '{}': {} sample(s) with a non-finite or absurd value (|x| > {:g} m, or not a "
-                                      "rotation) treated as missing, the first at t = {:g} s",
-                                      m.sensor_names[s], dropped, kMaxAbsPosition_m, first_t));
-    }
-    total += dropped;
   }
-  return total;
+}
+
+std::size_t ImplausibleSamples::total() const {
+  std::size_t n = 0;
+  for (std::size_t d : dropped_) n += d;
+  return n;
+}
+
+std::vector<std::string> ImplausibleSamples::Warnings(const std::vector<std::string>& sensor_names) const {
+  std::vector<std::string> out;
+  for (std::size_t s = 0; s < dropped_.size(); ++s) {
+    if (!dropped_[s]) continue;
+    out.push_back(fmt::format("sensor '{}': {} sample(s) with a non-finite or absurd value (|x| > {:g} m, or not a "
+                              "rotation) treated as missing, the first at t = {:g} s",
+                              sensor_names[s], dropped_[s], kMaxAbsPosition_m, first_t_[s]));
+  }
+  return out;
+}
+
+std::size_t DropImplausibleSamples(Measurements& m, std::vector<std::string>* warnings) {
+  ImplausibleSamples drop;
+  drop.Reset(m.num_sensors());
+  drop.Drop(m);
+  if (warnings) {
+    for (std::string& w : drop.Warnings(m.sensor_names)) warnings->push_back(std::move(w));
+  }
+  return drop.total();
 }
 
 std::string FormatMeasurements(const Measurements& m) {

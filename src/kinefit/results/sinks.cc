@@ -7,6 +7,7 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "kinefit/ik/trial_stream.h"
 #include "kinefit/math/so3.h"
 #include "kinefit/math/units.h"
 
@@ -149,6 +150,44 @@ std::vector<std::filesystem::path> TrackingSink::Finish(const TrackingSummary& s
   return written;
 }
 
+namespace {
+// The frames `next` gives (at most `num_frames`, first at t_first_s) tracked into the sink
+// and the comparison, until the end or a signal; then the summary and the files.
+template <class NextFrame>
+StreamedRun TrackIntoSink(const std::filesystem::path& dir, const Model& model, const RunInfo& info,
+                          const io::NumericTable* reference, const volatile std::sig_atomic_t* stop, Tracker& tracker,
+                          std::size_t num_frames, double t_first_s, double duration_s, NextFrame&& next) {
+  std::optional<AngleComparison> compare;
+  if (reference) compare.emplace(model, *reference);
+
+  TrackingSink sink(dir, model, info);
+  std::size_t f = 0;
+  double t_last_s = t_first_s;
+  TrackerFrame frame;
+  for (; f < num_frames && !(stop && *stop) && next(frame); ++f) {
+    const FrameResult& fr = tracker.Step(frame);
+    sink.Add(fr, tracker.state(), tracker.X_world_segment(), tracker.position_error_m(), tracker.orientation_error_rad());
+    if (compare) compare->Add(fr.time_s, tracker.state(), tracker.X_world_segment());
+    t_last_s = frame.time_s;
+  }
+  StreamedRun run;
+  if (f < num_frames) {
+    tracker.Warn(fmt::format("interrupted by a signal after {} of {} frames ({:.3f} s of {:.3f} s): the outputs hold those "
+                             "frames only",
+                             f, num_frames, f > 0 ? t_last_s - t_first_s : 0.0, duration_s),
+                 true);
+  }
+  run.summary = tracker.Finish();
+  run.summary.interrupted = f < num_frames;
+  run.info = info;
+  run.info.duration_s = t_last_s - t_first_s;
+  run.info.rate_hz = f > 1 ? static_cast<double>(f - 1) / run.info.duration_s : 0.0;
+  if (compare && f > 0) run.truth = compare->Result();
+  sink.Finish(run.summary, run.info, run.truth ? &*run.truth : nullptr);
+  return run;
+}
+}  // namespace
+
 StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, const Measurements& data,
                          const TrackingOptions& options, const RunInfo& info, const io::NumericTable* reference,
                          const volatile std::sig_atomic_t* stop) {
@@ -156,37 +195,31 @@ StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, c
   std::vector<std::string> warnings;
   std::vector<bool> gap_filled;
   const Measurements m = PrepareMeasurements(model, data, options, &warnings, &gap_filled);
-  const std::size_t nf = m.num_frames(), ns = m.num_sensors();
+  const std::size_t ns = m.num_sensors();
   Tracker tracker;
   tracker.Initialize(model, options);
   for (std::string& w : warnings) tracker.Warn(std::move(w), false);
   CheckTrackable(model, m, options, tracker);
-  std::optional<AngleComparison> compare;
-  if (reference) compare.emplace(model, *reference);
-
-  TrackingSink sink(dir, model, info);
   std::size_t f = 0;
-  for (; f < nf && !(stop && *stop); ++f) {
-    const FrameResult& fr = tracker.Step({m.time_s[f], std::span<const Sample>(&m.samples[f * ns], ns), gap_filled[f]});
-    sink.Add(fr, tracker.state(), tracker.X_world_segment(), tracker.position_error_m(), tracker.orientation_error_rad());
-    if (compare) compare->Add(fr.time_s, tracker.state(), tracker.X_world_segment());
-  }
-  StreamedRun run;
-  if (f < nf) {
-    tracker.Warn(fmt::format("interrupted by a signal after {} of {} frames ({:.3f} s of {:.3f} s): the outputs hold those "
-                             "frames only",
-                             f, nf, f > 0 ? m.time_s[f - 1] - m.time_s[0] : 0.0, m.duration_s()),
-                 true);
-  }
-  run.summary = tracker.Finish();
-  run.summary.interrupted = f < nf;
-  run.info = info;
-  const double t0 = m.time_s.front(), t1 = f > 0 ? m.time_s[f - 1] : t0;
-  run.info.duration_s = t1 - t0;
-  run.info.rate_hz = f > 1 ? static_cast<double>(f - 1) / run.info.duration_s : 0.0;
-  if (compare && f > 0) run.truth = compare->Result();
-  sink.Finish(run.summary, run.info, run.truth ? &*run.truth : nullptr);
-  return run;
+  return TrackIntoSink(dir, model, info, reference, stop, tracker, m.num_frames(), m.time_s.front(), m.duration_s(),
+                       [&](TrackerFrame& frame) {
+                         frame = {m.time_s[f], std::span<const Sample>(&m.samples[f * ns], ns), gap_filled[f]};
+                         ++f;
+                         return true;
+                       });
+}
+
+StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, FrameBlocks& blocks,
+                         const ScannedTrial& trial, const TrackingOptions& options, const RunInfo& info,
+                         const io::NumericTable* reference, const volatile std::sig_atomic_t* stop) {
+  options.Validate();
+  Tracker tracker;
+  tracker.Initialize(model, options);
+  for (const std::string& w : trial.warnings) tracker.Warn(w, false);
+  CheckTrackable(model, trial, options, tracker);
+  PreparedFrames frames(model, blocks, options);
+  return TrackIntoSink(dir, model, info, reference, stop, tracker, trial.frames, trial.first_time_s,
+                       trial.last_time_s - trial.first_time_s, [&](TrackerFrame& frame) { return frames.Next(frame); });
 }
 
 }  // namespace kinefit

@@ -20,6 +20,9 @@
 
 namespace kinefit {
 
+class FrameBlocks;
+struct ScannedTrial;
+
 class TrackingSink {
  public:
   // Opens the files in `dir`; throws ResourceError when it cannot, InputError for names
@@ -71,5 +74,12 @@ struct StreamedRun {
 StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, const Measurements& data,
                          const TrackingOptions& options, const RunInfo& info, const io::NumericTable* reference,
                          const volatile std::sig_atomic_t* stop = nullptr);
+
+// The same from a trial read in blocks (motion/measurement_blocks.h) after ScanTrial
+// (ik/trial_stream.h) went over them: byte for byte the outputs of the above on the whole
+// trial, in memory that does not grow with the trial.
+StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, FrameBlocks& blocks,
+                         const ScannedTrial& trial, const TrackingOptions& options, const RunInfo& info,
+                         const io::NumericTable* reference, const volatile std::sig_atomic_t* stop = nullptr);
 
 }  // namespace kinefit
