@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <fstream>
+
+#include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
 
 namespace kinefit {
@@ -22,7 +25,17 @@ std::uint64_t Fnv1a64(std::string_view data) { return Fnv1a64(data, 146959810393
 std::string HashFile(const std::filesystem::path& path) {
   std::error_code ec;
   const std::filesystem::path file = std::filesystem::is_directory(path, ec) ? path / "measurements.tsv" : path;
-  return fmt::format("fnv1a64:{:016x}", Fnv1a64(ReadFile(file)));
+  // A block at a time: a streamed input (a long TRC) may be larger than ReadFile's limit.
+  std::ifstream in(file, std::ios::binary);
+  if (!in || std::filesystem::is_directory(file, ec)) return fmt::format("fnv1a64:{:016x}", Fnv1a64(ReadFile(file)));  // its message
+  std::uint64_t h = Fnv1a64("");
+  std::string block(std::size_t(1) << 20, '\0');
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    h = Fnv1a64(std::string_view(block.data(), static_cast<std::size_t>(in.gcount())), h);
+  }
+  if (in.bad()) throw ResourceError(file.string() + ": read error");
+  return fmt::format("fnv1a64:{:016x}", h);
 }
 
 }  // namespace kinefit
