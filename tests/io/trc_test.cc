@@ -481,5 +481,25 @@ TEST(TrcReader, ARowWiderThanTheNamesNeedsTheWholeFile) {
   EXPECT_THROW(reader.Next(rows, 10), TrcNeedsWholeFile);
 }
 
+TEST(TrcReader, AFileAboveTheWholeFileLimitIsReadInBlocks) {
+  // A valid header and then 2.5 GiB of holes (a sparse file: nothing is written): ReadTrc
+  // refuses the size; the reader of blocks is not bound by it and finds the damage itself,
+  // having read at most one overlong line.
+  const std::string text = kTwoMarkers + "1\t0.00\t1\t2\t3\t4\t5\t6\n";
+  const std::filesystem::path path = ScratchDir() / "huge.trc";
+  WriteFileAtomic(path, text);
+  std::filesystem::resize_file(path, (std::uintmax_t(5) << 29));
+  EXPECT_TRUE(ThrowsInputError([&] { ReadTrc(path); }, {"more than the limit of 2147483648"}));
+  TrcReader reader(path);
+  MarkerTable rows;
+  std::string error;
+  try {
+    while (reader.Next(rows, 4096)) {}
+  } catch (const InputError& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find(":7: a line longer than 64 MiB"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace kinefit::io

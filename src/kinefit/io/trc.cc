@@ -377,6 +377,9 @@ MarkerTable ReadTrc(const std::filesystem::path& path) { return ParseTrc(ReadFil
 
 namespace {
 constexpr std::size_t kReadBytes = std::size_t(1) << 20;
+// The longest line a TRC may have (a row of 64 MiB would be over a million markers): a
+// reader of blocks must not hold a whole damaged file as one line.
+constexpr std::size_t kMaxLineBytes = std::size_t(64) << 20;
 }  // namespace
 
 struct TrcReader::State {
@@ -433,6 +436,11 @@ bool TrcReader::NextLine(std::string_view& line) {
     if (p == end) {  // the line goes on in the next block
       s.line.append(begin, p);
       s.start = s.buffer.size();
+      if (s.line.size() > kMaxLineBytes) {
+        throw InputError::AtLine(file_, static_cast<int64_t>(s.line_index + 1),
+                                 fmt::format("a line longer than {} MiB: not a TRC row (a damaged or binary file?)",
+                                             kMaxLineBytes >> 20));
+      }
       continue;
     }
     std::size_t next = static_cast<std::size_t>(p - s.buffer.data()) + 1;
