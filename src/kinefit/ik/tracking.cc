@@ -273,16 +273,29 @@ void CopySummary(TrackingSummary summary, TrackingResult& result) {
 }
 }  // namespace
 
-TrackingResult Track(const Model& model, const Measurements& data, const TrackingOptions& options) {
+Measurements StartTracking(const Model& model, const Measurements& data, const TrackingOptions& options, Tracker& tracker,
+                           std::vector<bool>& gap_filled) {
   options.Validate();
   std::vector<std::string> warnings;
-  std::vector<bool> gap_filled;
-  const Measurements m = PrepareMeasurements(model, data, options, &warnings, &gap_filled);
-  const std::size_t nf = m.num_frames(), ns = m.num_sensors();
-  Tracker tracker;
+  Measurements m = PrepareMeasurements(model, data, options, &warnings, &gap_filled);
   tracker.Initialize(model, options);
   for (std::string& w : warnings) tracker.Warn(std::move(w), false);
   CheckTrackable(model, m, options, tracker);
+  return m;
+}
+
+void StartTracking(const Model& model, const ScannedTrial& trial, const TrackingOptions& options, Tracker& tracker) {
+  options.Validate();
+  tracker.Initialize(model, options);
+  for (const std::string& w : trial.warnings) tracker.Warn(w, false);
+  CheckTrackable(model, trial, options, tracker);
+}
+
+TrackingResult Track(const Model& model, const Measurements& data, const TrackingOptions& options) {
+  Tracker tracker;
+  std::vector<bool> gap_filled;
+  const Measurements m = StartTracking(model, data, options, tracker, gap_filled);
+  const std::size_t nf = m.num_frames(), ns = m.num_sensors();
 
   TrackingResult result;
   result.time_s = m.time_s;

@@ -87,4 +87,12 @@ ScannedTrial ScanTrial(const Model& model, FrameBlocks& blocks, const TrackingOp
 // CheckTrackable (tracker.h) from a scan: the same checks on the same frames.
 void CheckTrackable(const Model& model, const ScannedTrial& trial, const TrackingOptions& options, Tracker& tracker);
 
+// The set-up every tracking loop starts with (Track(), TrackToFiles()): validates the
+// options, initialises `tracker`, gives it the preparation's warnings and runs the checks
+// of the whole trial. The first returns the trial's model columns (PrepareMeasurements)
+// and which frames were gap-filled.
+Measurements StartTracking(const Model& model, const Measurements& data, const TrackingOptions& options, Tracker& tracker,
+                           std::vector<bool>& gap_filled);
+void StartTracking(const Model& model, const ScannedTrial& trial, const TrackingOptions& options, Tracker& tracker);
+
 }  // namespace kinefit

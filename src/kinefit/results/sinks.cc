@@ -191,15 +191,10 @@ StreamedRun TrackIntoSink(const std::filesystem::path& dir, const Model& model, 
 StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, const Measurements& data,
                          const TrackingOptions& options, const RunInfo& info, const io::NumericTable* reference,
                          const volatile std::sig_atomic_t* stop) {
-  options.Validate();
-  std::vector<std::string> warnings;
-  std::vector<bool> gap_filled;
-  const Measurements m = PrepareMeasurements(model, data, options, &warnings, &gap_filled);
-  const std::size_t ns = m.num_sensors();
   Tracker tracker;
-  tracker.Initialize(model, options);
-  for (std::string& w : warnings) tracker.Warn(std::move(w), false);
-  CheckTrackable(model, m, options, tracker);
+  std::vector<bool> gap_filled;
+  const Measurements m = StartTracking(model, data, options, tracker, gap_filled);
+  const std::size_t ns = m.num_sensors();
   std::size_t f = 0;
   return TrackIntoSink(dir, model, info, reference, stop, tracker, m.num_frames(), m.time_s.front(), m.duration_s(),
                        [&](TrackerFrame& frame) {
@@ -212,11 +207,8 @@ StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, c
 StreamedRun TrackToFiles(const std::filesystem::path& dir, const Model& model, FrameBlocks& blocks,
                          const ScannedTrial& trial, const TrackingOptions& options, const RunInfo& info,
                          const io::NumericTable* reference, const volatile std::sig_atomic_t* stop) {
-  options.Validate();
   Tracker tracker;
-  tracker.Initialize(model, options);
-  for (const std::string& w : trial.warnings) tracker.Warn(w, false);
-  CheckTrackable(model, trial, options, tracker);
+  StartTracking(model, trial, options, tracker);
   PreparedFrames frames(model, blocks, options);
   return TrackIntoSink(dir, model, info, reference, stop, tracker, trial.frames, trial.first_time_s,
                        trial.last_time_s - trial.first_time_s, [&](TrackerFrame& frame) { return frames.Next(frame); });
