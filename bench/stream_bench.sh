@@ -2,7 +2,7 @@
 # End-to-end `kinefit ik` on long generated TRC trials (bench/long_trc.py): frames per
 # second of CPU time (reading, tracking, writing; no report) and peak RSS from
 # /usr/bin/time -v, per trial length. Not a test: figures go to bench/RESULTS.md.
-# Usage: bench/stream_bench.sh [SECONDS ...]   (default: 600 3600)
+# Usage: bench/stream_bench.sh [SECONDS ...]   (default: 600 3600; 86400 = 24 h, a 5.6 GB TRC)
 # Pinned to CPU 0; each generated TRC and its outputs are deleted after its run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
