@@ -2,11 +2,11 @@
 # End-to-end `kinefit ik` on long generated TRC trials (bench/long_trc.py): frames per
 # second of CPU time (reading, tracking, writing; no report) and peak RSS from
 # /usr/bin/time -v, per trial length. Not a test: figures go to bench/RESULTS.md.
-# Usage: bench/stream_bench.sh [SECONDS ...]   (default: 600 3600)
+# Usage: bench/stream_bench.sh [SECONDS ...]   (default: 600 3600; 86400 = 24 h, a 5.6 GB TRC)
 # Pinned to CPU 0; each generated TRC and its outputs are deleted after its run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-kinefit=build/release/apps/kinefit/kinefit
+kinefit=${KINEFIT:-build/release/apps/kinefit/kinefit}  # KINEFIT=another build's binary (a base to compare with)
 work=$(mktemp -d "${TMPDIR:-/tmp}/kinefit_stream_bench.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 "$kinefit" synth --model lower-limb --sensors v1-markers --motion walk --rate 100 --noise-mm 1 -o "$work/walk" >/dev/null
