@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sstream>
 
 #include "kinefit/common/files.h"
@@ -178,9 +180,18 @@ TEST(TrackingSink, ATrcTrackedInBlocksGivesTheOutputsOfTheWholeTrial) {
 
   int filled = 0;
   const std::string frames_csv = ReadFile(dir / "whole" / "frames.csv");
+  std::vector<std::string_view> header;
+  std::size_t gap_filled = 0;
   for (const std::string_view line : SplitEach(frames_csv, '\n')) {
+    if (line.empty() || line.front() == '#') continue;  // the provenance line
     const std::vector<std::string_view> cells = SplitEach(line, ',');
-    filled += cells.size() == 16 && cells[14] == "1";  // gap_filled
+    if (header.empty()) {
+      header = cells;
+      gap_filled = static_cast<std::size_t>(std::find(header.begin(), header.end(), "gap_filled") - header.begin());
+      ASSERT_LT(gap_filled, header.size()) << "frames.csv has a gap_filled column";
+      continue;
+    }
+    filled += cells.size() == header.size() && cells[gap_filled] == "1";
   }
   EXPECT_GT(filled, 5) << "the 0.2 s dropout is filled";
   EXPECT_EQ(streamed.summary.warnings, whole.summary.warnings);
