@@ -62,16 +62,15 @@ std::optional<io::NumericTable> ReadReference(const IkArgs& a, const Model& mode
 }  // namespace
 
 namespace {
-// A trial `ik` can track as it reads it (docs/scale.md, "Streaming"): a TRC without the
-// options that need the whole trial at once (a sensor map may place sensors from it,
-// --rate resamples, --time-range crops, --lowpass filters forwards and backwards).
+// A trial `ik` may track as it reads it (docs/scale.md, "Streaming"): a TRC or C3D without
+// the options that need the whole trial at once (--rate resamples, --lowpass filters
+// forwards and backwards). ReadInBlocks decides for --map.
 bool Streamable(const IkArgs& a) {
   const std::filesystem::path p(a.data);
   std::string ext = p.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   std::error_code ec;
-  return ext == ".trc" && std::filesystem::is_regular_file(p, ec) && a.map.empty() && a.rate_hz == 0.0 &&
-         a.time_range_s.empty() && a.lowpass_hz == 0.0;
+  return (ext == ".trc" || ext == ".c3d") && std::filesystem::is_regular_file(p, ec) && a.rate_hz == 0.0 && a.lowpass_hz == 0.0;
 }
 
 // The trial as `ik` tracks it: read whole (`data`) or in blocks (`blocks`, scanned).
@@ -98,13 +97,21 @@ IkTrial ReadWhole(const IkArgs& a, Model loaded) {
   return t;
 }
 
-// Reads the TRC twice before tracking (ScanTrial); nullopt when only ReadTrc can read it.
+// Reads the file twice before tracking (ScanTrial), through the map and the time range as
+// ReadWhole does; nullopt when the map needs the whole trial (MapAppliesPerBlock) or only
+// ReadTrc can read the file.
 std::optional<IkTrial> ReadInBlocks(const IkArgs& a, const Model& loaded) {
   IkTrial t;
-  t.blocks = OpenTrcBlocks(a.data);
+  t.blocks = OpenLabFileBlocks(a.data);
   Measurements sensors = t.blocks->sensors();
+  if (!a.map.empty()) {
+    SensorMap map = LoadSensorMap(a.map);
+    if (!MapAppliesPerBlock(map, loaded)) return std::nullopt;
+    t.blocks = MapBlocks(std::move(t.blocks), std::move(map));
+  }
   t.in = PrepareTrackingInputs(loaded, std::move(sensors), a.map, a.locks);
   CheckOutputNames(t.in.model);
+  if (!a.time_range_s.empty()) t.blocks = CropBlocks(std::move(t.blocks), a.time_range_s.at(0), a.time_range_s.at(1));
   t.options = MakeTrackingOptions(a, t.in.model);
   try {
     t.scan = ScanTrial(t.in.model, *t.blocks, t.options);

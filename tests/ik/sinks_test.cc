@@ -10,6 +10,9 @@
 #include "kinefit/common/text.h"
 #include "kinefit/ik/trial_stream.h"
 #include "kinefit/io/trc.h"
+#include "kinefit/io/c3d.h"
+#include "kinefit/motion/filter.h"
+#include "kinefit/motion/sensor_map.h"
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/measurement_blocks.h"
 #include "kinefit/io/sto.h"
@@ -149,41 +152,10 @@ TEST(TrackingSink, AStopFlagEndsTheRunWithAFlaggedCompleteResult) {
   EXPECT_NE(ReadFile(dir / "joint_angles.mot").find("\nnRows=0\n"), std::string::npos);
 }
 
-// `kinefit ik` on a TRC reads it in blocks (ik/trial_stream.h): the outputs are those of
-// the whole trial read at once, with gaps filled across block boundaries, a gap too long
-// to fill, a sensor without data and the checks' frames picked from passes over the file.
-TEST(TrackingSink, ATrcTrackedInBlocksGivesTheOutputsOfTheWholeTrial) {
-  Trial t;
-  const std::string unfilled = t.model.sensors()[3].name, empty = t.model.sensors()[7].name;
-  for (std::size_t f = 0; f < t.data.measurements.num_frames(); ++f) {
-    const double time = t.data.measurements.time_s[f];
-    if (time >= 1.0 && time <= 1.6) t.data.measurements.at(f, 3).quality = 0.0;  // 0.6 s: not filled
-    t.data.measurements.at(f, 7).quality = 0.0;
-  }
-  const std::filesystem::path dir = testing::ScratchDir(), trc = dir / "trial.trc";
-  io::WriteTrc(trc, MarkerTableFromMeasurements(t.data.measurements), "mm");
-  TrackingOptions o;
-  o.max_gap_fill_s = 0.25;  // fills RLowerLeg2's 0.2 s dropout (10 frames at 50 Hz) across blocks of 7
-  o.allow_underdetermined = true;
-  std::vector<std::string> notes;
-  const Measurements whole_data = LoadMeasurements(trc, &notes);
-  const StreamedRun whole = TrackToFiles(dir / "whole", t.model, whole_data, o, Info(), &t.truth);
-  const std::unique_ptr<FrameBlocks> blocks = OpenTrcBlocks(trc, 7);
-  const ScannedTrial scan = ScanTrial(t.model, *blocks, o);
-  EXPECT_EQ(blocks->Warnings(), notes);
-  EXPECT_EQ(scan.frames, whole_data.num_frames());
-  ASSERT_EQ(scan.warnings.size(), 1u);
-  EXPECT_NE(scan.warnings[0].find(empty), std::string::npos);
-  const StreamedRun streamed = TrackToFiles(dir / "streamed", t.model, *blocks, scan, o, Info(), &t.truth);
-
-  int filled = 0;
-  const std::string frames_csv = ReadFile(dir / "whole" / "frames.csv");
-  for (const std::string_view line : SplitEach(frames_csv, '\n')) {
-    const std::vector<std::string_view> cells = SplitEach(line, ',');
-    filled += cells.size() == 16 && cells[14] == "1";  // gap_filled
-  }
-  EXPECT_GT(filled, 5) << "the 0.2 s dropout is filled";
+// The runs in dir/streamed and dir/whole wrote the same files (but for wall times).
+void ExpectSameOutputs(const std::filesystem::path& dir, const StreamedRun& streamed, const StreamedRun& whole) {
   EXPECT_EQ(streamed.summary.warnings, whole.summary.warnings);
+  EXPECT_EQ(streamed.summary.stats.frames, whole.summary.stats.frames);
   EXPECT_EQ(streamed.info.duration_s, whole.info.duration_s);
   ASSERT_TRUE(streamed.truth && whole.truth);
   EXPECT_EQ(streamed.truth->rms_deg, whole.truth->rms_deg);
@@ -195,6 +167,119 @@ TEST(TrackingSink, ATrcTrackedInBlocksGivesTheOutputsOfTheWholeTrial) {
   EXPECT_EQ(WithoutSolveTime(ReadFile(dir / "streamed" / "frames.csv")), WithoutSolveTime(ReadFile(dir / "whole" / "frames.csv")));
   EXPECT_EQ(WithoutTimes(nlohmann::json::parse(ReadFile(dir / "streamed" / "summary.json"))),
             WithoutTimes(nlohmann::json::parse(ReadFile(dir / "whole" / "summary.json"))));
+}
+
+// `kinefit ik` on a TRC or C3D reads it in blocks (ik/trial_stream.h): the outputs are
+// those of the whole trial read at once, with gaps filled across block boundaries, a gap
+// too long to fill, a sensor without data and the checks' frames picked from passes over
+// the file.
+void ExpectBlocksTrackAsTheWholeTrial(const std::string& extension) {
+  SCOPED_TRACE(extension);
+  Trial t;
+  const std::string unfilled = t.model.sensors()[3].name, empty = t.model.sensors()[7].name;
+  for (std::size_t f = 0; f < t.data.measurements.num_frames(); ++f) {
+    const double time = t.data.measurements.time_s[f];
+    if (time >= 1.0 && time <= 1.6) t.data.measurements.at(f, 3).quality = 0.0;  // 0.6 s: not filled
+    t.data.measurements.at(f, 7).quality = 0.0;
+  }
+  const std::filesystem::path dir = testing::ScratchDir() / extension, trc = dir / ("trial." + extension);
+  std::filesystem::create_directories(dir);
+  if (extension == "trc") io::WriteTrc(trc, MarkerTableFromMeasurements(t.data.measurements), "mm");
+  if (extension == "c3d") io::WriteC3d(trc, C3dFromMeasurements(t.data.measurements));
+  TrackingOptions o;
+  o.max_gap_fill_s = 0.25;  // fills RLowerLeg2's 0.2 s dropout (10 frames at 50 Hz) across blocks of 7
+  o.allow_underdetermined = true;
+  std::vector<std::string> notes;
+  const Measurements whole_data = LoadMeasurements(trc, &notes);
+  const StreamedRun whole = TrackToFiles(dir / "whole", t.model, whole_data, o, Info(), &t.truth);
+  const std::unique_ptr<FrameBlocks> blocks = OpenLabFileBlocks(trc, 7);
+  ASSERT_NE(blocks, nullptr);
+  const ScannedTrial scan = ScanTrial(t.model, *blocks, o);
+  EXPECT_EQ(blocks->Warnings(), notes);
+  EXPECT_EQ(scan.frames, whole_data.num_frames());
+  ASSERT_EQ(scan.warnings.size(), 1u);
+  EXPECT_NE(scan.warnings[0].find(empty), std::string::npos);
+  const StreamedRun streamed = TrackToFiles(dir / "streamed", t.model, *blocks, scan, o, Info(), &t.truth);
+
+  int filled = 0;
+  const std::string frames_csv = ReadFile(dir / "whole" / "frames.csv");
+  for (const std::string_view line : SplitEach(frames_csv, '\n')) {
+    const std::vector<std::string_view> cells = SplitEach(line, ',');
+    filled += cells.size() == 17 && cells[14] == "1";  // gap_filled
+  }
+  EXPECT_GT(filled, 5) << "the 0.2 s dropout is filled";
+  ExpectSameOutputs(dir, streamed, whole);
+}
+
+TEST(TrackingSink, ATrcTrackedInBlocksGivesTheOutputsOfTheWholeTrial) { ExpectBlocksTrackAsTheWholeTrial("trc"); }
+TEST(TrackingSink, AC3dTrackedInBlocksGivesTheOutputsOfTheWholeTrial) { ExpectBlocksTrackAsTheWholeTrial("c3d"); }
+
+// `kinefit ik --map M --time-range T0 T1` reads in blocks too: each block through the map
+// (lab labels renamed to the model's sensors, a label the map leaves out) and only the
+// frames of the range, with the outputs of the whole trial mapped and cropped.
+TEST(TrackingSink, AMappedAndCroppedC3dTrackedInBlocksGivesTheOutputsOfTheWholeTrial) {
+  Trial t;
+  Measurements lab = t.data.measurements;
+  std::string yaml = "kinefit_sensor_map: 1\nname: lab\nsensors:\n";
+  for (std::size_t s = 0; s < lab.num_sensors(); ++s) {
+    const Sensor& sensor = t.model.sensors()[static_cast<std::size_t>(t.model.FindSensor(lab.sensor_names[s]))];
+    yaml += "  - {marker: lab_" + sensor.name + ", name: " + sensor.name + ", segment: " +
+            t.model.segments()[static_cast<std::size_t>(sensor.segment)].name + "}\n";
+    lab.sensor_names[s] = "lab_" + lab.sensor_names[s];
+  }
+  lab.sensor_names.push_back("unmapped");  // a copy of the first marker, left out by the map
+  lab.kinds.push_back(SensorKind::kPosition);
+  std::vector<Sample> samples;
+  for (std::size_t f = 0; f < lab.num_frames(); ++f) {
+    for (std::size_t s = 0; s < lab.num_sensors() - 1; ++s) samples.push_back(lab.at(f, s));
+    samples.push_back(lab.at(f, 0));
+  }
+  lab.samples = samples;
+  const std::filesystem::path dir = testing::ScratchDir(), c3d = dir / "trial.c3d", map_file = dir / "lab.yaml";
+  io::WriteC3d(c3d, C3dFromMeasurements(lab));
+  WriteFileAtomic(map_file, yaml);
+  const SensorMap map = LoadSensorMap(map_file.string());
+  ASSERT_TRUE(MapAppliesPerBlock(map, t.model));
+  TrackingOptions o;
+  o.max_gap_fill_s = 0.25;
+  const double t0 = 0.5, t1 = 1.7;
+
+  std::vector<std::string> notes;
+  const Measurements whole_data = CropToTimeRange(ApplySensorMap(map, LoadMeasurements(c3d, &notes), nullptr, &notes), t0, t1);
+  const StreamedRun whole = TrackToFiles(dir / "whole", t.model, whole_data, o, Info(), &t.truth);
+  std::vector<std::string> map_notes;
+  std::unique_ptr<FrameBlocks> blocks = CropBlocks(MapBlocks(OpenLabFileBlocks(c3d, 7), map), t0, t1);
+  ApplySensorMap(map, OpenLabFileBlocks(c3d)->sensors(), nullptr, &map_notes);  // the label notes
+  const ScannedTrial scan = ScanTrial(t.model, *blocks, o);
+  EXPECT_EQ(scan.frames, whole_data.num_frames());
+  EXPECT_EQ(scan.first_time_s, whole_data.time_s.front());
+  EXPECT_LT(scan.frames, lab.num_frames()) << "the range crops";
+  std::vector<std::string> block_notes = blocks->Warnings();
+  block_notes.insert(block_notes.end(), map_notes.begin(), map_notes.end());
+  EXPECT_EQ(block_notes, notes);
+  EXPECT_NE(::testing::PrintToString(notes).find("unmapped"), std::string::npos) << ::testing::PrintToString(notes);
+  const StreamedRun streamed = TrackToFiles(dir / "streamed", t.model, *blocks, scan, o, Info(), &t.truth);
+  ExpectSameOutputs(dir, streamed, whole);
+
+  // The range's errors are CropToTimeRange's.
+  const Measurements all = LoadMeasurements(c3d);
+  for (const auto& [a, b] : {std::pair{1e3, 2e3}, std::pair{1.0, 0.5}}) {
+    std::string expected, got;
+    try {
+      CropToTimeRange(all, a, b);
+    } catch (const InputError& e) {
+      expected = e.what();
+    }
+    try {
+      std::unique_ptr<FrameBlocks> cropped = CropBlocks(OpenLabFileBlocks(c3d, 7), a, b);
+      Measurements block;
+      while (cropped->Next(block)) {}
+    } catch (const InputError& e) {
+      got = e.what();
+    }
+    EXPECT_FALSE(expected.empty());
+    EXPECT_EQ(got, expected);
+  }
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 #include "kinefit/io/c3d.h"
+#include "kinefit/io/c3d_reader.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -689,6 +690,121 @@ void ExpectSample01(const C3dFile& f, bool float_data) {
   EXPECT_TRUE(f.warnings.empty()) << ::testing::PrintToString(f.warnings);
 }
 
+// --- C3dReader: the frames of ReadC3d, a block at a time --------------------------------
+
+// Equal values, NaN where the other is NaN: the same decoded numbers, not close ones.
+template <typename M>
+bool Identical(const M& a, const M& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const double x = static_cast<double>(a.data()[i]), y = static_cast<double>(b.data()[i]);
+    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
+  }
+  return true;
+}
+
+// Reads `path` with C3dReader in blocks of `frames_per_block` and compares with ReadC3d.
+void ExpectBlocksMatchWholeFile(const std::filesystem::path& path, std::size_t frames_per_block) {
+  SCOPED_TRACE(::testing::Message() << path.filename().string() << ", blocks of " << frames_per_block);
+  const C3dFile whole = ReadC3d(path);
+  C3dReader reader(path);
+  const C3dFile& h = reader.header();
+  EXPECT_EQ(h.processor, whole.processor);
+  EXPECT_EQ(h.float_data, whole.float_data);
+  EXPECT_EQ(h.point_rate_hz, whole.point_rate_hz);
+  EXPECT_EQ(h.first_frame, whole.first_frame);
+  EXPECT_EQ(h.point_labels, whole.point_labels);
+  EXPECT_EQ(h.warnings, whole.warnings);
+  EXPECT_EQ(h.events.size(), whole.events.size());
+  EXPECT_EQ(h.parameters.size(), whole.parameters.size());
+  EXPECT_EQ(h.points_m.rows(), 0);
+  EXPECT_EQ(h.analog.rows(), 0) << "the analog samples are skipped";
+  ASSERT_EQ(reader.num_frames(), static_cast<std::size_t>(whole.num_frames()));
+  for (int pass = 0; pass < 2; ++pass) {  // and again after Rewind()
+    C3dFile rows;
+    Eigen::Index at = 0;
+    while (reader.Next(rows, frames_per_block)) {
+      const Eigen::Index n = rows.points_m.rows();
+      ASSERT_LE(n, static_cast<Eigen::Index>(frames_per_block));
+      ASSERT_LE(at + n, whole.points_m.rows());
+      EXPECT_TRUE(Identical(Eigen::MatrixXd(rows.points_m), Eigen::MatrixXd(whole.points_m.middleRows(at, n)))) << "frame " << at;
+      EXPECT_TRUE(Identical(Eigen::MatrixXd(rows.residuals), Eigen::MatrixXd(whole.residuals.middleRows(at, n))));
+      EXPECT_TRUE(Identical(Eigen::MatrixXi(rows.camera_masks), Eigen::MatrixXi(whole.camera_masks.middleRows(at, n))));
+      at += n;
+    }
+    EXPECT_EQ(at, whole.points_m.rows());
+    reader.Rewind();
+  }
+}
+
+TEST(C3dReader, BlocksOfEveryEncodingGiveTheFramesOfTheWholeFile) {
+  for (auto encoding : {C3dBuilder::Encoding::kIntel, C3dBuilder::Encoding::kDec, C3dBuilder::Encoding::kMips}) {
+    for (bool float_data : {false, true}) {
+      C3dBuilder b = TwoPointFile(encoding, float_data);
+      const std::filesystem::path path = ScratchDir() / fmt::format("hand_{}_{}.c3d", static_cast<int>(encoding), float_data);
+      WriteFileAtomic(path, b.Build());
+      for (std::size_t block : {1, 2, 4096}) ExpectBlocksMatchWholeFile(path, block);
+    }
+  }
+}
+
+TEST(C3dReader, ParametersBeyondTheFirstBytesReadAreFound) {
+  // A parameter section of more than 64 KiB: the reader's first read of the file's start
+  // does not hold it, and it reads on.
+  C3dFile in;
+  in.point_rate_hz = 100;
+  for (int p = 0; p < 2000; ++p) {
+    in.point_labels.push_back(fmt::format("Marker_{:04d}", p));
+    in.point_descriptions.push_back(fmt::format("description of marker {:04d}, padded", p));
+  }
+  in.points_m = Eigen::MatrixXd::Random(5, 3 * 2000);
+  in.points_m(2, 7) = kNaN;
+  const std::filesystem::path path = ScratchDir() / "big_params.c3d";
+  WriteC3d(path, in);
+  ExpectBlocksMatchWholeFile(path, 2);
+}
+
+TEST(C3dReader, ErrorsOfTheParametersAreReadC3ds) {
+  C3dBuilder b = TwoPointFile(C3dBuilder::Encoding::kIntel, true);
+  std::string bytes = b.Build();
+  bytes[b.param_start + 3] = 99;  // unknown processor: a warning
+  bytes[1] = 0x51;                // not a C3D: an error
+  const std::filesystem::path path = ScratchDir() / "foreign.c3d";
+  WriteFileAtomic(path, bytes);
+  EXPECT_TRUE(ThrowsInputError([&] { C3dReader r(path); }, {"byte 1: not a C3D file: expected the key byte 0x50"}));
+  WriteFileAtomic(path, bytes.substr(0, 300));
+  EXPECT_TRUE(ThrowsInputError([&] { C3dReader r(path); }, {"truncated header: expected 512 bytes, got 300"}));
+}
+
+TEST(C3dReader, AFileAboveTheWholeFileLimitIsReadInBlocks) {
+  // 65535 frames of one point and 10 × 1000 analog samples (40 KB a frame, 2.6 GB): two
+  // frames written, the rest holes (a sparse file of zeros). ReadC3d refuses the size; the
+  // reader of blocks reads the points and seeks past the analog samples.
+  C3dBuilder b;
+  b.analog_channels = 10;
+  b.samples_per_frame = 1000;
+  b.Standard({"HEEL"}, 65535);
+  b.Int(2, "USED", {10});
+  for (int f = 0; f < 2; ++f) {
+    b.data.insert(b.data.end(), {10.0 + f, 20.0, 30.0, 0.0});
+    b.data.insert(b.data.end(), 10000, 1.0);
+  }
+  const std::filesystem::path path = ScratchDir() / "huge.c3d";
+  WriteFileAtomic(path, b.Build());
+  const std::uintmax_t frame_bytes = 4 * (4 + 10000);
+  std::filesystem::resize_file(path, b.data_offset + 65535 * frame_bytes);
+  EXPECT_TRUE(ThrowsInputError([&] { ReadC3d(path); }, {"more than the limit of 2147483648"}));
+  C3dReader reader(path);
+  ASSERT_EQ(reader.num_frames(), 65535u);
+  C3dFile rows;
+  ASSERT_TRUE(reader.Next(rows, 3));
+  ASSERT_EQ(rows.points_m.rows(), 3);
+  EXPECT_DOUBLE_EQ(rows.points_m(1, 0), 11.0 * 1e-3);
+  EXPECT_DOUBLE_EQ(rows.points_m(1, 2), 30.0 * 1e-3);
+  EXPECT_DOUBLE_EQ(rows.points_m(2, 0), 0.0);  // a hole: zeros, residual 0 (valid)
+  EXPECT_EQ(rows.residuals(2, 0), 0.0);
+}
+
 TEST(C3dSharedData, Sample01AllEncodings) {
   const auto dir = SharedData("c3d/c3d-org/sample01");
   KINEFIT_REQUIRE_SHARED(dir);
@@ -705,6 +821,7 @@ TEST(C3dSharedData, Sample01AllEncodings) {
     // The six encodings hold the same trial.
     ExpectSamePoints(f, reference, kBtkTol);
     EXPECT_TRUE(f.analog.isApprox(reference.analog, kFloatRel));
+    ExpectBlocksMatchWholeFile(dir / name, 100);
   }
 }
 
@@ -753,6 +870,7 @@ TEST(C3dSharedData, Walking2MatchesOpenSimTrc) {
   EXPECT_EQ(c3d.analog.cols(), 12);
   EXPECT_EQ(c3d.analog_rate_hz, 2000);
   EXPECT_TRUE(c3d.warnings.empty()) << ::testing::PrintToString(c3d.warnings);
+  ExpectBlocksMatchWholeFile(c3d_path, 64);
   for (const char* jc : {"LHJC", "LKJC", "LAJC", "RHJC", "RKJC", "RAJC"}) EXPECT_GE(c3d.PointIndex(jc), 0) << jc;
   std::vector<int> rows;
   for (int r = 0; r < c3d.num_frames(); r += 10) rows.push_back(r);

@@ -1,4 +1,6 @@
 #include "kinefit/motion/lab_files.h"
+#include "kinefit/motion/measurement_blocks.h"
+#include "kinefit/io/c3d.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -147,6 +149,57 @@ TEST(LabFiles, MeasurementsToC3dAndBackWithinFloatPrecision) {
       if (a.valid()) EXPECT_LT((b.p_world - a.p_world).norm(), kFloatTolerance_m) << f << " " << k;
     }
   }
+}
+
+// A C3D read in blocks (OpenC3dBlocks) gives LoadMeasurements's frames, times (from the
+// first frame), gaps, dropped implausible samples, events and warnings.
+TEST(LabFiles, C3dBlocksAreTheFramesOfTheWholeFile) {
+  io::C3dFile c;
+  c.point_rate_hz = 50;
+  c.first_frame = 11;
+  c.point_labels = {"A", "B", "C"};
+  const int frames = 23;
+  c.points_m.resize(frames, 9);
+  c.residuals = Eigen::MatrixXd::Constant(frames, 3, 0.5);
+  for (int f = 0; f < frames; ++f) {
+    for (int k = 0; k < 9; ++k) c.points_m(f, k) = 0.1 * k + 0.01 * f + 0.123456;
+  }
+  c.points_m.block(3, 0, 5, 3).setConstant(kNaN);  // a gap across two blocks of 4
+  c.points_m(17, 8) = 5e4;                         // 50 km: dropped as implausible
+  c.events.push_back({"Left", "Foot Strike", 0.3});
+  const std::filesystem::path path = ScratchDir() / "blocks.c3d";
+  io::WriteC3d(path, c);
+  std::vector<std::string> warnings;
+  const Measurements whole = LoadMeasurements(path, &warnings);
+  ASSERT_EQ(whole.num_frames(), static_cast<std::size_t>(frames));
+  const std::unique_ptr<FrameBlocks> blocks = OpenLabFileBlocks(path, 4);
+  ASSERT_NE(blocks, nullptr);
+  EXPECT_EQ(blocks->sensors().sensor_names, whole.sensor_names);
+  EXPECT_EQ(blocks->sensors().kinds, whole.kinds);
+  ASSERT_EQ(blocks->sensors().events.size(), 1u);
+  EXPECT_EQ(blocks->sensors().events[0].label, "Foot Strike");
+  for (int pass = 0; pass < 2; ++pass) {
+    blocks->Rewind();
+    Measurements block;
+    std::size_t at = 0;
+    while (blocks->Next(block)) {
+      ASSERT_LE(block.num_frames(), 4u);
+      for (std::size_t f = 0; f < block.num_frames(); ++f, ++at) {
+        ASSERT_LT(at, whole.num_frames());
+        EXPECT_EQ(block.time_s[f], whole.time_s[at]) << at;
+        for (std::size_t k = 0; k < whole.num_sensors(); ++k) {
+          EXPECT_EQ(block.at(f, k).quality, whole.at(at, k).quality) << at << " " << k;
+          EXPECT_EQ(block.at(f, k).p_world, whole.at(at, k).p_world) << at << " " << k;
+        }
+      }
+    }
+    EXPECT_EQ(at, whole.num_frames());
+    EXPECT_EQ(blocks->Warnings(), warnings);
+  }
+  EXPECT_EQ(whole.at(5, 0).quality, 0.0);
+  EXPECT_EQ(whole.at(17, 2).quality, 0.0);
+  EXPECT_FALSE(warnings.empty()) << "the implausible sample is reported";
+  EXPECT_EQ(OpenLabFileBlocks(ScratchDir() / "trial.sto"), nullptr);
 }
 
 TEST(LabFiles, C3dNeedsEvenlySpacedFramesAndShiftsOddStarts) {

@@ -1,4 +1,5 @@
 #include "kinefit/io/c3d.h"
+#include "kinefit/io/c3d_reader.h"
 
 #include <fmt/format.h>
 
@@ -36,13 +37,22 @@ constexpr int kMaxHeaderEvents = 18;
 
 std::string Hex(unsigned value) { return fmt::format("0x{:02x}", value); }
 
-// Bounds-checked, processor-aware access to the file's bytes.
+// Reading the layout from the first bytes of a file (C3dReader) went past them: read
+// more (at least `need` bytes) and parse again.
+struct NeedBytes {
+  std::size_t need;
+};
+
+// Bounds-checked, processor-aware access to the file's bytes. `data` may be the first
+// bytes of a file of `file_size` bytes (C3dReader); reading beyond them throws NeedBytes.
 class Bytes {
  public:
+  Bytes(std::string_view data, C3dFile::Processor processor, const std::string& file, std::size_t file_size)
+      : data_(data), size_(file_size), processor_(processor), file_(file) {}
   Bytes(std::string_view data, C3dFile::Processor processor, const std::string& file)
-      : data_(data), processor_(processor), file_(file) {}
+      : Bytes(data, processor, file, data.size()) {}
 
-  std::size_t size() const { return data_.size(); }
+  std::size_t size() const { return size_; }
 
   // Throws unless [pos, pos + n) lies within [0, limit).
   void Need(std::size_t pos, std::size_t n, std::size_t limit, std::string_view what) const {
@@ -53,7 +63,10 @@ class Bytes {
     }
   }
 
-  uint8_t U8(std::size_t pos) const { return static_cast<uint8_t>(data_[pos]); }
+  uint8_t U8(std::size_t pos) const {
+    if (pos >= data_.size()) [[unlikely]] throw NeedBytes{pos + 1};
+    return static_cast<uint8_t>(data_[pos]);
+  }
   int8_t I8(std::size_t pos) const { return static_cast<int8_t>(U8(pos)); }
   uint16_t U16(std::size_t pos) const {
     const unsigned a = U8(pos), b = U8(pos + 1);
@@ -81,13 +94,53 @@ class Bytes {
     }
     return 0.0;
   }
-  std::string Text(std::size_t pos, std::size_t n) const { return std::string(data_.substr(pos, n)); }
+  std::string Text(std::size_t pos, std::size_t n) const {
+    if (pos + n > data_.size() && data_.size() < size_) throw NeedBytes{pos + n};
+    return std::string(data_.substr(pos, n));
+  }
 
  private:
   std::string_view data_;
+  std::size_t size_;
   C3dFile::Processor processor_;
   const std::string& file_;
 };
+
+// The points of the frame at byte `base` into row `row` of `out`'s points_m (metres;
+// NaN where invalid), residuals (-1 where invalid) and camera_masks.
+void DecodePoints(const Bytes& b, std::size_t base, const C3dLayout& layout, Eigen::Index row, C3dFile& out) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t word = layout.float_data ? 4 : 2;
+  for (std::size_t p = 0; p < layout.points; ++p) {
+    const std::size_t at = base + p * 4 * word;
+    double xyz[3];
+    bool valid;
+    int residual_word = 0;
+    if (layout.float_data) {
+      for (int c = 0; c < 3; ++c) xyz[c] = b.F32(at + 4 * c);
+      // The residual word is a 16-bit pattern stored as a float: 65535.0 is -1 (invalid),
+      // as BTK reads it (DEC writers store never-measured points that way).
+      const double w = b.F32(at + 12);
+      const double signed_w = w >= 32768.0 && w < 65536.0 ? w - 65536.0 : w;
+      valid = signed_w >= 0 && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2]);
+      if (valid) residual_word = signed_w >= 32767.0 ? 32767 : static_cast<int>(signed_w);
+    } else {
+      for (int c = 0; c < 3; ++c) xyz[c] = b.I16(at + 2 * c) * layout.scale;
+      residual_word = b.I16(at + 6);
+      valid = residual_word >= 0;
+    }
+    const auto pc = static_cast<Eigen::Index>(p);
+    if (valid) {
+      for (int c = 0; c < 3; ++c) out.points_m(row, 3 * pc + c) = xyz[c] * layout.metres_per_unit;
+      out.residuals(row, pc) = (residual_word & 0xFF) * std::abs(layout.scale);
+      out.camera_masks(row, pc) = (residual_word >> 8) & 0x7F;
+    } else {
+      for (int c = 0; c < 3; ++c) out.points_m(row, 3 * pc + c) = nan;
+      out.residuals(row, pc) = -1.0;
+      out.camera_masks(row, pc) = 0;
+    }
+  }
+}
 
 std::string TrimC3dString(std::string_view s) {
   std::size_t b = 0, e = s.size();
@@ -125,7 +178,11 @@ struct RawParameter {
 
 class Reader {
  public:
-  Reader(std::string_view bytes, const std::string& file) : bytes_(bytes), file_(file) {}
+  Reader(std::string_view bytes, const std::string& file) : Reader(bytes, file, bytes.size(), nullptr) {}
+  // `bytes` are the first of a file of `file_size` bytes: reads everything but the frames,
+  // and where they are into `layout`. Throws NeedBytes when `bytes` are too few.
+  Reader(std::string_view bytes, const std::string& file, std::size_t file_size, C3dLayout* layout)
+      : bytes_(bytes), file_(file), file_size_(file_size), layout_(layout) {}
 
   C3dFile Read();
 
@@ -166,8 +223,16 @@ class Reader {
     return all;
   }
 
+  uint8_t Byte(std::size_t pos) const {
+    if (pos >= bytes_.size()) throw NeedBytes{pos + 1};
+    return static_cast<uint8_t>(bytes_[pos]);
+  }
+  Bytes MakeBytes(C3dFile::Processor p) const { return Bytes(bytes_, p, file_, file_size_); }
+
   std::string_view bytes_;
   const std::string& file_;
+  std::size_t file_size_;
+  C3dLayout* layout_;  // non-null: the frames are not read
   C3dFile out_;
   std::optional<Bytes> b_;
   std::size_t param_start_ = 0;
@@ -201,24 +266,24 @@ C3dFile Reader::Read() {
 C3dFile::Processor Reader::HeaderOnlyProcessor() const {
   using P = C3dFile::Processor;
   for (const P p : {P::kIntel, P::kDec, P::kMips}) {
-    const Bytes b(bytes_, p, file_);
+    const Bytes b = MakeBytes(p);
     const unsigned first = b.U16(6), last = b.U16(8), start = b.U16(16);
     const double scale = b.F32(12), rate = b.F32(20);
-    const bool start_ok = start >= 2 && (static_cast<std::size_t>(start) - 1) * kBlock <= bytes_.size();
+    const bool start_ok = start >= 2 && (static_cast<std::size_t>(start) - 1) * kBlock <= file_size_;
     if (start_ok && first <= last && std::isfinite(rate) && rate >= 0.01 && rate <= 1e6 && std::isfinite(scale) && scale != 0.0) return p;
   }
   return P::kIntel;
 }
 
 void Reader::ReadHeaderPointer() {
-  const std::size_t size = bytes_.size();
+  const std::size_t size = file_size_;
   if (size == 0) throw InputError::AtByte(file_, 0, "empty file: expected a C3D header of 512 bytes, got 0 bytes");
   if (size < kBlock) {
     throw InputError::AtByte(file_, static_cast<int64_t>(size),
                              fmt::format("truncated header: expected 512 bytes, got {}", size));
   }
-  const unsigned param_block = static_cast<uint8_t>(bytes_[0]);
-  const unsigned key = static_cast<uint8_t>(bytes_[1]);
+  const unsigned param_block = Byte(0);
+  const unsigned key = Byte(1);
   if (key != 0x50) {
     throw InputError::AtByte(file_, 1, "not a C3D file: expected the key byte 0x50, got " + Hex(key));
   }
@@ -230,7 +295,7 @@ void Reader::ReadHeaderPointer() {
                      "reading points, rate and frames from the header ({})",
                      param_block, ProcessorOrderNote(out_.processor)));
     header_only_ = true;
-    b_.emplace(bytes_, out_.processor, file_);
+    b_.emplace(MakeBytes(out_.processor));
     return;
   }
   param_start_ = (param_block - 1) * kBlock;
@@ -240,8 +305,8 @@ void Reader::ReadHeaderPointer() {
                                          "within the file, got a file of {} bytes",
                                          param_block, param_start_, size));
   }
-  param_blocks_ = static_cast<uint8_t>(bytes_[param_start_ + 2]);
-  const unsigned processor = static_cast<uint8_t>(bytes_[param_start_ + 3]);
+  param_blocks_ = Byte(param_start_ + 2);
+  const unsigned processor = Byte(param_start_ + 3);
   switch (processor) {
     case kProcessorIntel: out_.processor = C3dFile::Processor::kIntel; break;
     case kProcessorDec: out_.processor = C3dFile::Processor::kDec; break;
@@ -251,7 +316,7 @@ void Reader::ReadHeaderPointer() {
       Warn(fmt::format("byte {}: unknown processor type {} (expected 84 Intel, 85 DEC or 86 MIPS); assuming Intel",
                        param_start_ + 3, processor));
   }
-  b_.emplace(bytes_, out_.processor, file_);
+  b_.emplace(MakeBytes(out_.processor));
 }
 
 void Reader::ReadParameters() {
@@ -511,7 +576,6 @@ void Reader::Decode() {
   }
   out_.point_scale = scale;
   out_.float_data = scale < 0;
-  const double abs_scale = std::abs(scale);
   if (!out_.float_data && scale == 0 && n_points > 0) Warn("point scale is 0: every int16 coordinate reads as 0");
 
   // Rate.
@@ -781,48 +845,21 @@ void Reader::Decode() {
   }
 
   // --- Data -------------------------------------------------------------------------
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const C3dLayout layout{data_begin, frame_bytes, n_frames, n_points, out_.processor, out_.float_data, scale, metres_per_unit};
+  if (layout_ != nullptr) *layout_ = layout;
+  const std::size_t frames_in_memory = layout_ != nullptr ? 0 : n_frames;
   const auto np = static_cast<Eigen::Index>(n_points);
-  out_.points_m.resize(static_cast<Eigen::Index>(n_frames), 3 * np);
-  out_.residuals.resize(static_cast<Eigen::Index>(n_frames), np);
-  out_.camera_masks.resize(static_cast<Eigen::Index>(n_frames), np);
-  const auto n_samples = static_cast<Eigen::Index>(n_frames * samples_per_frame);
+  out_.points_m.resize(static_cast<Eigen::Index>(frames_in_memory), 3 * np);
+  out_.residuals.resize(static_cast<Eigen::Index>(frames_in_memory), np);
+  out_.camera_masks.resize(static_cast<Eigen::Index>(frames_in_memory), np);
+  const auto n_samples = static_cast<Eigen::Index>(frames_in_memory * samples_per_frame);
   out_.analog.resize(n_samples, static_cast<Eigen::Index>(n_channels));
   // Frames without points or analog carry no bytes: nothing to read (and their count may
   // be large).
-  const std::size_t frames_to_read = frame_bytes == 0 ? 0 : n_frames;
+  const std::size_t frames_to_read = frame_bytes == 0 ? 0 : frames_in_memory;
   for (std::size_t f = 0; f < frames_to_read; ++f) {
     const std::size_t base = data_begin + f * frame_bytes;
-    const auto fr = static_cast<Eigen::Index>(f);
-    for (std::size_t p = 0; p < n_points; ++p) {
-      const std::size_t at = base + p * 4 * word;
-      double xyz[3];
-      bool valid;
-      int residual_word = 0;
-      if (out_.float_data) {
-        for (int c = 0; c < 3; ++c) xyz[c] = b.F32(at + 4 * c);
-        // The residual word is a 16-bit pattern stored as a float: 65535.0 is -1 (invalid),
-        // as BTK reads it (DEC writers store never-measured points that way).
-        const double w = b.F32(at + 12);
-        const double signed_w = w >= 32768.0 && w < 65536.0 ? w - 65536.0 : w;
-        valid = signed_w >= 0 && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2]);
-        if (valid) residual_word = signed_w >= 32767.0 ? 32767 : static_cast<int>(signed_w);
-      } else {
-        for (int c = 0; c < 3; ++c) xyz[c] = b.I16(at + 2 * c) * scale;
-        residual_word = b.I16(at + 6);
-        valid = residual_word >= 0;
-      }
-      const auto pc = static_cast<Eigen::Index>(p);
-      if (valid) {
-        for (int c = 0; c < 3; ++c) out_.points_m(fr, 3 * pc + c) = xyz[c] * metres_per_unit;
-        out_.residuals(fr, pc) = (residual_word & 0xFF) * abs_scale;
-        out_.camera_masks(fr, pc) = (residual_word >> 8) & 0x7F;
-      } else {
-        for (int c = 0; c < 3; ++c) out_.points_m(fr, 3 * pc + c) = nan;
-        out_.residuals(fr, pc) = -1.0;
-        out_.camera_masks(fr, pc) = 0;
-      }
-    }
+    DecodePoints(b, base, layout, static_cast<Eigen::Index>(f), out_);
     const std::size_t analog_base = base + 4 * n_points * word;
     for (std::size_t s = 0; s < samples_per_frame; ++s) {
       const auto row = static_cast<Eigen::Index>(f * samples_per_frame + s);
@@ -918,8 +955,19 @@ int C3dFile::AnalogIndex(std::string_view label) const {
   return -1;
 }
 
+namespace {
+// A read past the end of the whole file: the bounds checks before it should have named it.
+InputError NeedBytesAtEnd(const std::string& file, const NeedBytes& n) {
+  return InputError::AtByte(file, static_cast<int64_t>(n.need - 1), "expected more bytes: the file ends here");
+}
+}  // namespace
+
 C3dFile ParseC3d(std::string_view bytes, const std::string& name_for_errors) {
-  return Reader(bytes, name_for_errors).Read();
+  try {
+    return Reader(bytes, name_for_errors).Read();
+  } catch (const NeedBytes& n) {
+    throw NeedBytesAtEnd(name_for_errors, n);
+  }
 }
 
 C3dFile ReadC3d(const std::filesystem::path& path) {
@@ -928,6 +976,62 @@ C3dFile ReadC3d(const std::filesystem::path& path) {
   const std::string head = ReadFileHead(path, kBlock);
   if (head.size() < kBlock || static_cast<uint8_t>(head[1]) != 0x50) return ParseC3d(head, path.string());
   return ParseC3d(ReadFile(path), path.string());
+}
+
+}  // namespace kinefit::io
+
+// --- C3dReader ----------------------------------------------------------------------
+
+namespace kinefit::io {
+
+C3dReader::C3dReader(const std::filesystem::path& path) : file_(path.string()) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw ResourceError(file_ + ": cannot read the file: " + ec.message());
+  // The parameters lie before the frames: parse the first bytes, and more when they
+  // reach further (NeedBytes).
+  std::size_t head = 1 << 16;
+  for (;;) {
+    const std::string bytes = ReadFileHead(path, head, std::numeric_limits<std::size_t>::max());
+    try {
+      header_ = Reader(bytes, file_, static_cast<std::size_t>(size), &layout_).Read();
+      break;
+    } catch (const NeedBytes& n) {
+      if (bytes.size() >= size) throw NeedBytesAtEnd(file_, n);
+      head = std::max(2 * head, n.need);
+    }
+  }
+  in_ = std::fopen(file_.c_str(), "rb");
+  if (in_ == nullptr) throw ResourceError(file_ + ": cannot open the file for reading");
+}
+
+C3dReader::~C3dReader() {
+  if (in_ != nullptr) std::fclose(in_);
+}
+
+bool C3dReader::Next(C3dFile& rows, std::size_t max_frames) {
+  const std::size_t n = std::min(max_frames, layout_.frames - next_);
+  if (n == 0) return false;
+  const auto np = static_cast<Eigen::Index>(layout_.points);
+  rows.points_m.resize(static_cast<Eigen::Index>(n), 3 * np);
+  rows.residuals.resize(static_cast<Eigen::Index>(n), np);
+  rows.camera_masks.resize(static_cast<Eigen::Index>(n), np);
+  if (layout_.frame_bytes == 0) {  // no points: nothing stored
+    next_ += n;
+    return true;
+  }
+  const std::size_t offset = layout_.data_begin + next_ * layout_.frame_bytes;
+  buffer_.resize(n * layout_.frame_bytes);
+  if (fseeko(in_, static_cast<off_t>(offset), SEEK_SET) != 0 || std::fread(buffer_.data(), 1, buffer_.size(), in_) != buffer_.size()) {
+    throw InputError::AtByte(file_, static_cast<int64_t>(offset),
+                             fmt::format("expected {} frames of {} bytes here, got fewer: the file changed or shrank "
+                                         "since it was opened; read it again",
+                                         n, layout_.frame_bytes));
+  }
+  const Bytes b(buffer_, layout_.processor, file_);
+  for (std::size_t f = 0; f < n; ++f) DecodePoints(b, f * layout_.frame_bytes, layout_, static_cast<Eigen::Index>(f), rows);
+  next_ += n;
+  return true;
 }
 
 }  // namespace kinefit::io

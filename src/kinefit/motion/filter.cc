@@ -51,7 +51,7 @@ void CheckCutoff(double cutoff_hz, double rate_hz) {
 
 }  // namespace
 
-Measurements CropToTimeRange(const Measurements& m, double t0_s, double t1_s) {
+Measurements CropToTimeRange(const Measurements& m, double t0_s, double t1_s, bool allow_empty) {
   const std::string span = m.time_s.empty() ? std::string("no frames")
                                             : fmt::format("{:g} s to {:g} s", m.time_s.front(), m.time_s.back());
   if (!(t0_s <= t1_s)) throw InputError(fmt::format("--time-range {:g} {:g}: the start is after the end", t0_s, t1_s));
@@ -64,7 +64,7 @@ Measurements CropToTimeRange(const Measurements& m, double t0_s, double t1_s) {
     out.samples.insert(out.samples.end(), m.samples.begin() + static_cast<std::ptrdiff_t>(f * m.num_sensors()),
                        m.samples.begin() + static_cast<std::ptrdiff_t>((f + 1) * m.num_sensors()));
   }
-  if (out.time_s.empty()) {
+  if (out.time_s.empty() && !allow_empty) {
     throw InputError(fmt::format("--time-range {:g} {:g}: no frame of the trial lies in it (the trial runs from {})", t0_s,
                                  t1_s, span));
   }

@@ -15,8 +15,9 @@
 namespace kinefit {
 
 // The frames with T0 ≤ time ≤ T1 (events inside kept). Throws InputError, giving the
-// trial's time span, when T0 > T1 or no frame lies in the range.
-Measurements CropToTimeRange(const Measurements& m, double t0_s, double t1_s);
+// trial's time span, when T0 > T1 or (unless `allow_empty`: a block of the trial) no
+// frame lies in the range.
+Measurements CropToTimeRange(const Measurements& m, double t0_s, double t1_s, bool allow_empty = false);
 
 // The gain |H(f)| of the zero-lag filter (both passes) with cutoff `cutoff_hz` at
 // sample rate `rate_hz`: 1/sqrt(2) at the cutoff; the analytic reference for tests.

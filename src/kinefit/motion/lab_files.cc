@@ -1,6 +1,7 @@
 #include "kinefit/motion/lab_files.h"
 #include "kinefit/motion/measurement_blocks.h"
 #include "kinefit/io/trc_reader.h"
+#include "kinefit/io/c3d_reader.h"
 
 #include <fmt/format.h>
 
@@ -66,15 +67,31 @@ Measurements FromPoints(const std::vector<std::string>& names, const std::vector
   return m;
 }
 
-std::vector<double> C3dTimes(const io::C3dFile& file) {
+void RequireC3dRate(const io::C3dFile& file) {
   if (!(file.point_rate_hz > 0.0) || !std::isfinite(file.point_rate_hz)) {
     throw InputError(fmt::format("C3D point rate is {} Hz: frame times are undefined", file.point_rate_hz));
   }
-  std::vector<double> t(static_cast<std::size_t>(file.num_frames()));
+}
+
+// The times of `frames` frames from the file's frame `first` (0-based).
+std::vector<double> C3dTimes(const io::C3dFile& file, std::size_t first, std::size_t frames, std::vector<double>&& t = {}) {
+  RequireC3dRate(file);
+  t.resize(frames);
   for (std::size_t i = 0; i < t.size(); ++i) {
-    t[i] = (static_cast<double>(file.first_frame) - 1.0 + static_cast<double>(i)) / file.point_rate_hz;
+    t[i] = (static_cast<double>(file.first_frame) - 1.0 + static_cast<double>(first + i)) / file.point_rate_hz;
   }
-  return t;
+  return std::move(t);
+}
+std::vector<double> C3dTimes(const io::C3dFile& file) { return C3dTimes(file, 0, static_cast<std::size_t>(file.num_frames())); }
+
+// A point with a negative residual is invalid, whatever its coordinates.
+void InvalidByResidual(const Eigen::MatrixXd& residuals, Measurements& m) {
+  if (static_cast<std::size_t>(residuals.rows()) != m.num_frames() || static_cast<std::size_t>(residuals.cols()) != m.num_sensors()) return;
+  for (std::size_t f = 0; f < m.num_frames(); ++f) {
+    for (std::size_t k = 0; k < m.num_sensors(); ++k) {
+      if (residuals(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) < 0.0) m.at(f, k).quality = 0.0;
+    }
+  }
 }
 
 std::string Lower(std::string s) {
@@ -111,13 +128,7 @@ Measurements MeasurementsFromMarkers(const io::MarkerTable& table) {
 
 Measurements MeasurementsFromC3d(const io::C3dFile& file) {
   Measurements m = FromPoints(file.point_labels, C3dTimes(file), file.points_m, "C3D");
-  if (file.residuals.rows() == file.points_m.rows() && file.residuals.cols() == file.num_points()) {
-    for (std::size_t f = 0; f < m.num_frames(); ++f) {
-      for (std::size_t k = 0; k < m.num_sensors(); ++k) {
-        if (file.residuals(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(k)) < 0.0) m.at(f, k).quality = 0.0;
-      }
-    }
-  }
+  InvalidByResidual(file.residuals, m);
   for (const auto& e : file.events) m.events.push_back({e.context, e.label, e.time_s});
   return m;
 }
@@ -298,10 +309,81 @@ class TrcBlocks final : public FrameBlocks {
   double previous_t_ = 0.0;
 };
 
+class C3dBlocks final : public FrameBlocks {
+ public:
+  C3dBlocks(const std::filesystem::path& path, std::size_t frames_per_block)
+      : file_(path.string()), reader_(path), per_block_(std::max<std::size_t>(1, frames_per_block)) {
+    const io::C3dFile& h = reader_.header();
+    try {
+      RequireC3dRate(h);
+    } catch (const InputError& e) {
+      throw InputError::InFile(file_, e.what());
+    }
+    sensors_ = FromPoints(h.point_labels, {}, Eigen::MatrixXd(0, 3 * h.point_labels.size()), "C3D");
+    for (const auto& e : h.events) sensors_.events.push_back({e.context, e.label, e.time_s});
+    Rewind();
+  }
+  const Measurements& sensors() const override { return sensors_; }
+  void Rewind() override {
+    reader_.Rewind();
+    drop_.Reset(sensors_.num_sensors());
+    frames_ = 0;
+    previous_t_ = 0.0;
+  }
+  bool Next(Measurements& block) override {
+    if (!reader_.Next(rows_, per_block_)) {
+      // LoadLabData's checks of the whole file, in its order.
+      if (frames_ == 0) throw InputError::InFile(file_, "the file holds no frames");
+      if (sensors_.num_sensors() == 0) throw InputError::InFile(file_, "the file holds no sensors (no labels)");
+      return false;
+    }
+    const std::size_t n = static_cast<std::size_t>(rows_.points_m.rows());
+    try {
+      time_s_ = C3dTimes(reader_.header(), frames_, n, std::move(time_s_));
+      block = FromPoints(sensors_.sensor_names, time_s_, rows_.points_m, "C3D", frames_, previous_t_);
+    } catch (const InputError& e) {
+      throw InputError::InFile(file_, e.what());
+    }
+    InvalidByResidual(rows_.residuals, block);
+    drop_.Drop(block);
+    frames_ += block.num_frames();
+    previous_t_ = block.time_s.back();
+    return true;
+  }
+  std::vector<std::string> Warnings() const override {
+    std::vector<std::string> out;
+    for (const auto& w : reader_.header().warnings) out.push_back(file_ + ": warning: " + w);
+    for (const auto& w : drop_.Warnings(sensors_.sensor_names)) out.push_back(file_ + ": warning: " + w);
+    return out;
+  }
+
+ private:
+  std::string file_;
+  io::C3dReader reader_;
+  std::size_t per_block_;
+  Measurements sensors_;
+  io::C3dFile rows_;
+  std::vector<double> time_s_;
+  ImplausibleSamples drop_;
+  std::size_t frames_ = 0;
+  double previous_t_ = 0.0;
+};
+
 }  // namespace
 
 std::unique_ptr<FrameBlocks> OpenTrcBlocks(const std::filesystem::path& path, std::size_t frames_per_block) {
   return std::make_unique<TrcBlocks>(path, frames_per_block);
+}
+
+std::unique_ptr<FrameBlocks> OpenC3dBlocks(const std::filesystem::path& path, std::size_t frames_per_block) {
+  return std::make_unique<C3dBlocks>(path, frames_per_block);
+}
+
+std::unique_ptr<FrameBlocks> OpenLabFileBlocks(const std::filesystem::path& path, std::size_t frames_per_block) {
+  const std::string ext = Lower(path.extension().string());
+  if (ext == ".trc") return OpenTrcBlocks(path, frames_per_block);
+  if (ext == ".c3d") return OpenC3dBlocks(path, frames_per_block);
+  return nullptr;
 }
 
 // --- Back to lab files ---------------------------------------------------------------
