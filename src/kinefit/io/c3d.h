@@ -78,6 +78,7 @@ struct C3dFile {
   int AnalogIndex(std::string_view label) const;  // -1 if absent
 };
 
+// The whole file in memory (at most 2 GiB); io/c3d_reader.h reads its frames in blocks.
 C3dFile ReadC3d(const std::filesystem::path& path);
 // What Mokka's and ezc3d's summaries show (`kinefit c3d info`): encoding, counts, rates,
 // units, first frame, manufacturer, force plates, events, then every group's parameters
