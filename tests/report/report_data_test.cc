@@ -13,6 +13,7 @@
 
 #include "kinefit/common/error.h"
 #include "kinefit/common/files.h"
+#include "kinefit/common/text.h"
 #include "kinefit/results/outputs.h"
 #include "kinefit/model/model_file.h"
 #include "kinefit/kinematics/forward_kinematics.h"
@@ -355,6 +356,50 @@ TEST(ReportData, GaitCyclesOfAWalkAreDetectedFromTheTrackedFeet) {
   EXPECT_NEAR(hi, 30.0, 3.0);
   EXPECT_NEAR(lo, -10.0, 3.0);
   EXPECT_NEAR(g["cadence_steps_per_min"].get<double>(), 120.0 / 1.1, 2.0);
+}
+
+// Frames whose posture is held or extrapolated (failed, or a segment without sensors:
+// frames.csv's flags) give no gait events: a walk through a small capture volume must not
+// get cycles made of extrapolated feet. Here 2.0-3.4 s are flagged; the detected cycles
+// lie outside it, and the ones outside are still found.
+TEST(ReportData, GaitCyclesAreNotDetectedInFramesWithoutMeasuredFeet) {
+  const TrackedRun r = MakeRun("v1-markers", SolverKind::kLevenbergMarquardt, {}, "walk");
+  const double from = 2.0, to = 3.4;
+  std::string frames = ReadFile(r.ik_dir / "frames.csv"), edited;
+  std::size_t column = 0;
+  bool header = true;
+  for (const std::string_view line : SplitEach(frames, '\n')) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    for (const std::string_view c : SplitEach(line, ',')) cells.emplace_back(c);
+    if (line.front() != '#' && header) {
+      header = false;
+      column = static_cast<std::size_t>(std::find(cells.begin(), cells.end(), "underdetermined") - cells.begin());
+      ASSERT_LT(column, cells.size());
+    } else if (line.front() != '#') {
+      const double t = std::stod(cells[0]);
+      if (t >= from && t <= to) cells[column] = "1";
+    }
+    std::string joined;
+    for (std::size_t k = 0; k < cells.size(); ++k) joined += (k ? "," : "") + cells[k];
+    edited += line.front() == '#' ? std::string(line) : joined;
+    edited += '\n';
+  }
+  WriteFileAtomic(r.ik_dir / "frames.csv", edited);
+  const json d = Build(r);
+  ASSERT_TRUE(d.contains("gait")) << d["notes"].dump();
+  std::size_t cycles = 0;
+  for (const json& side : d["gait"]["sides"]) {
+    for (const json& c : side["cycles"]) {
+      ++cycles;
+      const double start = c["start_s"].get<double>(), end = c["end_s"].get<double>();
+      EXPECT_TRUE(end < from || start > to) << side["side"] << " cycle " << start << "-" << end << " overlaps the flagged "
+                                            << from << "-" << to << " s";
+    }
+  }
+  // 9 cycles on the whole walk (the test above); the flagged 1.4 s take 2-3 of each side's.
+  EXPECT_GE(cycles, 3u);
+  EXPECT_LT(cycles, 9u);
 }
 
 TEST(ReportData, GaitCyclesComeFromTheRecordingsEventsWhenItHasThem) {

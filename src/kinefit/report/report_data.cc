@@ -440,14 +440,25 @@ bool Alternates(const GaitCycle& c, const std::vector<TrialEvent>& events, GaitS
 // Cycles per side from the recording's events, else detected from the tracked heels and
 // toes; each angle curve time-normalised over every cycle (mean ± SD at 0..100 %), the
 // foot-off split and the cycle table. Null when the trial holds no whole cycle.
+// `unsupported[f]`: frame f failed or had a segment without sensors (frames.csv); its
+// posture is held or extrapolated, not measured, so detection must not see it (a walk
+// through a small volume would otherwise give cycles made of extrapolated feet).
 json GaitJson(const Model& model, const std::vector<double>& time, const std::vector<std::vector<Pose>>& X, const std::vector<TrialEvent>& events,
-              const std::vector<std::vector<double>>& angles, json& notes) {
+              const std::vector<std::vector<double>>& angles, const std::vector<bool>& unsupported, json& notes) {
   const double t0 = time.front(), t1 = time.back();
   std::vector<GaitCycle> cycles[2];
   std::string source;
   GaitTracks tracks;
   std::string why;
   const bool have_tracks = GaitTracksFromModel(model, time, X, &tracks, &why);
+  if (have_tracks) {
+    const Vec3 none = Vec3::Constant(NAN);
+    for (std::size_t f = 0; f < unsupported.size() && f < tracks.pelvis.size(); ++f) {
+      if (!unsupported[f]) continue;
+      tracks.pelvis[f] = none;
+      for (int s = 0; s < 2; ++s) tracks.heel[s][f] = tracks.toe[s][f] = none;
+    }
+  }
   if (!events.empty()) {
     for (int s = 0; s < 2; ++s) cycles[s] = GaitCyclesFromEvents(events, static_cast<GaitSide>(s), t0, t1);
     if (!cycles[0].empty() || !cycles[1].empty()) source = "events";
@@ -457,9 +468,21 @@ json GaitJson(const Model& model, const std::vector<double>& time, const std::ve
     const std::vector<TrialEvent> detected = DetectGaitEvents(tracks);
     std::vector<GaitCycle> found[2];
     for (int s = 0; s < 2; ++s) found[s] = GaitCyclesFromEvents(detected, static_cast<GaitSide>(s), t0, t1);
+    // A cycle across unsupported frames has its middle events missing: not a cycle.
+    std::vector<std::size_t> unsupported_before(time.size() + 1, 0);  // count in frames [0, f)
+    for (std::size_t f = 0; f < time.size(); ++f) {
+      unsupported_before[f + 1] = unsupported_before[f] + (f < unsupported.size() && unsupported[f]);
+    }
+    auto spans_unsupported = [&](const GaitCycle& c) {
+      const auto first = std::lower_bound(time.begin(), time.end(), c.strike_s) - time.begin();
+      const auto last = std::upper_bound(time.begin(), time.end(), c.next_strike_s) - time.begin();
+      return unsupported_before[static_cast<std::size_t>(last)] > unsupported_before[static_cast<std::size_t>(first)];
+    };
     for (int s = 0; s < 2; ++s) {
       for (const GaitCycle& c : found[s]) {
-        if (std::isfinite(c.foot_off_s) && Alternates(c, detected, static_cast<GaitSide>(1 - s))) cycles[s].push_back(c);
+        if (std::isfinite(c.foot_off_s) && Alternates(c, detected, static_cast<GaitSide>(1 - s)) && !spans_unsupported(c)) {
+          cycles[s].push_back(c);
+        }
       }
     }
     if (!cycles[0].empty() || !cycles[1].empty()) source = "detected";
@@ -471,6 +494,7 @@ json GaitJson(const Model& model, const std::vector<double>& time, const std::ve
   if (have_tracks) {
     for (int s = 0; s < 2; ++s) {
       for (std::size_t f = 0; f < time.size(); ++f) {
+        if (!tracks.pelvis[f].allFinite()) continue;  // an unsupported frame
         forward += tracks.toe[s][f] - tracks.heel[s][f];
         up += tracks.pelvis[f] - tracks.heel[s][f];
       }
@@ -797,7 +821,14 @@ json BuildReportData(const ReportInput& in) {
     out["reference_path"] = ref_path.string();
   }
 
-  if (json gait = GaitJson(model, time, X, events, angle_series, notes); !gait.is_null()) out["gait"] = std::move(gait);
+  Csv frames = ReadCsv(dir / "frames.csv");
+  KeepRows(frames, window);
+  std::vector<bool> unsupported(nf, false);
+  for (const char* flag : {"failed", "underdetermined"}) {
+    const int c = frames.Column(flag);
+    for (std::size_t f = 0; c >= 0 && f < nf && f < frames.rows(); ++f) unsupported[f] = unsupported[f] || frames.Number(f, c).value_or(0.0) != 0.0;
+  }
+  if (json gait = GaitJson(model, time, X, events, angle_series, unsupported, notes); !gait.is_null()) out["gait"] = std::move(gait);
   if (!in.normal.empty()) {
     out["normal"] = NormalJson(in.normal, kCyclePoints);  // asked for: its errors are the caller's
     if (!out.contains("gait")) notes.push_back("the normative band is not shown: the trial has no whole gait cycle");
@@ -853,8 +884,6 @@ json BuildReportData(const ReportInput& in) {
   out["sensor_errors"] = std::move(sensor_errors);
 
   // Per-frame diagnostics: every column of frames.csv; text columns (termination) as codes.
-  Csv frames = ReadCsv(dir / "frames.csv");
-  KeepRows(frames, window);
   json fj = json::object();
   for (std::size_t c = 1; c < frames.header.size(); ++c) {
     const std::string& name = frames.header[c];
