@@ -227,12 +227,14 @@ TEST(TrackingSink, AMappedAndCroppedC3dTrackedInBlocksGivesTheOutputsOfTheWholeT
             t.model.segments()[static_cast<std::size_t>(sensor.segment)].name + "}\n";
     lab.sensor_names[s] = "lab_" + lab.sensor_names[s];
   }
+  // The samples are re-laid out from the unchanged trial: `lab`'s stride grows with the name.
+  const Measurements& original = t.data.measurements;
   lab.sensor_names.push_back("unmapped");  // a copy of the first marker, left out by the map
   lab.kinds.push_back(SensorKind::kPosition);
   std::vector<Sample> samples;
-  for (std::size_t f = 0; f < lab.num_frames(); ++f) {
-    for (std::size_t s = 0; s < lab.num_sensors() - 1; ++s) samples.push_back(lab.at(f, s));
-    samples.push_back(lab.at(f, 0));
+  for (std::size_t f = 0; f < original.num_frames(); ++f) {
+    for (std::size_t s = 0; s < original.num_sensors(); ++s) samples.push_back(original.at(f, s));
+    samples.push_back(original.at(f, 0));
   }
   lab.samples = samples;
   const std::filesystem::path dir = testing::ScratchDir(), c3d = dir / "trial.c3d", map_file = dir / "lab.yaml";
